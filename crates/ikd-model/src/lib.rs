@@ -1,0 +1,18 @@
+//! Kinematic model of a serial chain taken out of a URDF.
+//!
+//! The crate is pure (no IPC, no global state) and follows Pinocchio's split: a [`Chain`] is
+//! built once from a URDF and never changes; a [`ChainData`] holds every scratch value one
+//! evaluation needs and is reused, so forward kinematics and Jacobians allocate nothing after
+//! set-up. A [`Task`] selects which twist components (and in which frame) a solver controls.
+
+mod chain;
+mod error;
+mod kinematics;
+mod task;
+mod urdf_chain;
+
+pub use chain::{Chain, ChainJoint, JointKind, Variable};
+pub use error::ModelError;
+pub use kinematics::{ChainData, Pose};
+pub use task::{Axis, Component, Frame, Motion, Task, MAX_TASK_ROWS};
+pub use urdf_chain::{load_chain, load_chain_from_str, ChainSpec};

@@ -1,0 +1,184 @@
+use crate::ModelError;
+use nalgebra::Matrix3;
+
+/// The largest task: the full twist.
+pub const MAX_TASK_ROWS: usize = 6;
+
+/// Linear (translation) or angular (rotation) twist component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    Linear,
+    Angular,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+/// The frame whose axes a component is expressed in. Both use the tip origin as reference
+/// point; they differ only in the axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frame {
+    Base,
+    Tool,
+}
+
+/// One task row: e.g. "angular y in the tool frame".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Component {
+    pub motion: Motion,
+    pub axis: Axis,
+    pub frame: Frame,
+}
+
+impl Component {
+    pub const fn new(motion: Motion, axis: Axis, frame: Frame) -> Self {
+        Self {
+            motion,
+            axis,
+            frame,
+        }
+    }
+
+    /// Parses `"lin x base"`, `"ang z tool"` (also `linear`/`angular`).
+    pub fn parse(text: &str) -> Result<Self, ModelError> {
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let bad = || {
+            ModelError::Task(format!(
+                "component '{text}' is not of the form '<lin|ang> <x|y|z> <base|tool>'"
+            ))
+        };
+        let [motion, axis, frame] = words.as_slice() else {
+            return Err(bad());
+        };
+        let motion = match *motion {
+            "lin" | "linear" => Motion::Linear,
+            "ang" | "angular" => Motion::Angular,
+            _ => return Err(bad()),
+        };
+        let axis = match *axis {
+            "x" => Axis::X,
+            "y" => Axis::Y,
+            "z" => Axis::Z,
+            _ => return Err(bad()),
+        };
+        let frame = match *frame {
+            "base" => Frame::Base,
+            "tool" => Frame::Tool,
+            _ => return Err(bad()),
+        };
+        Ok(Self {
+            motion,
+            axis,
+            frame,
+        })
+    }
+
+    fn axis_index(self) -> usize {
+        match self.axis {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+
+    /// The row offset of this component's block (linear or angular) in the 6×n Jacobian.
+    fn block(self) -> usize {
+        match self.motion {
+            Motion::Linear => 0,
+            Motion::Angular => 3,
+        }
+    }
+}
+
+impl std::fmt::Display for Component {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let motion = match self.motion {
+            Motion::Linear => "lin",
+            Motion::Angular => "ang",
+        };
+        let axis = ["x", "y", "z"][self.axis_index()];
+        let frame = match self.frame {
+            Frame::Base => "base",
+            Frame::Tool => "tool",
+        };
+        write!(f, "{motion} {axis} {frame}")
+    }
+}
+
+/// Which twist components a solver controls: the rows of the m×n task Jacobian.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Task {
+    components: Vec<Component>,
+}
+
+impl Task {
+    /// A task of 1 to 6 distinct components.
+    pub fn new(components: Vec<Component>) -> Result<Self, ModelError> {
+        if components.is_empty() || components.len() > MAX_TASK_ROWS {
+            return Err(ModelError::Task(format!(
+                "a task has 1 to {MAX_TASK_ROWS} components, not {}",
+                components.len()
+            )));
+        }
+        for (i, c) in components.iter().enumerate() {
+            if components[..i].contains(c) {
+                return Err(ModelError::Task(format!("component '{c}' is listed twice")));
+            }
+        }
+        Ok(Self { components })
+    }
+
+    /// The full twist `[vx vy vz wx wy wz]` in base axes.
+    pub fn full_base() -> Self {
+        use {Axis::*, Frame::Base, Motion::*};
+        let components = [Linear, Angular]
+            .into_iter()
+            .flat_map(|m| [X, Y, Z].map(|a| Component::new(m, a, Base)))
+            .collect();
+        Self { components }
+    }
+
+    pub fn components(&self) -> &[Component] {
+        &self.components
+    }
+
+    /// m, the number of task rows.
+    pub fn rows(&self) -> usize {
+        self.components.len()
+    }
+
+    /// Fills the m×n task Jacobian from the 6×n base-axes geometric Jacobian and the tip
+    /// rotation (base ← tip). A tool-frame row is the tool axis dotted with the block.
+    pub fn task_jacobian(
+        &self,
+        geometric: faer::MatRef<'_, f64>,
+        tip_rotation: &Matrix3<f64>,
+        mut out: faer::MatMut<'_, f64>,
+    ) {
+        let n = geometric.ncols();
+        debug_assert_eq!(out.nrows(), self.rows());
+        debug_assert_eq!(out.ncols(), n);
+        for (row, c) in self.components.iter().enumerate() {
+            let block = c.block();
+            match c.frame {
+                Frame::Base => {
+                    for j in 0..n {
+                        out[(row, j)] = geometric[(block + c.axis_index(), j)];
+                    }
+                }
+                Frame::Tool => {
+                    let axis = tip_rotation.column(c.axis_index());
+                    for j in 0..n {
+                        out[(row, j)] = axis[0] * geometric[(block, j)]
+                            + axis[1] * geometric[(block + 1, j)]
+                            + axis[2] * geometric[(block + 2, j)];
+                    }
+                }
+            }
+        }
+    }
+}
