@@ -1,1 +1,26 @@
+//! Weighted damped least-squares steps with user-defined accuracy (see METHOD.md).
+//!
+//! A [`Solver`] (immutable: chain, task, joint limits) is built once per robot; a
+//! [`Workspace`] holds every matrix and the faer SVD scratch for one caller and is reused each
+//! step, so [`Solver::step`] allocates nothing after set-up. The SVD form
+//! `δq = Σ σ̃ᵢ/(σ̃ᵢ²+λ²) ṽᵢ ũᵢᵀ W δx` is used throughout; λ and W come from [`StepSettings`],
+//! either fixed or from the singular-region policy in [`region`].
 
+mod error;
+mod limits;
+pub mod region;
+mod report;
+mod settings;
+mod solver;
+mod svd;
+
+pub use error::SolveError;
+pub use limits::{JointLimit, JointLimits};
+pub use report::StepReport;
+pub use settings::{LambdaRule, Mode, Overrides, SigmaHat, StepSettings, WeightRule};
+pub use solver::{Solver, StepInput, Workspace};
+
+/// Most joint variables a chain served by ikd may have (fixed-size reports and wire types).
+pub const MAX_JOINTS: usize = 16;
+/// Most task rows (the full twist).
+pub const MAX_TASK_ROWS: usize = ikd_model::MAX_TASK_ROWS;

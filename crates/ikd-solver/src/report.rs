@@ -1,0 +1,85 @@
+use crate::{MAX_JOINTS, MAX_TASK_ROWS};
+
+/// What one step computed. Fixed-size arrays (n ≤ 16, m ≤ 6) so a report is plain data that
+/// is reused without allocation and copies straight into a wire response; the accessors give
+/// the meaningful prefixes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// Joint count n.
+    pub joints: usize,
+    /// Task rows m.
+    pub rows: usize,
+    /// The joint increment, after velocity scaling and position clipping.
+    pub dq: [f64; MAX_JOINTS],
+    /// Singular values of the (weighted) task Jacobian J̃ = W J, largest first; min(m, n) of them.
+    pub singular_values: [f64; MAX_TASK_ROWS],
+    /// The damping λ used.
+    pub lambda: f64,
+    /// The diagonal of W used.
+    pub weights: [f64; MAX_TASK_ROWS],
+    /// The estimate σ̂ of the smallest singular value.
+    pub sigma_hat: f64,
+    /// Whether σ̂ < ε and the step used the region policy.
+    pub in_singular_region: bool,
+    /// J δq: the task increment the step actually achieves.
+    pub achieved_dx: [f64; MAX_TASK_ROWS],
+    /// δx − J δq: what the step gives up, per task component.
+    pub task_error: [f64; MAX_TASK_ROWS],
+    /// ũₘ, the output singular vector of the smallest singular value of J̃ (sign fixed so that
+    /// its largest-magnitude entry is positive).
+    pub degenerate_direction: [f64; MAX_TASK_ROWS],
+    /// σ̃₁ / σ̃ₘ (infinite when σ̃ₘ = 0).
+    pub condition_number: f64,
+    /// Whether δq was scaled down to respect joint speed limits, and by what factor.
+    pub scaled: bool,
+    pub velocity_scale: f64,
+    /// Whether δq was clipped to keep q + δq in range, and which joints (bit j = joint j).
+    pub clipped: bool,
+    pub clipped_joints: u32,
+}
+
+impl StepReport {
+    pub(crate) fn empty(joints: usize, rows: usize) -> Self {
+        Self {
+            joints,
+            rows,
+            dq: [0.0; MAX_JOINTS],
+            singular_values: [0.0; MAX_TASK_ROWS],
+            lambda: 0.0,
+            weights: [1.0; MAX_TASK_ROWS],
+            sigma_hat: 0.0,
+            in_singular_region: false,
+            achieved_dx: [0.0; MAX_TASK_ROWS],
+            task_error: [0.0; MAX_TASK_ROWS],
+            degenerate_direction: [0.0; MAX_TASK_ROWS],
+            condition_number: 0.0,
+            scaled: false,
+            velocity_scale: 1.0,
+            clipped: false,
+            clipped_joints: 0,
+        }
+    }
+
+    /// Number of singular values, min(m, n).
+    pub fn rank_bound(&self) -> usize {
+        self.joints.min(self.rows)
+    }
+    pub fn dq(&self) -> &[f64] {
+        &self.dq[..self.joints]
+    }
+    pub fn singular_values(&self) -> &[f64] {
+        &self.singular_values[..self.rank_bound()]
+    }
+    pub fn weights(&self) -> &[f64] {
+        &self.weights[..self.rows]
+    }
+    pub fn achieved_dx(&self) -> &[f64] {
+        &self.achieved_dx[..self.rows]
+    }
+    pub fn task_error(&self) -> &[f64] {
+        &self.task_error[..self.rows]
+    }
+    pub fn degenerate_direction(&self) -> &[f64] {
+        &self.degenerate_direction[..self.rows]
+    }
+}

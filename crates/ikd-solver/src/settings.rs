@@ -1,0 +1,207 @@
+use crate::{SolveError, MAX_JOINTS, MAX_TASK_ROWS};
+
+/// Which solution a step computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Moore–Penrose pseudo-inverse (λ = 0, W = I); singular values at or below
+    /// `rank_tolerance · σ₁` are treated as zero.
+    Pinv,
+    /// Damped least squares with W = I.
+    Dls,
+    /// Weighted damped least squares.
+    Wdls,
+}
+
+impl Mode {
+    pub fn parse(text: &str) -> Result<Self, SolveError> {
+        match text {
+            "pinv" => Ok(Mode::Pinv),
+            "dls" => Ok(Mode::Dls),
+            "wdls" => Ok(Mode::Wdls),
+            other => Err(SolveError::InvalidSetting(format!(
+                "unknown mode '{other}' (pinv, dls or wdls)"
+            ))),
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Pinv => "pinv",
+            Mode::Dls => "dls",
+            Mode::Wdls => "wdls",
+        }
+    }
+}
+
+/// Where λ comes from (DLS and WDLS).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LambdaRule {
+    /// λ constant, whatever σ̂.
+    Fixed(f64),
+    /// λ from the singular-region law with this λmax and the settings' ε.
+    Region { lambda_max: f64 },
+}
+
+/// Where the diagonal of W comes from (WDLS only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WeightRule {
+    /// W = diag(weights[..m]), constant.
+    Fixed([f64; MAX_TASK_ROWS]),
+    /// W = I outside the region; the entries marked `variable` follow the weight law with this
+    /// w_min inside it.
+    Region {
+        w_min: f64,
+        variable: [bool; MAX_TASK_ROWS],
+    },
+}
+
+/// The estimator σ̂ of the smallest singular value, which decides whether a step is inside
+/// the singular region.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SigmaHat {
+    /// The exact smallest singular value of W₀J, W₀ being the weighting outside the region
+    /// (the fixed W, or I for a region-weighted task).
+    Exact,
+    /// `|cos q[joint]|`, the structural estimator of the paper (TR400 wrist: joint 5).
+    AbsCosJoint(usize),
+}
+
+/// Everything that chooses a step's λ and W. A profile gives the defaults; a request may
+/// override any part.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepSettings {
+    pub mode: Mode,
+    pub lambda: LambdaRule,
+    pub weights: WeightRule,
+    /// ε, the size of the singular region (used by the region rules).
+    pub epsilon: f64,
+    pub sigma_hat: SigmaHat,
+    /// Relative threshold below which pinv treats a singular value as zero.
+    pub rank_tolerance: f64,
+}
+
+impl StepSettings {
+    /// Default pseudo-inverse rank threshold, relative to σ₁: far above round-off of a
+    /// 6×16 SVD and far below any singular value a real arm controls through.
+    pub const DEFAULT_RANK_TOLERANCE: f64 = 1e-9;
+
+    /// Checks every number, so that a step never runs on a setting that would make it
+    /// meaningless (negative λ, zero weight, …).
+    pub fn validate(&self, task_rows: usize, joints: usize) -> Result<(), SolveError> {
+        let bad = |msg: String| Err(SolveError::InvalidSetting(msg));
+        if !(self.epsilon.is_finite() && self.epsilon > 0.0) {
+            return bad(format!("epsilon must be > 0, not {}", self.epsilon));
+        }
+        if !(self.rank_tolerance.is_finite() && self.rank_tolerance >= 0.0) {
+            return bad(format!("rank tolerance must be >= 0, not {}", self.rank_tolerance));
+        }
+        match self.lambda {
+            LambdaRule::Fixed(l) if !(l.is_finite() && l >= 0.0) => {
+                return bad(format!("lambda must be >= 0, not {l}"));
+            }
+            LambdaRule::Region { lambda_max } if !(lambda_max.is_finite() && lambda_max >= 0.0) => {
+                return bad(format!("lambda_max must be >= 0, not {lambda_max}"));
+            }
+            _ => {}
+        }
+        match self.weights {
+            WeightRule::Fixed(w) => {
+                if let Some(x) = w[..task_rows].iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+                    return bad(format!("weights must be > 0, not {x}"));
+                }
+            }
+            WeightRule::Region { w_min, .. } => {
+                if !(w_min.is_finite() && w_min > 0.0 && w_min <= 1.0) {
+                    return bad(format!("w_min must be in (0, 1], not {w_min}"));
+                }
+            }
+        }
+        if let SigmaHat::AbsCosJoint(j) = self.sigma_hat {
+            if j >= joints.min(MAX_JOINTS) {
+                return bad(format!(
+                    "sigma_hat joint index {j} is not a joint of this {joints}-joint chain"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether any part of the step depends on the singular region.
+    pub fn uses_region(&self) -> bool {
+        match self.mode {
+            Mode::Pinv => false,
+            Mode::Dls => matches!(self.lambda, LambdaRule::Region { .. }),
+            Mode::Wdls => {
+                matches!(self.lambda, LambdaRule::Region { .. })
+                    || matches!(self.weights, WeightRule::Region { .. })
+            }
+        }
+    }
+}
+
+/// Per-call changes to a robot's default [`StepSettings`] (from a CLI flag or a wire
+/// request). `None` keeps the default.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Overrides {
+    pub mode: Option<Mode>,
+    /// Fixed damping λ (no region law for λ).
+    pub lambda: Option<f64>,
+    /// Region damping with this λmax.
+    pub lambda_max: Option<f64>,
+    pub epsilon: Option<f64>,
+    /// Region weighting with this w_min (on `weighted`, or the default's variable entries).
+    pub w_min: Option<f64>,
+    /// Fixed W = diag(weights) (no region law for W).
+    pub weights: Option<[f64; MAX_TASK_ROWS]>,
+    /// Which task rows the region weighting varies.
+    pub weighted: Option<[bool; MAX_TASK_ROWS]>,
+}
+
+impl Overrides {
+    /// The settings `defaults` with these overrides applied. Asking for weights (fixed or
+    /// variable) without naming a mode selects WDLS, since only WDLS uses them; fixed and
+    /// region variants of the same quantity exclude each other.
+    pub fn apply(&self, defaults: &StepSettings) -> Result<StepSettings, SolveError> {
+        let conflict = |a: &str, b: &str| {
+            Err(SolveError::InvalidSetting(format!(
+                "{a} and {b} exclude each other (fixed vs. singular-region value)"
+            )))
+        };
+        if self.lambda.is_some() && self.lambda_max.is_some() {
+            return conflict("lambda", "lambda_max");
+        }
+        if self.weights.is_some() && (self.w_min.is_some() || self.weighted.is_some()) {
+            return conflict("weights", "w_min/weighted");
+        }
+        let mut s = *defaults;
+        let wants_weights = self.weights.is_some() || self.w_min.is_some() || self.weighted.is_some();
+        s.mode = match self.mode {
+            Some(mode) => mode,
+            None if wants_weights => Mode::Wdls,
+            None => s.mode,
+        };
+        if let Some(l) = self.lambda {
+            s.lambda = LambdaRule::Fixed(l);
+        }
+        if let Some(lambda_max) = self.lambda_max {
+            s.lambda = LambdaRule::Region { lambda_max };
+        }
+        if let Some(e) = self.epsilon {
+            s.epsilon = e;
+        }
+        if let Some(w) = self.weights {
+            s.weights = WeightRule::Fixed(w);
+        }
+        if self.w_min.is_some() || self.weighted.is_some() {
+            let (default_w_min, default_mask) = match defaults.weights {
+                WeightRule::Region { w_min, variable } => (w_min, variable),
+                WeightRule::Fixed(_) => (1.0, [false; MAX_TASK_ROWS]),
+            };
+            s.weights = WeightRule::Region {
+                w_min: self.w_min.unwrap_or(default_w_min),
+                variable: self.weighted.unwrap_or(default_mask),
+            };
+        }
+        Ok(s)
+    }
+}
