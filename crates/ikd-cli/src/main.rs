@@ -1,1 +1,107 @@
-fn main() {}
+//! `ikd`: the command-line front end. Thin: every subcommand parses its arguments, calls the
+//! libraries and prints (human-readable by default, one JSON object with `--json`).
+
+mod cmd;
+mod output;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "ikd",
+    version,
+    about = "Singularity-robust inverse kinematics (weighted DLS) for robot arms"
+)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options every subcommand understands.
+#[derive(clap::Args, Clone, Debug)]
+pub struct Global {
+    /// Folder of robot profiles (default: $IKD_ROBOTS, else ./robots, else the robots/ folder
+    /// of the ikd source tree).
+    #[arg(long, global = true, value_name = "DIR")]
+    pub robots: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+impl Global {
+    pub fn robots_dir(&self) -> PathBuf {
+        if let Some(dir) = &self.robots {
+            return dir.clone();
+        }
+        if let Some(dir) = std::env::var_os("IKD_ROBOTS") {
+            return dir.into();
+        }
+        let local = PathBuf::from("robots");
+        if local.is_dir() {
+            return local;
+        }
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots"))
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the robot profiles.
+    Robots(cmd::robots::Args),
+    /// Show a robot's chain, joints, limits, task and singular-region policy.
+    Describe(cmd::describe::Args),
+    /// Forward kinematics: the tip pose at q.
+    Fk(cmd::fk::Args),
+    /// The 6×n geometric Jacobian at q (and the tip pose).
+    Jacobian(cmd::fk::Args),
+    /// One weighted DLS step in-process.
+    Solve(cmd::solve::Args),
+    /// Serve weighted DLS steps over iceoryx2 shared memory.
+    Serve(cmd::serve::Args),
+    /// One step through a running `ikd serve`.
+    Call(cmd::call::Args),
+    /// Round-trip time to a served instance.
+    Ping(cmd::ping::Args),
+    /// The main job: start the service, fly a scenario with the hydraulic servo simulator,
+    /// write CSVs, summaries, plots and a report.
+    Demo(cmd::demo::Args),
+    /// Run the hydraulic servo simulator against a running service (the demo's client process).
+    Sim(cmd::sim::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Robots(a) => cmd::robots::run(a, &cli.global),
+        Command::Describe(a) => cmd::describe::run(a, &cli.global),
+        Command::Fk(a) => cmd::fk::run(a, &cli.global, false),
+        Command::Jacobian(a) => cmd::fk::run(a, &cli.global, true),
+        Command::Solve(a) => cmd::solve::run(a, &cli.global),
+        Command::Serve(a) => cmd::serve::run(a, &cli.global),
+        Command::Call(a) => cmd::call::run(a, &cli.global),
+        Command::Ping(a) => cmd::ping::run(a, &cli.global),
+        Command::Demo(a) => cmd::demo::run(a, &cli.global),
+        Command::Sim(a) => cmd::sim::run(a, &cli.global),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ikd: {}", one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line.
+fn one_line(e: &anyhow::Error) -> String {
+    e.chain()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
+        .replace('\n', " ")
+}

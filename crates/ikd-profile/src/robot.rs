@@ -84,11 +84,17 @@ impl Robot {
                 Self::from_urdf(path, spec)
             };
         }
-        let known = discover(robots_dir).map(|n| n.join(", ")).unwrap_or_default();
+        let known = discover(robots_dir)
+            .map(|n| n.join(", "))
+            .unwrap_or_default();
         Err(ProfileError::UnknownRobot {
             name: name_or_path.to_string(),
             dir: robots_dir.to_path_buf(),
-            known: if known.is_empty() { "none".into() } else { known },
+            known: if known.is_empty() {
+                "none".into()
+            } else {
+                known
+            },
         })
     }
 
@@ -136,10 +142,7 @@ impl Robot {
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "robot".into());
-        Builder {
-            path: profile_path,
-        }
-        .build(name, dir, file)
+        Builder { path: profile_path }.build(name, dir, file)
     }
 
     pub fn name(&self) -> &str {
@@ -239,7 +242,9 @@ impl Builder<'_> {
             let limit = &mut limits.joints_mut()[index];
             if let Some(v) = o.velocity {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(self.bad(&format!("{key}.velocity"), format!("must be > 0, not {v}")));
+                    return Err(
+                        self.bad(&format!("{key}.velocity"), format!("must be > 0, not {v}"))
+                    );
                 }
                 limit.velocity = Some(v);
             }
@@ -274,20 +279,30 @@ impl Builder<'_> {
         }
         match (section.lambda, section.lambda_max) {
             (Some(_), Some(_)) => {
-                return Err(self.bad(&key("lambda"), "give lambda (fixed) or lambda_max (region), not both"))
+                return Err(self.bad(
+                    &key("lambda"),
+                    "give lambda (fixed) or lambda_max (region), not both",
+                ))
             }
             (Some(l), None) => s.lambda = LambdaRule::Fixed(l),
             (None, Some(lambda_max)) => s.lambda = LambdaRule::Region { lambda_max },
             (None, None) => {}
         }
         if section.weights.is_some() && (section.w_min.is_some() || section.weighted.is_some()) {
-            return Err(self.bad(&key("weights"), "give weights (fixed) or w_min/weighted (region), not both"));
+            return Err(self.bad(
+                &key("weights"),
+                "give weights (fixed) or w_min/weighted (region), not both",
+            ));
         }
         if let Some(w) = &section.weights {
             if w.len() != task.rows() {
                 return Err(self.bad(
                     &key("weights"),
-                    format!("has {} entries, the task has {} components", w.len(), task.rows()),
+                    format!(
+                        "has {} entries, the task has {} components",
+                        w.len(),
+                        task.rows()
+                    ),
                 ));
             }
             let mut fixed = [1.0; MAX_TASK_ROWS];
@@ -297,12 +312,18 @@ impl Builder<'_> {
         if section.w_min.is_some() || section.weighted.is_some() {
             let mut variable = [false; MAX_TASK_ROWS];
             for text in section.weighted.as_deref().unwrap_or_default() {
-                let c = Component::parse(text).map_err(|e| self.bad(&key("weighted"), e.to_string()))?;
+                let c = Component::parse(text)
+                    .map_err(|e| self.bad(&key("weighted"), e.to_string()))?;
                 let row = task
                     .components()
                     .iter()
                     .position(|t| *t == c)
-                    .ok_or_else(|| self.bad(&key("weighted"), format!("'{text}' is not a task component")))?;
+                    .ok_or_else(|| {
+                        self.bad(
+                            &key("weighted"),
+                            format!("'{text}' is not a task component"),
+                        )
+                    })?;
                 variable[row] = true;
             }
             s.weights = WeightRule::Region {
@@ -330,7 +351,12 @@ impl Builder<'_> {
                 .iter()
                 .position(|v| v.name == *joint)
                 .map(SigmaHat::AbsCosJoint)
-                .ok_or_else(|| self.bad("solver.sigma_hat", format!("no joint '{joint}' on the chain"))),
+                .ok_or_else(|| {
+                    self.bad(
+                        "solver.sigma_hat",
+                        format!("no joint '{joint}' on the chain"),
+                    )
+                }),
             _ => Err(self.bad(
                 "solver.sigma_hat",
                 format!("'{text}' is neither 'exact' nor 'abs_cos <joint>'"),

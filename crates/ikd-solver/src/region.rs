@@ -17,8 +17,15 @@ pub fn damping(sigma_hat: f64, epsilon: f64, lambda_max: f64) -> f64 {
 }
 
 /// Variable weight: `(w − 1)² = (1 − (σ̂/ε)²)(w_min − 1)²` with w between w_min and 1.
+/// Written as `w_min + (1 − w_min)(1 − √depth)` so that it lands exactly on w_min at the
+/// singularity and exactly on 1 outside.
 pub fn weight(sigma_hat: f64, epsilon: f64, w_min: f64) -> f64 {
-    1.0 - (1.0 - w_min) * depth(sigma_hat, epsilon).sqrt()
+    let d = depth(sigma_hat, epsilon);
+    if d == 0.0 {
+        1.0
+    } else {
+        w_min + (1.0 - w_min) * (1.0 - d.sqrt())
+    }
 }
 
 #[cfg(test)]

@@ -93,7 +93,10 @@ impl StepSettings {
             return bad(format!("epsilon must be > 0, not {}", self.epsilon));
         }
         if !(self.rank_tolerance.is_finite() && self.rank_tolerance >= 0.0) {
-            return bad(format!("rank tolerance must be >= 0, not {}", self.rank_tolerance));
+            return bad(format!(
+                "rank tolerance must be >= 0, not {}",
+                self.rank_tolerance
+            ));
         }
         match self.lambda {
             LambdaRule::Fixed(l) if !(l.is_finite() && l >= 0.0) => {
@@ -106,7 +109,10 @@ impl StepSettings {
         }
         match self.weights {
             WeightRule::Fixed(w) => {
-                if let Some(x) = w[..task_rows].iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+                if let Some(x) = w[..task_rows]
+                    .iter()
+                    .find(|x| !(x.is_finite() && **x > 0.0))
+                {
                     return bad(format!("weights must be > 0, not {x}"));
                 }
             }
@@ -174,7 +180,8 @@ impl Overrides {
             return conflict("weights", "w_min/weighted");
         }
         let mut s = *defaults;
-        let wants_weights = self.weights.is_some() || self.w_min.is_some() || self.weighted.is_some();
+        let wants_weights =
+            self.weights.is_some() || self.w_min.is_some() || self.weighted.is_some();
         s.mode = match self.mode {
             Some(mode) => mode,
             None if wants_weights => Mode::Wdls,

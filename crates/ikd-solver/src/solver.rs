@@ -78,7 +78,11 @@ impl Solver {
                 chain.dof()
             )));
         }
-        Ok(Self { chain, task, limits })
+        Ok(Self {
+            chain,
+            task,
+            limits,
+        })
     }
 
     pub fn chain(&self) -> &Chain {
@@ -112,7 +116,11 @@ impl Solver {
         }
     }
 
-    fn check_input(&self, input: &StepInput<'_>, settings: &StepSettings) -> Result<(), SolveError> {
+    fn check_input(
+        &self,
+        input: &StepInput<'_>,
+        settings: &StepSettings,
+    ) -> Result<(), SolveError> {
         if input.q.len() != self.joints() {
             return Err(SolveError::WrongJointCount {
                 expected: self.joints(),
@@ -249,7 +257,11 @@ impl Solver {
     }
 
     /// SVD of `diag(weights) · J_task` into the workspace.
-    fn decompose(&self, ws: &mut Workspace, weights: &[f64; MAX_TASK_ROWS]) -> Result<(), SolveError> {
+    fn decompose(
+        &self,
+        ws: &mut Workspace,
+        weights: &[f64; MAX_TASK_ROWS],
+    ) -> Result<(), SolveError> {
         for r in 0..self.rows() {
             for j in 0..self.joints() {
                 ws.weighted[(r, j)] = weights[r] * ws.task_jacobian[(r, j)];

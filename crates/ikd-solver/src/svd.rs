@@ -15,7 +15,9 @@ pub struct Svd {
 
 impl std::fmt::Debug for Svd {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Svd").field("s", &self.s).finish_non_exhaustive()
+        f.debug_struct("Svd")
+            .field("s", &self.s)
+            .finish_non_exhaustive()
     }
 }
 

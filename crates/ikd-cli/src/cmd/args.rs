@@ -1,0 +1,129 @@
+//! Arguments shared by several subcommands: the robot to load, joint/task vectors, and the
+//! step-setting flags (used alike by `solve` in-process and `call` over the service).
+
+use crate::Global;
+use anyhow::{bail, Context};
+use ikd_model::ChainSpec;
+use ikd_profile::Robot;
+use ikd_solver::{Mode, Overrides, MAX_TASK_ROWS};
+
+/// A comma-separated list of numbers, e.g. `0,-0.1,0.1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Floats(pub Vec<f64>);
+
+pub fn parse_floats(text: &str) -> Result<Floats, String> {
+    text.split(',')
+        .map(|s| {
+            let s = s.trim();
+            s.parse::<f64>()
+                .map_err(|_| format!("'{s}' is not a number"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Floats)
+}
+
+/// The robot a subcommand works on.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RobotArgs {
+    /// A profile name (see `ikd robots`), a profile folder, or a URDF file.
+    pub robot: String,
+    /// Base link of the chain (URDF input only; default: the root link).
+    #[arg(long)]
+    pub base: Option<String>,
+    /// Tip link of the chain (URDF input only; default: the single leaf below the base).
+    #[arg(long)]
+    pub tip: Option<String>,
+}
+
+impl RobotArgs {
+    pub fn load(&self, global: &Global) -> anyhow::Result<Robot> {
+        let spec = ChainSpec {
+            base: self.base.clone(),
+            tip: self.tip.clone(),
+        };
+        let robot = Robot::resolve(&self.robot, &global.robots_dir(), &spec)?;
+        if matches!(robot.source(), ikd_profile::RobotSource::Profile(_))
+            && (self.base.is_some() || self.tip.is_some())
+        {
+            bail!(
+                "--base/--tip apply to a URDF file; profile '{}' names its own chain",
+                robot.name()
+            );
+        }
+        Ok(robot)
+    }
+}
+
+/// Joint positions, required.
+#[derive(clap::Args, Debug, Clone)]
+pub struct JointArgs {
+    /// Joint positions, comma-separated (rad or m), e.g. `--q 0,-0.1,0.1,-0.1,1.17`.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_floats)]
+    pub q: Floats,
+}
+
+/// The step to compute and the settings that override the robot's defaults.
+#[derive(clap::Args, Debug, Clone)]
+pub struct StepArgs {
+    #[command(flatten)]
+    pub joints: JointArgs,
+    /// Task increment δx, one value per task component (see `ikd describe`).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_floats)]
+    pub dx: Floats,
+    /// Control period δt in seconds for joint speed limits (default: 1 / the profile's rate).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// pinv, dls or wdls (default: the profile's).
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// Fixed damping λ (no singular-region law for λ).
+    #[arg(long, conflicts_with = "lambda_max")]
+    pub lambda: Option<f64>,
+    /// Fixed task weights W = diag(w), one per task component (implies wdls).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_floats, conflicts_with = "w_min")]
+    pub weights: Option<Floats>,
+    /// Size ε of the singular region.
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// λmax of the variable damping inside the singular region.
+    #[arg(long)]
+    pub lambda_max: Option<f64>,
+    /// w_min of the variable weighting inside the singular region (implies wdls).
+    #[arg(long)]
+    pub w_min: Option<f64>,
+}
+
+impl StepArgs {
+    /// The overrides these flags ask for, checked against the task size.
+    pub fn overrides(&self, task_rows: usize) -> anyhow::Result<Overrides> {
+        let mode = self
+            .mode
+            .as_deref()
+            .map(Mode::parse)
+            .transpose()
+            .context("--mode")?;
+        let weights = match &self.weights {
+            None => None,
+            Some(Floats(w)) if w.len() != task_rows => {
+                bail!(
+                    "--weights has {} values, the task has {task_rows} components",
+                    w.len()
+                )
+            }
+            Some(Floats(w)) => {
+                let mut fixed = [1.0; MAX_TASK_ROWS];
+                fixed[..w.len()].copy_from_slice(w);
+                Some(fixed)
+            }
+        };
+        Ok(Overrides {
+            mode,
+            lambda: self.lambda,
+            lambda_max: self.lambda_max,
+            epsilon: self.epsilon,
+            w_min: self.w_min,
+            weights,
+            weighted: None,
+        })
+    }
+}

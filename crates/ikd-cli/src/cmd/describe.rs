@@ -1,0 +1,138 @@
+//! `ikd describe`: what a robot is and how it is solved.
+use super::args::RobotArgs;
+use crate::Global;
+use ikd_solver::{LambdaRule, SigmaHat, StepSettings, WeightRule};
+use serde_json::{json, Value};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    robot: RobotArgs,
+}
+
+/// Names σ̂ the way a profile writes it.
+fn sigma_hat_text(s: &StepSettings, joint_names: &[&str]) -> String {
+    match s.sigma_hat {
+        SigmaHat::Exact => "exact (smallest singular value)".into(),
+        SigmaHat::AbsCosJoint(j) => format!("abs_cos {}", joint_names[j]),
+    }
+}
+
+fn policy_json(s: &StepSettings, rows: usize, joint_names: &[&str]) -> Value {
+    let lambda = match s.lambda {
+        LambdaRule::Fixed(l) => json!({ "fixed": l }),
+        LambdaRule::Region { lambda_max } => json!({ "lambda_max": lambda_max }),
+    };
+    let weights = match s.weights {
+        WeightRule::Fixed(w) => json!({ "fixed": &w[..rows] }),
+        WeightRule::Region { w_min, variable } => {
+            json!({ "w_min": w_min, "variable": &variable[..rows] })
+        }
+    };
+    json!({
+        "mode": s.mode.as_str(),
+        "epsilon": s.epsilon,
+        "lambda": lambda,
+        "weights": weights,
+        "sigma_hat": sigma_hat_text(s, joint_names),
+        "rank_tolerance": s.rank_tolerance,
+    })
+}
+
+pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
+    let robot = args.robot.load(global)?;
+    let solver = robot.solver();
+    let chain = robot.chain();
+    let names: Vec<&str> = chain.variables().iter().map(|v| v.name.as_str()).collect();
+    let task: Vec<String> = solver
+        .task()
+        .components()
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let joints: Vec<Value> = chain
+        .variables()
+        .iter()
+        .zip(solver.limits().joints())
+        .map(|(v, l)| {
+            json!({
+                "name": v.name,
+                "type": v.kind.as_str(),
+                "lower": l.position.map(|p| p.0),
+                "upper": l.position.map(|p| p.1),
+                "velocity": l.velocity,
+            })
+        })
+        .collect();
+    let policy = policy_json(robot.defaults(), solver.rows(), &names);
+    if global.json {
+        println!(
+            "{}",
+            json!({
+                "name": robot.name(),
+                "description": robot.description(),
+                "urdf": robot.urdf_path(),
+                "robot_name": chain.robot_name(),
+                "base": chain.base(),
+                "tip": chain.tip(),
+                "rate_hz": robot.rate_hz(),
+                "joints": joints,
+                "task": task,
+                "policy": policy,
+            })
+        );
+        return Ok(());
+    }
+    println!("{} — {}", robot.name(), robot.description());
+    println!("urdf      {}", robot.urdf_path().display());
+    println!(
+        "chain     {} → {} ({} joints)",
+        chain.base(),
+        chain.tip(),
+        chain.dof()
+    );
+    println!("rate      {} Hz", robot.rate_hz());
+    println!(
+        "joints    {:<12} {:<11} {:>9} {:>9} {:>9}",
+        "name", "type", "lower", "upper", "vmax"
+    );
+    for (v, l) in chain.variables().iter().zip(solver.limits().joints()) {
+        let (lo, hi) = l
+            .position
+            .map(|(a, b)| (format!("{a:.3}"), format!("{b:.3}")))
+            .unwrap_or(("-".into(), "-".into()));
+        let vmax = l.velocity.map(|x| format!("{x:.3}")).unwrap_or("-".into());
+        println!(
+            "          {:<12} {:<11} {lo:>9} {hi:>9} {vmax:>9}",
+            v.name,
+            v.kind.as_str()
+        );
+    }
+    println!("task      {}", task.join(", "));
+    let s = robot.defaults();
+    println!("mode      {}", s.mode.as_str());
+    println!("sigma_hat {}", sigma_hat_text(s, &names));
+    println!("epsilon   {}", s.epsilon);
+    match s.lambda {
+        LambdaRule::Fixed(l) => println!("lambda    {l} (fixed)"),
+        LambdaRule::Region { lambda_max } => {
+            println!("lambda    region law, lambda_max {lambda_max}")
+        }
+    }
+    match s.weights {
+        WeightRule::Fixed(w) => println!("weights   {:?} (fixed)", &w[..solver.rows()]),
+        WeightRule::Region { w_min, variable } => {
+            let varied: Vec<&str> = task
+                .iter()
+                .zip(variable)
+                .filter(|(_, v)| *v)
+                .map(|(t, _)| t.as_str())
+                .collect();
+            println!(
+                "weights   region law on [{}], w_min {w_min}",
+                varied.join(", ")
+            );
+        }
+    }
+    Ok(())
+}

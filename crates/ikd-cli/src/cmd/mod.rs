@@ -1,0 +1,11 @@
+//! One module per subcommand, plus the arguments they share.
+pub mod args;
+pub mod call;
+pub mod demo;
+pub mod describe;
+pub mod fk;
+pub mod ping;
+pub mod robots;
+pub mod serve;
+pub mod sim;
+pub mod solve;

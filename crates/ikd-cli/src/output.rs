@@ -1,0 +1,133 @@
+//! Printing results: a readable text layout by default, one JSON object with `--json`. The
+//! JSON keys are part of the CLI's interface (README, tests).
+
+use ikd_model::Pose;
+use ikd_solver::StepReport;
+use serde_json::{json, Value};
+
+fn fmt_vec(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:+.6}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// The JSON object of a pose.
+pub fn pose_json(pose: &Pose) -> Value {
+    let r = pose.rotation;
+    json!({
+        "position": [pose.position.x, pose.position.y, pose.position.z],
+        "rotation": (0..3).map(|i| vec![r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect::<Vec<_>>(),
+    })
+}
+
+pub fn print_pose(pose: &Pose, json: bool) {
+    if json {
+        println!("{}", pose_json(pose));
+    } else {
+        print!("{}", pose_text(pose));
+    }
+}
+
+fn pose_text(pose: &Pose) -> String {
+    let r = pose.rotation;
+    let mut text = format!(
+        "position  {}\nrotation  ",
+        fmt_vec(pose.position.as_slice())
+    );
+    for i in 0..3 {
+        if i > 0 {
+            text.push_str("\n          ");
+        }
+        text.push_str(&fmt_vec(&[r[(i, 0)], r[(i, 1)], r[(i, 2)]]));
+    }
+    text.push('\n');
+    text
+}
+
+/// Prints the 6×n Jacobian (rows vx vy vz wx wy wz) after the pose.
+pub fn print_jacobian(pose: &Pose, jacobian: faer::MatRef<'_, f64>, json: bool) {
+    let rows: Vec<Vec<f64>> = (0..6)
+        .map(|r| (0..jacobian.ncols()).map(|c| jacobian[(r, c)]).collect())
+        .collect();
+    if json {
+        let mut value = pose_json(pose);
+        value["jacobian"] = json!(rows);
+        println!("{value}");
+    } else {
+        print!("{}", pose_text(pose));
+        println!("jacobian (rows vx vy vz wx wy wz, base axes, tip origin)");
+        for (label, row) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&rows) {
+            println!("  {label}  {}", fmt_vec(row));
+        }
+    }
+}
+
+/// The JSON object of a step (see the README for the keys).
+pub fn step_json(report: &StepReport) -> Value {
+    json!({
+        "dq": report.dq(),
+        "singular_values": report.singular_values(),
+        "lambda": report.lambda,
+        "weights": report.weights(),
+        "sigma_hat": report.sigma_hat,
+        "in_singular_region": report.in_singular_region,
+        "achieved_dx": report.achieved_dx(),
+        "task_error": report.task_error(),
+        "degenerate_direction": report.degenerate_direction(),
+        "condition_number": if report.condition_number.is_finite() { json!(report.condition_number) } else { Value::Null },
+        "scaled": report.scaled,
+        "velocity_scale": report.velocity_scale,
+        "clipped": report.clipped,
+        "clipped_joints": (0..report.joints).filter(|j| report.clipped_joints & (1 << j) != 0).collect::<Vec<_>>(),
+    })
+}
+
+/// Prints a step; `task` labels the task rows (e.g. "lin x base").
+pub fn print_step(report: &StepReport, task: &[String], json: bool) {
+    if json {
+        println!("{}", step_json(report));
+        return;
+    }
+    println!("dq                    {}", fmt_vec(report.dq()));
+    println!(
+        "singular values       {}",
+        fmt_vec(report.singular_values())
+    );
+    println!("condition number      {:.4e}", report.condition_number);
+    println!(
+        "sigma_hat             {:.6}  ({})",
+        report.sigma_hat,
+        if report.in_singular_region {
+            "inside the singular region"
+        } else {
+            "outside the singular region"
+        }
+    );
+    println!("lambda                {:.6}", report.lambda);
+    println!("weights               {}", fmt_vec(report.weights()));
+    println!(
+        "{:<20}  {:>12}  {:>12}  {:>10}",
+        "task component", "achieved", "error", "u_m"
+    );
+    for (r, label) in task.iter().enumerate() {
+        println!(
+            "  {:<18}  {:>+12.6}  {:>+12.3e}  {:>+10.4}",
+            label, report.achieved_dx[r], report.task_error[r], report.degenerate_direction[r]
+        );
+    }
+    if report.scaled {
+        println!(
+            "scaled by {:.4} to respect joint speed limits",
+            report.velocity_scale
+        );
+    }
+    if report.clipped {
+        let joints: Vec<String> = (0..report.joints)
+            .filter(|j| report.clipped_joints & (1 << j) != 0)
+            .map(|j| j.to_string())
+            .collect();
+        println!(
+            "clipped at the position limits of joint(s) {}",
+            joints.join(", ")
+        );
+    }
+}

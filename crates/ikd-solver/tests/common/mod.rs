@@ -1,0 +1,73 @@
+//! Shared set-up for the solver tests: robots loaded from the real files in the repository.
+#![allow(dead_code)]
+
+use ikd_model::{ChainSpec, Task};
+use ikd_profile::Robot;
+use ikd_solver::{JointLimit, JointLimits, Solver};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+pub fn profile(name: &str) -> Robot {
+    Robot::resolve(name, &repo().join("robots"), &ChainSpec::default()).expect("profile loads")
+}
+
+pub fn fixture(file: &str) -> Robot {
+    Robot::from_urdf(&repo().join("tests/urdf").join(file), &ChainSpec::default())
+        .expect("fixture loads")
+}
+
+/// The same chain and task without any joint limit, so that a step's δq is the bare formula.
+pub fn unlimited(solver: &Solver) -> Solver {
+    let free = JointLimit {
+        position: None,
+        velocity: None,
+    };
+    Solver::new(
+        solver.chain().clone(),
+        Task::clone(solver.task()),
+        JointLimits::new(vec![free; solver.joints()]),
+    )
+    .unwrap()
+}
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A configuration well inside the joint ranges (middle 80 %), continuous joints in ±π.
+pub fn random_q(solver: &Solver, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    solver
+        .limits()
+        .joints()
+        .iter()
+        .map(|l| match l.position {
+            Some((lo, hi)) => {
+                let pad = 0.1 * (hi - lo);
+                rng.random_range(lo + pad..hi - pad)
+            }
+            None => rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+        })
+        .collect()
+}
+
+pub fn random_vec(len: usize, scale: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    (0..len).map(|_| rng.random_range(-scale..scale)).collect()
+}
+
+/// Robots whose chains the solver tests run on: every profile plus the fixtures.
+pub fn all_robots() -> Vec<Robot> {
+    let mut robots: Vec<Robot> = ikd_profile::discover(&repo().join("robots"))
+        .unwrap()
+        .iter()
+        .map(|n| profile(n))
+        .collect();
+    for f in ["arm7_continuous.urdf", "fixed_tool.urdf"] {
+        robots.push(fixture(f));
+    }
+    robots
+}
