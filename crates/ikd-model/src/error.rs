@@ -42,6 +42,8 @@ pub enum ModelError {
         lower: f64,
         upper: f64,
     },
+    #[error("joint '{0}' has no <limit> (URDF requires lower, upper and velocity for revolute and prismatic joints)")]
+    MissingLimit(String),
     #[error("joint '{joint}' mimics '{primary}', which is not a moving joint on the chain")]
     MimicOffChain { joint: String, primary: String },
     #[error("joint '{joint}' mimics '{primary}', which is itself a mimic joint")]

@@ -28,6 +28,7 @@ pub fn load_chain(path: &Path, spec: &ChainSpec) -> Result<Chain, ModelError> {
     })?;
     load_chain_from_str(&text, spec).map_err(|e| match e {
         ModelError::Xacro(_) => ModelError::Xacro(display),
+        ModelError::Malformed(message) => ModelError::Malformed(format!("{display}: {message}")),
         other => other,
     })
 }
@@ -220,8 +221,11 @@ fn variable_of(joint: &urdf_rs::Joint, kind: JointKind) -> Result<Variable, Mode
     if limit.velocity.is_nan() {
         return Err(non_finite("limit velocity"));
     }
+    // urdf-rs fills an absent <limit> with zeros; a zero range with zero speed is that.
+    let absent = limit.lower == 0.0 && limit.upper == 0.0 && limit.velocity == 0.0;
     let position_limits = match kind {
         JointKind::Continuous => None,
+        _ if absent => return Err(ModelError::MissingLimit(joint.name.clone())),
         // URDF ≥ 1.2 writes an omitted bound as ±inf: unlimited on that side is unlimited.
         _ if limit.lower.is_infinite() || limit.upper.is_infinite() => None,
         _ if limit.lower >= limit.upper => {
@@ -291,6 +295,9 @@ fn build_chain(
         });
         pending = Isometry3::identity();
     }
+    // Check every mimic before assigning any variable: an already-resolved mimic would no
+    // longer look like one (variable != usize::MAX), hiding a mimic of a mimic.
+    let mut resolved = Vec::with_capacity(mimics.len());
     for (index, primary) in mimics {
         let Some(target) = joints.iter().find(|j| j.name == primary) else {
             return Err(ModelError::MimicOffChain {
@@ -304,7 +311,10 @@ fn build_chain(
                 primary,
             });
         }
-        joints[index].variable = target.variable;
+        resolved.push((index, target.variable));
+    }
+    for (index, variable) in resolved {
+        joints[index].variable = variable;
     }
     if variables.is_empty() {
         return Err(ModelError::NoMovingJoint {
