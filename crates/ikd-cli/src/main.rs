@@ -72,10 +72,32 @@ enum Command {
     Demo(cmd::demo::Args),
     /// Run the hydraulic servo simulator against a running service (the demo's client process).
     Sim(cmd::sim::Args),
+    /// The benchmark suite: in-process stages against a peer, IPC round trips, many robots.
+    Bench(cmd::bench::Args),
+}
+
+/// Parses the command line; a usage error becomes one line on stderr (help and version
+/// requests print as clap formats them).
+fn parse() -> Result<Cli, ExitCode> {
+    use clap::error::ErrorKind;
+    Cli::try_parse().map_err(|e| match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+        _ => {
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or_default();
+            eprintln!("ikd: {}", first.trim_start_matches("error: "));
+            ExitCode::from(2)
+        }
+    })
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match parse() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     let result = match cli.command {
         Command::Robots(a) => cmd::robots::run(a, &cli.global),
         Command::Describe(a) => cmd::describe::run(a, &cli.global),
@@ -87,6 +109,7 @@ fn main() -> ExitCode {
         Command::Ping(a) => cmd::ping::run(a, &cli.global),
         Command::Demo(a) => cmd::demo::run(a, &cli.global),
         Command::Sim(a) => cmd::sim::run(a, &cli.global),
+        Command::Bench(a) => cmd::bench::run(a, &cli.global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! One module per subcommand, plus the arguments they share.
 pub mod args;
+pub mod bench;
 pub mod call;
 pub mod demo;
 pub mod describe;

@@ -1,0 +1,155 @@
+//! The in-process subcommands, run as a user runs them: the real binary on the real robot
+//! files. Good calls print the documented JSON; bad arguments exit non-zero with one line.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+const TR400_Q: &str = "0,-0.1,0.1,-0.1,1.1708";
+const TR400_DX: &str = "0,0,0,0.0007,0.0017";
+
+fn repo() -> std::path::PathBuf {
+    std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+fn ikd(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ikd"))
+        .args(args)
+        .arg("--robots")
+        .arg(repo().join("robots"))
+        .output()
+        .expect("ikd runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = ikd(&[args, &["--json"]].concat());
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+/// A failing call: non-zero exit, nothing on stdout, one line on stderr containing `needle`.
+fn fails_with(args: &[&str], needle: &str) {
+    let out = ikd(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(out.stdout.is_empty(), "{args:?} printed {:?}", String::from_utf8_lossy(&out.stdout));
+    assert!(stderr.contains(needle), "{args:?}: stderr {stderr:?} lacks {needle:?}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr:?}");
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn fk_json_has_position_and_rotation() {
+    let v = json(&["fk", "tr400", "--q", "0,0,0,0,0"]);
+    let p = floats(&v["position"]);
+    // q = 0: shoulder 0.45+0.30 up, 0.15 out; upper arm 0.9 up; forearm 1.0 + wrist 0.12 out; tool 0.15 down.
+    let expected = [0.15 + 1.0 + 0.12, 0.0, 0.45 + 0.30 + 0.90 - 0.15];
+    for (a, b) in p.iter().zip(expected) {
+        assert!((a - b).abs() < 1e-12, "{p:?}");
+    }
+    let r = v["rotation"].as_array().unwrap();
+    assert_eq!(r.len(), 3);
+    assert_eq!(floats(&r[0]), vec![1.0, 0.0, 0.0]);
+}
+
+#[test]
+fn jacobian_json_has_six_rows_of_n() {
+    let v = json(&["jacobian", "tr400", "--q", TR400_Q]);
+    let j = v["jacobian"].as_array().unwrap();
+    assert_eq!(j.len(), 6);
+    assert!(j.iter().all(|row| row.as_array().unwrap().len() == 5));
+    assert!(v["position"].is_array() && v["rotation"].is_array());
+}
+
+#[test]
+fn solve_json_has_every_documented_key() {
+    let v = json(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX]);
+    for key in [
+        "dq", "singular_values", "lambda", "weights", "sigma_hat", "in_singular_region",
+        "achieved_dx", "task_error", "degenerate_direction", "scaled", "clipped",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(floats(&v["dq"]).len(), 5);
+    assert_eq!(v["in_singular_region"], Value::Bool(false));
+    // Outside the region the step is exact.
+    assert!(floats(&v["task_error"]).iter().all(|e| e.abs() < 1e-12));
+}
+
+#[test]
+fn solve_flags_select_the_solution() {
+    let q = "0,-0.1,0.1,-0.1,1.5608";
+    let base = ["solve", "tr400", "--q", q, "--dx", TR400_DX];
+    let fixed = json(&[&base[..], &["--mode", "dls", "--lambda", "0.05"]].concat());
+    assert_eq!(fixed["lambda"].as_f64(), Some(0.05));
+    assert_eq!(floats(&fixed["weights"]), vec![1.0; 5]);
+    let weighted = json(&[&base[..], &["--weights", "1,0.5,1,1,1", "--lambda", "0.05"]].concat());
+    assert_eq!(floats(&weighted["weights"]), vec![1.0, 0.5, 1.0, 1.0, 1.0]);
+    let region = json(&[&base[..], &["--epsilon", "0.3", "--lambda-max", "0.2", "--w-min", "0.1"]].concat());
+    assert_eq!(region["in_singular_region"], Value::Bool(true));
+    let lambda = region["lambda"].as_f64().unwrap();
+    assert!(lambda > 0.0 && lambda < 0.2);
+    let pinv = json(&[&base[..], &["--mode", "pinv"]].concat());
+    assert_eq!(pinv["lambda"].as_f64(), Some(0.0));
+}
+
+#[test]
+fn a_urdf_path_with_base_and_tip_works() {
+    let urdf = repo().join("tests/urdf/tree_branches.urdf");
+    let describe = json(&["describe", urdf.to_str().unwrap(), "--tip", "l_tool"]);
+    let task = describe["task"].as_array().unwrap();
+    assert_eq!(task.len(), 6, "full twist task");
+    let joints = describe["joints"].as_array().unwrap();
+    let n = joints.len();
+    let middle = |j: &Value| match (j["lower"].as_f64(), j["upper"].as_f64()) {
+        (Some(lo), Some(hi)) => (lo + hi) / 2.0,
+        _ => 0.3,
+    };
+    let q = joints.iter().map(|j| middle(j).to_string()).collect::<Vec<_>>().join(",");
+    let v = json(&["solve", urdf.to_str().unwrap(), "--tip", "l_tool", "--q", &q, "--dx", "0.001,0,0,0,0,0"]);
+    assert_eq!(floats(&v["dq"]).len(), n);
+}
+
+#[test]
+fn robots_and_describe_list_the_profiles() {
+    let v = json(&["robots"]);
+    let names: Vec<&str> = v["robots"].as_array().unwrap().iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert!(names.contains(&"tr400"), "{names:?}");
+    let d = json(&["describe", "tr400"]);
+    assert_eq!(d["policy"]["epsilon"].as_f64(), Some(0.2));
+    assert_eq!(d["joints"].as_array().unwrap().len(), 5);
+    assert_eq!(d["task"][3], "ang y tool");
+}
+
+#[test]
+fn text_output_is_readable() {
+    let out = ikd(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("singular values") && text.contains("ang z tool"), "{text}");
+}
+
+#[test]
+fn bad_arguments_exit_non_zero_with_one_line() {
+    fails_with(&["solve", "nobot", "--q", "0", "--dx", "0"], "no robot 'nobot'");
+    fails_with(&["fk", "tr400", "--q", "0,0,0"], "q has 3 entries, the chain has 5 joints");
+    fails_with(&["fk", "tr400", "--q", "0,x,0,0,0"], "'x' is not a number");
+    fails_with(&["solve", "tr400", "--q", "0,nan,0,0,0", "--dx", TR400_DX], "q is not finite");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", "0,0,inf,0,0"], "dx is not finite");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", "0,0"], "dx has 2 entries, the task has 5");
+    fails_with(&["solve", "tr400", "--q", "0,2,0,0,1", "--dx", TR400_DX], "outside its range");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--mode", "magic"], "unknown mode 'magic'");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--lambda", "-1"], "lambda must be >= 0");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--epsilon", "0"], "epsilon must be > 0");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--weights", "1,1"], "--weights has 2 values");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--weights", "1,0,1,1,1"], "weights must be > 0");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--w-min", "0"], "w_min must be in (0, 1]");
+    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--dt", "0"], "dt must be > 0");
+    fails_with(&["describe", "tr400", "--tip", "link_3"], "--base/--tip apply to a URDF file");
+    let bad = repo().join("tests/urdf/bad_floating.urdf");
+    fails_with(&["describe", bad.to_str().unwrap()], "is floating");
+    let tree = repo().join("tests/urdf/tree_branches.urdf");
+    fails_with(&["describe", tree.to_str().unwrap(), "--tip", "nolink"], "link 'nolink' is not in the URDF");
+    fails_with(&["solve", "tr400", "--q", TR400_Q], "--dx");
+}
