@@ -85,9 +85,15 @@ fn parse() -> Result<Cli, ExitCode> {
         | ErrorKind::DisplayVersion
         | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
         _ => {
+            // clap's first paragraph is the message (it may list missing arguments on
+            // lines of their own); the usage and hint paragraphs after it are dropped.
             let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or_default();
-            eprintln!("ikd: {}", first.trim_start_matches("error: "));
+            let message: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            eprintln!("ikd: {}", message.join(" ").trim_start_matches("error: "));
             ExitCode::from(2)
         }
     })

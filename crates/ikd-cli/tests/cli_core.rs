@@ -22,7 +22,11 @@ fn ikd(args: &[&str]) -> Output {
 
 fn json(args: &[&str]) -> Value {
     let out = ikd(&[args, &["--json"]].concat());
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("one JSON object")
 }
 
@@ -31,13 +35,24 @@ fn fails_with(args: &[&str], needle: &str) {
     let out = ikd(args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{args:?} succeeded");
-    assert!(out.stdout.is_empty(), "{args:?} printed {:?}", String::from_utf8_lossy(&out.stdout));
-    assert!(stderr.contains(needle), "{args:?}: stderr {stderr:?} lacks {needle:?}");
+    assert!(
+        out.stdout.is_empty(),
+        "{args:?} printed {:?}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: stderr {stderr:?} lacks {needle:?}"
+    );
     assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr:?}");
 }
 
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 #[test]
@@ -67,8 +82,17 @@ fn jacobian_json_has_six_rows_of_n() {
 fn solve_json_has_every_documented_key() {
     let v = json(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX]);
     for key in [
-        "dq", "singular_values", "lambda", "weights", "sigma_hat", "in_singular_region",
-        "achieved_dx", "task_error", "degenerate_direction", "scaled", "clipped",
+        "dq",
+        "singular_values",
+        "lambda",
+        "weights",
+        "sigma_hat",
+        "in_singular_region",
+        "achieved_dx",
+        "task_error",
+        "degenerate_direction",
+        "scaled",
+        "clipped",
     ] {
         assert!(v.get(key).is_some(), "missing {key}: {v}");
     }
@@ -87,7 +111,13 @@ fn solve_flags_select_the_solution() {
     assert_eq!(floats(&fixed["weights"]), vec![1.0; 5]);
     let weighted = json(&[&base[..], &["--weights", "1,0.5,1,1,1", "--lambda", "0.05"]].concat());
     assert_eq!(floats(&weighted["weights"]), vec![1.0, 0.5, 1.0, 1.0, 1.0]);
-    let region = json(&[&base[..], &["--epsilon", "0.3", "--lambda-max", "0.2", "--w-min", "0.1"]].concat());
+    let region = json(
+        &[
+            &base[..],
+            &["--epsilon", "0.3", "--lambda-max", "0.2", "--w-min", "0.1"],
+        ]
+        .concat(),
+    );
     assert_eq!(region["in_singular_region"], Value::Bool(true));
     let lambda = region["lambda"].as_f64().unwrap();
     assert!(lambda > 0.0 && lambda < 0.2);
@@ -107,15 +137,33 @@ fn a_urdf_path_with_base_and_tip_works() {
         (Some(lo), Some(hi)) => (lo + hi) / 2.0,
         _ => 0.3,
     };
-    let q = joints.iter().map(|j| middle(j).to_string()).collect::<Vec<_>>().join(",");
-    let v = json(&["solve", urdf.to_str().unwrap(), "--tip", "l_tool", "--q", &q, "--dx", "0.001,0,0,0,0,0"]);
+    let q = joints
+        .iter()
+        .map(|j| middle(j).to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let v = json(&[
+        "solve",
+        urdf.to_str().unwrap(),
+        "--tip",
+        "l_tool",
+        "--q",
+        &q,
+        "--dx",
+        "0.001,0,0,0,0,0",
+    ]);
     assert_eq!(floats(&v["dq"]).len(), n);
 }
 
 #[test]
 fn robots_and_describe_list_the_profiles() {
     let v = json(&["robots"]);
-    let names: Vec<&str> = v["robots"].as_array().unwrap().iter().map(|r| r["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> = v["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
     assert!(names.contains(&"tr400"), "{names:?}");
     let d = json(&["describe", "tr400"]);
     assert_eq!(d["policy"]["epsilon"].as_f64(), Some(0.2));
@@ -127,29 +175,125 @@ fn robots_and_describe_list_the_profiles() {
 fn text_output_is_readable() {
     let out = ikd(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX]);
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("singular values") && text.contains("ang z tool"), "{text}");
+    assert!(
+        text.contains("singular values") && text.contains("ang z tool"),
+        "{text}"
+    );
 }
 
 #[test]
 fn bad_arguments_exit_non_zero_with_one_line() {
-    fails_with(&["solve", "nobot", "--q", "0", "--dx", "0"], "no robot 'nobot'");
-    fails_with(&["fk", "tr400", "--q", "0,0,0"], "q has 3 entries, the chain has 5 joints");
+    fails_with(
+        &["solve", "nobot", "--q", "0", "--dx", "0"],
+        "no robot 'nobot'",
+    );
+    fails_with(
+        &["fk", "tr400", "--q", "0,0,0"],
+        "q has 3 entries, the chain has 5 joints",
+    );
     fails_with(&["fk", "tr400", "--q", "0,x,0,0,0"], "'x' is not a number");
-    fails_with(&["solve", "tr400", "--q", "0,nan,0,0,0", "--dx", TR400_DX], "q is not finite");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", "0,0,inf,0,0"], "dx is not finite");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", "0,0"], "dx has 2 entries, the task has 5");
-    fails_with(&["solve", "tr400", "--q", "0,2,0,0,1", "--dx", TR400_DX], "outside its range");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--mode", "magic"], "unknown mode 'magic'");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--lambda", "-1"], "lambda must be >= 0");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--epsilon", "0"], "epsilon must be > 0");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--weights", "1,1"], "--weights has 2 values");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--weights", "1,0,1,1,1"], "weights must be > 0");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--w-min", "0"], "w_min must be in (0, 1]");
-    fails_with(&["solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--dt", "0"], "dt must be > 0");
-    fails_with(&["describe", "tr400", "--tip", "link_3"], "--base/--tip apply to a URDF file");
+    fails_with(
+        &["solve", "tr400", "--q", "0,nan,0,0,0", "--dx", TR400_DX],
+        "q is not finite",
+    );
+    fails_with(
+        &["solve", "tr400", "--q", TR400_Q, "--dx", "0,0,inf,0,0"],
+        "dx is not finite",
+    );
+    fails_with(
+        &["solve", "tr400", "--q", TR400_Q, "--dx", "0,0"],
+        "dx has 2 entries, the task has 5",
+    );
+    fails_with(
+        &["solve", "tr400", "--q", "0,2,0,0,1", "--dx", TR400_DX],
+        "outside its range",
+    );
+    fails_with(
+        &[
+            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--mode", "magic",
+        ],
+        "unknown mode 'magic'",
+    );
+    fails_with(
+        &[
+            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--lambda", "-1",
+        ],
+        "lambda must be >= 0",
+    );
+    fails_with(
+        &[
+            "solve",
+            "tr400",
+            "--q",
+            TR400_Q,
+            "--dx",
+            TR400_DX,
+            "--epsilon",
+            "0",
+        ],
+        "epsilon must be > 0",
+    );
+    fails_with(
+        &[
+            "solve",
+            "tr400",
+            "--q",
+            TR400_Q,
+            "--dx",
+            TR400_DX,
+            "--epsilon",
+            "-0.2",
+        ],
+        "epsilon must be > 0",
+    );
+    fails_with(
+        &[
+            "solve",
+            "tr400",
+            "--q",
+            TR400_Q,
+            "--dx",
+            TR400_DX,
+            "--weights",
+            "1,1",
+        ],
+        "--weights has 2 values",
+    );
+    fails_with(
+        &[
+            "solve",
+            "tr400",
+            "--q",
+            TR400_Q,
+            "--dx",
+            TR400_DX,
+            "--weights",
+            "1,0,1,1,1",
+        ],
+        "weights must be > 0",
+    );
+    fails_with(
+        &[
+            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--w-min", "0",
+        ],
+        "w_min must be in (0, 1]",
+    );
+    fails_with(
+        &[
+            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--dt", "0",
+        ],
+        "dt must be > 0",
+    );
+    fails_with(
+        &["describe", "tr400", "--tip", "link_3"],
+        "--base/--tip apply to a URDF file",
+    );
     let bad = repo().join("tests/urdf/bad_floating.urdf");
     fails_with(&["describe", bad.to_str().unwrap()], "is floating");
     let tree = repo().join("tests/urdf/tree_branches.urdf");
-    fails_with(&["describe", tree.to_str().unwrap(), "--tip", "nolink"], "link 'nolink' is not in the URDF");
+    fails_with(
+        &["describe", tree.to_str().unwrap(), "--tip", "nolink"],
+        "link 'nolink' is not in the URDF",
+    );
     fails_with(&["solve", "tr400", "--q", TR400_Q], "--dx");
 }

@@ -71,25 +71,25 @@ pub struct StepArgs {
     #[arg(long, allow_hyphen_values = true, value_parser = parse_floats)]
     pub dx: Floats,
     /// Control period δt in seconds for joint speed limits (default: 1 / the profile's rate).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// pinv, dls or wdls (default: the profile's).
     #[arg(long)]
     pub mode: Option<String>,
     /// Fixed damping λ (no singular-region law for λ).
-    #[arg(long, conflicts_with = "lambda_max")]
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "lambda_max")]
     pub lambda: Option<f64>,
     /// Fixed task weights W = diag(w), one per task component (implies wdls).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_floats, conflicts_with = "w_min")]
     pub weights: Option<Floats>,
     /// Size ε of the singular region.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub epsilon: Option<f64>,
     /// λmax of the variable damping inside the singular region.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub lambda_max: Option<f64>,
     /// w_min of the variable weighting inside the singular region (implies wdls).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub w_min: Option<f64>,
 }
 
