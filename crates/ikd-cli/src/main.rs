@@ -58,7 +58,7 @@ enum Command {
     /// Forward kinematics: the tip pose at q.
     Fk(cmd::fk::Args),
     /// The 6×n geometric Jacobian at q (and the tip pose).
-    Jacobian(cmd::fk::Args),
+    Jacobian(cmd::fk::JacobianArgs),
     /// One weighted DLS step in-process.
     Solve(cmd::solve::Args),
     /// Serve weighted DLS steps over iceoryx2 shared memory.
@@ -107,8 +107,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Robots(a) => cmd::robots::run(a, &cli.global),
         Command::Describe(a) => cmd::describe::run(a, &cli.global),
-        Command::Fk(a) => cmd::fk::run(a, &cli.global, false),
-        Command::Jacobian(a) => cmd::fk::run(a, &cli.global, true),
+        Command::Fk(a) => cmd::fk::run_fk(a, &cli.global),
+        Command::Jacobian(a) => cmd::fk::run_jacobian(a, &cli.global),
         Command::Solve(a) => cmd::solve::run(a, &cli.global),
         Command::Serve(a) => cmd::serve::run(a, &cli.global),
         Command::Call(a) => cmd::call::run(a, &cli.global),

@@ -44,17 +44,19 @@ fn pose_text(pose: &Pose) -> String {
 }
 
 /// Prints the 6×n Jacobian (rows vx vy vz wx wy wz) after the pose.
-pub fn print_jacobian(pose: &Pose, jacobian: faer::MatRef<'_, f64>, json: bool) {
+pub fn print_jacobian(pose: &Pose, jacobian: faer::MatRef<'_, f64>, tip_axes: bool, json: bool) {
+    let axes = if tip_axes { "tip" } else { "base" };
     let rows: Vec<Vec<f64>> = (0..6)
         .map(|r| (0..jacobian.ncols()).map(|c| jacobian[(r, c)]).collect())
         .collect();
     if json {
         let mut value = pose_json(pose);
         value["jacobian"] = json!(rows);
+        value["axes"] = json!(axes);
         println!("{value}");
     } else {
         print!("{}", pose_text(pose));
-        println!("jacobian (rows vx vy vz wx wy wz, base axes, tip origin)");
+        println!("jacobian (rows vx vy vz wx wy wz, {axes} axes, tip origin)");
         for (label, row) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&rows) {
             println!("  {label}  {}", fmt_vec(row));
         }

@@ -297,3 +297,22 @@ fn bad_arguments_exit_non_zero_with_one_line() {
     );
     fails_with(&["solve", "tr400", "--q", TR400_Q], "--dx");
 }
+
+#[test]
+fn jacobian_in_tip_axes_is_the_rotated_base_jacobian() {
+    let base = json(&["jacobian", "tr400", "--q", TR400_Q]);
+    let tip = json(&["jacobian", "tr400", "--q", TR400_Q, "--tip-axes"]);
+    assert_eq!(tip["axes"], "tip");
+    let r: Vec<Vec<f64>> = base["rotation"].as_array().unwrap().iter().map(floats).collect();
+    let jb: Vec<Vec<f64>> = base["jacobian"].as_array().unwrap().iter().map(floats).collect();
+    let jt: Vec<Vec<f64>> = tip["jacobian"].as_array().unwrap().iter().map(floats).collect();
+    for block in [0, 3] {
+        for i in 0..3 {
+            for c in 0..5 {
+                // (Rᵀ v)_i = Σ_k R[k][i] v_k
+                let expected: f64 = (0..3).map(|k| r[k][i] * jb[block + k][c]).sum();
+                assert!((jt[block + i][c] - expected).abs() < 1e-12);
+            }
+        }
+    }
+}

@@ -1,7 +1,8 @@
 //! `ikd fk` and `ikd jacobian`.
 use super::args::{JointArgs, RobotArgs};
 use crate::{output, Global};
-use ikd_model::ChainData;
+use ikd_model::{Chain, ChainData};
+use ikd_profile::Robot;
 use ikd_solver::SolveError;
 
 #[derive(clap::Args)]
@@ -12,10 +13,42 @@ pub struct Args {
     joints: JointArgs,
 }
 
-pub fn run(args: Args, global: &Global, with_jacobian: bool) -> anyhow::Result<()> {
+#[derive(clap::Args)]
+pub struct JacobianArgs {
+    #[command(flatten)]
+    at: Args,
+    /// Express both blocks in tip axes instead of base axes (reference point unchanged).
+    #[arg(long)]
+    tip_axes: bool,
+}
+
+pub fn run_fk(args: Args, global: &Global) -> anyhow::Result<()> {
+    let (robot, q) = load(&args, global)?;
+    let chain = robot.chain();
+    let mut data = ChainData::new(chain);
+    output::print_pose(&chain.forward_kinematics(&q, &mut data), global.json);
+    Ok(())
+}
+
+pub fn run_jacobian(args: JacobianArgs, global: &Global) -> anyhow::Result<()> {
+    let (robot, q) = load(&args.at, global)?;
+    let chain = robot.chain();
+    let mut data = ChainData::new(chain);
+    let mut jacobian = faer::Mat::zeros(6, chain.dof());
+    chain.jacobian(&q, &mut data, jacobian.as_mut());
+    let pose = data.tip_pose();
+    if args.tip_axes {
+        Chain::to_tip_axes(&pose.rotation, jacobian.as_mut());
+    }
+    output::print_jacobian(&pose, jacobian.as_ref(), args.tip_axes, global.json);
+    Ok(())
+}
+
+/// The robot and a q checked against it.
+fn load(args: &Args, global: &Global) -> anyhow::Result<(Robot, Vec<f64>)> {
     let robot = args.robot.load(global)?;
     let chain = robot.chain();
-    let q = &args.joints.q.0;
+    let q = args.joints.q.0.clone();
     if q.len() != chain.dof() {
         return Err(SolveError::WrongJointCount {
             expected: chain.dof(),
@@ -26,13 +59,5 @@ pub fn run(args: Args, global: &Global, with_jacobian: bool) -> anyhow::Result<(
     if q.iter().any(|v| !v.is_finite()) {
         return Err(SolveError::NonFinite { what: "q" }.into());
     }
-    let mut data = ChainData::new(chain);
-    if with_jacobian {
-        let mut jacobian = faer::Mat::zeros(6, chain.dof());
-        chain.jacobian(q, &mut data, jacobian.as_mut());
-        output::print_jacobian(&data.tip_pose(), jacobian.as_ref(), global.json);
-    } else {
-        output::print_pose(&chain.forward_kinematics(q, &mut data), global.json);
-    }
-    Ok(())
+    Ok((robot, q))
 }
