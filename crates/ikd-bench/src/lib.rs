@@ -1,1 +1,33 @@
-//! Benchmark suite (placeholder).
+//! The ikd benchmark suite (`ikd bench`): the in-process step by stage against a peer (openrr's
+//! `k`), round trips over iceoryx2 from separate client processes, and many robots served by
+//! one server. Results go to a JSON file, a markdown table and SVG plots; `docs/performance.md`
+//! explains every number.
+//!
+//! Speed is only ever measured here, never asserted: the tests check the shape and sanity of
+//! the results, and the reader compares against the targets.
+
+pub mod client_role;
+pub mod inproc;
+pub mod ipc;
+pub mod machine;
+pub mod multi;
+mod peer;
+mod plots;
+mod policy;
+mod process;
+mod procfs;
+mod report;
+mod robots;
+mod served;
+mod stages;
+pub mod stats;
+pub mod suite;
+pub mod targets;
+mod trajectory;
+
+pub use trajectory::Scenario;
+
+/// One progress line on stderr (stdout is reserved for `--json`).
+pub(crate) fn progress(message: impl std::fmt::Display) {
+    eprintln!("ikd bench: {message}");
+}

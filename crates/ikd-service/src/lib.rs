@@ -1,1 +1,22 @@
+//! The ikd server: robot instances loaded from profiles, each served over iceoryx2 shared
+//! memory as one request-response endpoint (`ikd/<instance>/step`), plus a discovery endpoint
+//! listing them. Wire layout and names: `ikd-wire` and `docs/protocol.md`.
+//!
+//! The request → response computation ([`Instance::handle`]) is pure and allocation-free;
+//! the loop around it ([`Server`]) owns all IPC. Logging setup is the caller's job: this
+//! crate only emits `tracing` events.
 
+mod check;
+pub mod convert;
+mod endpoint;
+mod error;
+mod fixed_text;
+mod instance;
+mod server;
+mod stats;
+
+pub use check::Refusal;
+pub use error::ServeError;
+pub use instance::Instance;
+pub use server::{serve, InstanceReport, InstanceSpec, Limits, ServeConfig, Server};
+pub use stats::{Histogram, Stats};

@@ -1,12 +1,15 @@
 //! Weighted damped least-squares steps with user-defined accuracy (see METHOD.md).
 //!
 //! A [`Solver`] (immutable: chain, task, joint limits) is built once per robot; a
-//! [`Workspace`] holds every matrix and the faer SVD scratch for one caller and is reused each
-//! step, so [`Solver::step`] allocates nothing after set-up. The SVD form
+//! [`Workspace`] holds every matrix and the SVD state for one caller and is reused each
+//! step, so [`Solver::step`] allocates nothing after set-up. The SVD ([`Svd`]) is by default
+//! warm-started from the previous step's singular vectors (one-sided Jacobi), with faer's SVD
+//! as cold start and fallback; [`SvdMethod::Faer`] uses faer every step. The SVD form
 //! `δq = Σ σ̃ᵢ/(σ̃ᵢ²+λ²) ṽᵢ ũᵢᵀ W δx` is used throughout; λ and W come from [`StepSettings`],
 //! either fixed or from the singular-region policy in [`region`].
 
 mod error;
+mod jacobi;
 mod limits;
 pub mod region;
 mod report;
@@ -19,6 +22,7 @@ pub use limits::{JointLimit, JointLimits};
 pub use report::StepReport;
 pub use settings::{LambdaRule, Mode, Overrides, SigmaHat, StepSettings, WeightRule};
 pub use solver::{Solver, StepInput, Workspace};
+pub use svd::{Svd, SvdMethod, SvdStats};
 
 /// Most joint variables a chain served by ikd may have (fixed-size reports and wire types).
 pub const MAX_JOINTS: usize = 16;

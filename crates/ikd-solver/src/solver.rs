@@ -1,4 +1,4 @@
-use crate::svd::Svd;
+use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
     region, JointLimits, LambdaRule, Mode, SigmaHat, SolveError, StepReport, StepSettings,
     WeightRule, MAX_JOINTS, MAX_TASK_ROWS,
@@ -34,7 +34,13 @@ pub struct Workspace {
     geometric: Mat<f64>,
     task_jacobian: Mat<f64>,
     weighted: Mat<f64>,
+    /// SVD of W₀J, the weighting outside the singular region.
     svd: Svd,
+    /// SVD of W(σ̂)J inside the region. A second instance so that each warm start follows its
+    /// own matrix from step to step: W(σ̂)J's vectors differ from W₀J's as w → w_min.
+    weighted_svd: Svd,
+    /// Whether the previous step decomposed W(σ̂)J, i.e. `weighted_svd` is a warm start for it.
+    weighted_svd_recent: bool,
     weighted_dx: [f64; MAX_TASK_ROWS],
     report: StepReport,
 }
@@ -55,6 +61,20 @@ impl Workspace {
     /// The chain evaluation of the last step (tip pose).
     pub fn chain_data(&self) -> &ChainData {
         &self.chain_data
+    }
+    /// The SVD method of the steps (default [`SvdMethod::Warm`]).
+    pub fn svd_method(&self) -> SvdMethod {
+        self.svd.method()
+    }
+    /// Chooses the SVD method of the following steps; a warm method starts cold.
+    pub fn set_svd_method(&mut self, method: SvdMethod) {
+        self.svd.set_method(method);
+        self.weighted_svd.set_method(method);
+    }
+    /// How the steps' decompositions went (both W₀J and W(σ̂)J), e.g. how often the warm
+    /// start fell back to faer.
+    pub fn svd_stats(&self) -> SvdStats {
+        self.svd.stats() + self.weighted_svd.stats()
     }
 }
 
@@ -110,7 +130,9 @@ impl Solver {
             geometric: Mat::zeros(6, n),
             task_jacobian: Mat::zeros(m, n),
             weighted: Mat::zeros(m, n),
-            svd: Svd::new(m, n),
+            svd: Svd::new(m, n, SvdMethod::default()),
+            weighted_svd: Svd::new(m, n, SvdMethod::default()),
+            weighted_svd_recent: false,
             weighted_dx: [0.0; MAX_TASK_ROWS],
             report: StepReport::empty(n, m),
         }
@@ -168,7 +190,7 @@ impl Solver {
         if let (Mode::Wdls, WeightRule::Fixed(w)) = (settings.mode, settings.weights) {
             weights[..m].copy_from_slice(&w[..m]);
         }
-        self.decompose(ws, &weights)?;
+        decompose(&mut ws.svd, &mut ws.weighted, &ws.task_jacobian, &weights)?;
         let sigma_hat = match settings.sigma_hat {
             SigmaHat::Exact => ws.svd.smallest(),
             SigmaHat::AbsCosJoint(j) => input.q[j].cos().abs(),
@@ -182,6 +204,7 @@ impl Solver {
                 region::damping(sigma_hat, settings.epsilon, lambda_max)
             }
         };
+        let mut reweighted = false;
         if let (Mode::Wdls, WeightRule::Region { w_min, variable }) =
             (settings.mode, settings.weights)
         {
@@ -190,18 +213,34 @@ impl Solver {
                 for (weight, _) in weights[..m].iter_mut().zip(variable).filter(|(_, v)| *v) {
                     *weight = w;
                 }
-                self.decompose(ws, &weights)?;
+                // On entering the region W(σ̂) ≈ W₀: W₀J's vectors are the better warm start.
+                if !ws.weighted_svd_recent {
+                    ws.weighted_svd.warm_start_from(&ws.svd);
+                }
+                decompose(
+                    &mut ws.weighted_svd,
+                    &mut ws.weighted,
+                    &ws.task_jacobian,
+                    &weights,
+                )?;
+                reweighted = true;
             }
         }
+        ws.weighted_svd_recent = reweighted;
+        let svd = if reweighted {
+            &ws.weighted_svd
+        } else {
+            &ws.svd
+        };
 
-        for i in 0..m {
-            ws.weighted_dx[i] = weights[i] * input.dx[i];
+        for ((weighted, w), dx) in ws.weighted_dx.iter_mut().zip(&weights).zip(input.dx) {
+            *weighted = w * dx;
         }
         let report = &mut ws.report;
         report.dq = [0.0; MAX_JOINTS];
-        let sigma_max = ws.svd.s[0];
+        let sigma_max = svd.s[0];
         for i in 0..k {
-            let sigma = ws.svd.s[i];
+            let sigma = svd.s[i];
             let gain = if lambda == 0.0 {
                 if sigma > settings.rank_tolerance * sigma_max && sigma > 0.0 {
                     1.0 / sigma
@@ -213,11 +252,11 @@ impl Solver {
             };
             let mut projection = 0.0;
             for r in 0..m {
-                projection += ws.svd.u[(r, i)] * ws.weighted_dx[r];
+                projection += svd.u[(r, i)] * ws.weighted_dx[r];
             }
             let coefficient = gain * projection;
             for j in 0..n {
-                report.dq[j] += coefficient * ws.svd.v[(j, i)];
+                report.dq[j] += coefficient * svd.v[(j, i)];
             }
         }
 
@@ -235,40 +274,40 @@ impl Solver {
             report.task_error[r] = input.dx[r] - achieved;
         }
         for i in 0..k {
-            report.singular_values[i] = ws.svd.s[i];
+            report.singular_values[i] = svd.s[i];
         }
         let mut largest = 0.0f64;
         for r in 0..m {
-            let x = ws.svd.u[(r, k - 1)];
+            let x = svd.u[(r, k - 1)];
             if x.abs() > largest.abs() {
                 largest = x;
             }
         }
         let sign = if largest < 0.0 { -1.0 } else { 1.0 };
         for r in 0..m {
-            report.degenerate_direction[r] = sign * ws.svd.u[(r, k - 1)];
+            report.degenerate_direction[r] = sign * svd.u[(r, k - 1)];
         }
         report.lambda = lambda;
         report.weights = weights;
         report.sigma_hat = sigma_hat;
         report.in_singular_region = in_region;
-        report.condition_number = sigma_max / ws.svd.s[k - 1];
+        report.condition_number = sigma_max / svd.s[k - 1];
         Ok(report)
     }
+}
 
-    /// SVD of `diag(weights) · J_task` into the workspace.
-    fn decompose(
-        &self,
-        ws: &mut Workspace,
-        weights: &[f64; MAX_TASK_ROWS],
-    ) -> Result<(), SolveError> {
-        for r in 0..self.rows() {
-            for j in 0..self.joints() {
-                ws.weighted[(r, j)] = weights[r] * ws.task_jacobian[(r, j)];
-            }
+/// SVD of `diag(weights) · task_jacobian` (formed in `weighted`) into `svd`.
+fn decompose(
+    svd: &mut Svd,
+    weighted: &mut Mat<f64>,
+    task_jacobian: &Mat<f64>,
+    weights: &[f64; MAX_TASK_ROWS],
+) -> Result<(), SolveError> {
+    for r in 0..weighted.nrows() {
+        for j in 0..weighted.ncols() {
+            weighted[(r, j)] = weights[r] * task_jacobian[(r, j)];
         }
-        ws.svd
-            .compute(ws.weighted.as_ref())
-            .map_err(|_| SolveError::SvdFailed)
     }
+    svd.compute(weighted.as_ref())
+        .map_err(|_| SolveError::SvdFailed)
 }

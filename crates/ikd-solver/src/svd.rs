@@ -1,28 +1,85 @@
-//! A reusable, allocation-free thin SVD of an m×n matrix on faer's low-level API.
+//! A reusable, allocation-free thin SVD of an m×n matrix: faer's bidiagonal SVD, or the
+//! warm-started Jacobi SVD of [`crate::jacobi`] with faer as its cold start and fallback.
 
+use crate::jacobi::{Jacobi, Outcome};
 use dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors};
-use faer::{Col, Mat, MatRef, Par};
+use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors, SvdError};
+use faer::{Col, ColRef, Mat, MatRef, Par};
 
-/// Thin SVD `A = U diag(s) Vᵀ` with U m×k, V n×k, k = min(m, n), s nonincreasing. All storage
-/// is sized in [`Svd::new`]; [`Svd::compute`] reuses it.
+/// Sweep bound of a warm start. Along a control trajectory the warm start converges in 2–4
+/// sweeps (the last one confirms); a start that needs more than this is far from the previous
+/// step (a jump to a new configuration, a new weighting) and faer is cheaper from there.
+const MAX_SWEEPS: u32 = 6;
+
+/// How [`Svd::compute`] decomposes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SvdMethod {
+    /// faer's bidiagonal SVD every time: the reference.
+    Faer,
+    /// One-sided Jacobi warm-started from the previous decomposition's vectors; faer for the
+    /// first decomposition and whenever the warm start does not converge within the sweep
+    /// bound. Same factors as faer to rounding (up to the signs of singular-vector pairs and the
+    /// basis chosen within repeated singular values). Matrices beyond min(m, n) ≤ 6,
+    /// max(m, n) ≤ 16 (larger than any task Jacobian ikd serves) always use faer.
+    #[default]
+    Warm,
+}
+
+/// What an [`Svd`] has done since it was made: how often the warm start worked.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SvdStats {
+    /// Decompositions by faer with no warm start tried (the method is Faer, or there was no
+    /// previous decomposition to start from).
+    pub cold: u64,
+    /// Decompositions by the warm-started Jacobi SVD.
+    pub warm: u64,
+    /// Warm starts abandoned for faer after [`MAX_SWEEPS`] sweeps.
+    pub fallbacks: u64,
+    /// Sweeps of the successful warm decompositions (mean = sweeps / warm).
+    pub sweeps: u64,
+}
+
+impl std::ops::Add for SvdStats {
+    type Output = Self;
+    fn add(self, other: Self) -> Self {
+        Self {
+            cold: self.cold + other.cold,
+            warm: self.warm + other.warm,
+            fallbacks: self.fallbacks + other.fallbacks,
+            sweeps: self.sweeps + other.sweeps,
+        }
+    }
+}
+
+/// Thin SVD `A = U diag(s) Vᵀ` with U m×k, V n×k orthonormal, k = min(m, n), s nonincreasing
+/// and nonnegative. All storage is sized in [`Svd::new`]; [`Svd::compute`] reuses it, so a
+/// decomposition allocates nothing.
 pub struct Svd {
-    pub u: Mat<f64>,
-    pub s: Col<f64>,
-    pub v: Mat<f64>,
+    pub(crate) u: Mat<f64>,
+    pub(crate) s: Col<f64>,
+    pub(crate) v: Mat<f64>,
+    method: SvdMethod,
+    /// The warm method's kernel, if this shape has one.
+    jacobi: Option<Jacobi>,
+    /// Whether `jacobi` holds the vectors of a previous decomposition of this matrix (always
+    /// false without a kernel).
+    warm_ready: bool,
+    stats: SvdStats,
     scratch: MemBuffer,
 }
 
 impl std::fmt::Debug for Svd {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Svd")
+            .field("method", &self.method)
             .field("s", &self.s)
+            .field("stats", &self.stats)
             .finish_non_exhaustive()
     }
 }
 
 impl Svd {
-    pub fn new(rows: usize, cols: usize) -> Self {
+    pub fn new(rows: usize, cols: usize, method: SvdMethod) -> Self {
         let k = rows.min(cols);
         let req = svd_scratch::<f64>(
             rows,
@@ -36,11 +93,48 @@ impl Svd {
             u: Mat::zeros(rows, k),
             s: Col::zeros(k),
             v: Mat::zeros(cols, k),
+            method,
+            jacobi: Jacobi::new(rows, cols),
+            warm_ready: false,
+            stats: SvdStats::default(),
             scratch: MemBuffer::new(req),
         }
     }
 
-    pub fn compute(&mut self, a: MatRef<'_, f64>) -> Result<(), faer::linalg::svd::SvdError> {
+    pub fn method(&self) -> SvdMethod {
+        self.method
+    }
+
+    /// Switches method; the next warm decomposition starts cold.
+    pub fn set_method(&mut self, method: SvdMethod) {
+        self.method = method;
+        self.warm_ready = false;
+    }
+
+    pub fn stats(&self) -> SvdStats {
+        self.stats
+    }
+
+    /// Decomposes `a` (m×n as given to [`Svd::new`]).
+    pub fn compute(&mut self, a: MatRef<'_, f64>) -> Result<(), SvdError> {
+        let warm = match self.jacobi.as_mut() {
+            Some(jacobi) if self.method == SvdMethod::Warm && self.warm_ready => Some(jacobi),
+            _ => None,
+        };
+        if let Some(jacobi) = warm {
+            match jacobi.solve(a, MAX_SWEEPS) {
+                Outcome::Converged(sweeps) => {
+                    jacobi.write(self.u.as_mut(), self.s.as_mut(), self.v.as_mut());
+                    self.stats.warm += 1;
+                    self.stats.sweeps += u64::from(sweeps);
+                    return Ok(());
+                }
+                Outcome::Unconverged => self.stats.fallbacks += 1,
+            }
+        } else {
+            self.stats.cold += 1;
+        }
+        self.warm_ready = false;
         svd(
             a,
             self.s.as_mut().as_diagonal_mut(),
@@ -49,7 +143,40 @@ impl Svd {
             Par::Seq,
             MemStack::new(&mut self.scratch),
             Default::default(),
-        )
+        )?;
+        if let (SvdMethod::Warm, Some(jacobi)) = (self.method, self.jacobi.as_mut()) {
+            jacobi.seed(self.u.as_ref(), self.v.as_ref());
+            self.warm_ready = true;
+        }
+        Ok(())
+    }
+
+    /// Makes the next warm decomposition start from `other`'s last vectors (same shape), for a
+    /// matrix that has just become close to `other`'s: the weighted Jacobian W(σ̂)J on entering
+    /// the singular region, where W(σ̂) starts from W₀. Does nothing if `other` has none.
+    pub fn warm_start_from(&mut self, other: &Svd) {
+        if let (SvdMethod::Warm, true, Some(mine), Some(theirs)) = (
+            self.method,
+            other.warm_ready,
+            self.jacobi.as_mut(),
+            other.jacobi.as_ref(),
+        ) {
+            mine.seed_from(theirs);
+            self.warm_ready = true;
+        }
+    }
+
+    /// U, m×k.
+    pub fn u(&self) -> MatRef<'_, f64> {
+        self.u.as_ref()
+    }
+    /// The singular values, nonincreasing.
+    pub fn s(&self) -> ColRef<'_, f64> {
+        self.s.as_ref()
+    }
+    /// V, n×k.
+    pub fn v(&self) -> MatRef<'_, f64> {
+        self.v.as_ref()
     }
 
     /// The smallest singular value.

@@ -1,1 +1,27 @@
+//! The ikd wire protocol: the shared-memory payload types of the iceoryx2 services, their
+//! constants, and the names those services live under. Nothing else lives here (no
+//! conversions, no IPC code), so that a client in any language needs only this crate's layout,
+//! which `docs/protocol.md` documents field by field.
+//!
+//! Every type is `#[repr(C)]` with explicit padding and holds only integers and `f64`s: any
+//! bit pattern a foreign client writes is a valid value, which the server then checks.
 
+pub mod codes;
+mod discovery;
+mod names;
+mod step;
+mod text;
+
+pub use discovery::{DiscoveryRequest, DiscoveryResponse, InstanceInfo, MAX_INSTANCES, NAME_LEN};
+pub use names::{
+    listener_name, Endpoint, NameError, DISCOVERY_NAME, LISTENER_NAME_PREFIX, MAX_INSTANCE_NAME,
+};
+pub use step::{StepRequest, StepResponse, DETAIL_LEN};
+
+/// Version of the payload layouts; a request carrying another version is refused with
+/// [`codes::status::BAD_VERSION`]. The iceoryx2 type names carry it too (`..._v1`).
+pub const PROTOCOL_VERSION: u32 = 1;
+/// Joint capacity of a request or response (the solver's limit; the service asserts they agree).
+pub const MAX_JOINTS: usize = 16;
+/// Task-row capacity (the full twist).
+pub const MAX_TASK_ROWS: usize = 6;

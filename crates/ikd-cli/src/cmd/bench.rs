@@ -1,9 +1,68 @@
-//! `ikd bench` (owned by the benchmark work; placeholder until it lands).
+//! `ikd bench`: the benchmark suite (see `docs/performance.md`). The measuring is in the
+//! `ikd-bench` library; this module maps flags to its options and prints the results. The
+//! same subcommand is also the suite's client process (`--client-role`), so the suite needs
+//! no binary but `ikd` itself.
 use crate::Global;
+use anyhow::{bail, Context};
+use ikd_bench::suite::{self, Options, Sections};
+use std::path::PathBuf;
+use std::time::Duration;
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// CI-sized run: few configurations and short IPC runs (well under 30 s in release).
+    #[arg(long)]
+    quick: bool,
+    /// Folder for the JSON, markdown and SVG results.
+    #[arg(long, value_name = "DIR", default_value = "out/bench")]
+    out: PathBuf,
+    /// Robots to step in-process (profile names or URDF files; repeatable); default: tr400,
+    /// irb2000 and the 7-DOF test arm.
+    #[arg(long, value_name = "ROBOT")]
+    robot: Vec<String>,
+    /// The robot the IPC and many-robot runs serve.
+    #[arg(long, value_name = "ROBOT", default_value = "irb2000")]
+    served_robot: String,
+    /// Only these sections (comma-separated: inproc, ipc, multi); default: all.
+    #[arg(long = "only", value_name = "SECTION", value_delimiter = ',')]
+    only: Vec<String>,
+    /// Length (s) of each paced IPC run and each many-robot level (default: 10, quick 0.5).
+    #[arg(long, value_name = "SECONDS")]
+    duration: Option<f64>,
+    /// Internal: run as one of the suite's client processes, with this job (JSON).
+    #[arg(long, value_name = "JOB", hide = true)]
+    client_role: Option<String>,
+}
 
-pub fn run(_args: Args, _global: &Global) -> anyhow::Result<()> {
-    anyhow::bail!("`ikd bench` is not built yet")
+pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
+    if let Some(job) = &args.client_role {
+        return ikd_bench::client_role::main(job);
+    }
+    let duration = match args.duration {
+        Some(s) if !(s.is_finite() && s > 0.0) => bail!("--duration must be > 0 seconds, not {s}"),
+        other => other.map(Duration::from_secs_f64),
+    };
+    let robots_dir = global.robots_dir();
+    let robots = if args.robot.is_empty() {
+        suite::default_robots(&robots_dir)
+    } else {
+        args.robot
+    };
+    let options = Options {
+        quick: args.quick,
+        robots_dir,
+        robots,
+        served_robot: args.served_robot,
+        out_dir: args.out,
+        sections: Sections::parse(&args.only)?,
+        exe: std::env::current_exe().context("locating the ikd executable")?,
+        duration,
+    };
+    let results = suite::run(&options)?;
+    if global.json {
+        println!("{}", results.to_json());
+    } else {
+        print!("{}", results.markdown());
+    }
+    Ok(())
 }

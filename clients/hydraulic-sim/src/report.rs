@@ -1,0 +1,178 @@
+//! The human-readable results: a plain-text table of the cases (what `ikd sim` and `ikd demo`
+//! print) and `report.md`, which tabulates the cases and embeds the plots.
+
+use crate::scenario::Scenario;
+use crate::summary::Summary;
+use std::fmt::Write;
+
+fn header(scenario: &Scenario) -> Vec<String> {
+    let mut h = vec!["case".to_string(), "max y₀ err (m)".to_string()];
+    h.extend(
+        scenario
+            .robot
+            .solver()
+            .task()
+            .components()
+            .iter()
+            .map(|c| format!("err {c}")),
+    );
+    h.extend(
+        [
+            "peak q̇ (rad/s)",
+            "max demand/limit",
+            "max Δ(δq/δt)",
+            "limit hits",
+            "broke down",
+        ]
+        .map(String::from),
+    );
+    h
+}
+
+/// One row of the case table: the figures the paper compares.
+fn row(scenario: &Scenario, s: &Summary) -> Vec<String> {
+    let mut cells = vec![s.case.clone(), format!("{:.4}", s.max_y0_error)];
+    for c in scenario.robot.solver().task().components() {
+        let value = s
+            .max_abs_task_error
+            .get(&c.to_string())
+            .copied()
+            .unwrap_or(f64::NAN);
+        cells.push(format!("{value:.4}"));
+    }
+    cells.push(format!("{:.3}", s.max_joint_speed));
+    cells.push(format_ratio(s.max_demand_ratio));
+    cells.push(format!("{:.4}", s.max_step_rate_jump));
+    cells.push(s.limit_hits.to_string());
+    cells.push(match &s.breakdown {
+        Some(b) => format!("yes, t = {:.2} s", b.time),
+        None => "no".into(),
+    });
+    cells
+}
+
+/// A ratio that may be astronomically large (a pseudo-inverse at a singularity).
+fn format_ratio(r: f64) -> String {
+    if r >= 1000.0 {
+        format!("{r:.2e}")
+    } else {
+        format!("{r:.3}")
+    }
+}
+
+/// The case table as aligned plain text.
+pub fn text_table(scenario: &Scenario, summaries: &[Summary]) -> String {
+    let mut rows = vec![header(scenario)];
+    rows.extend(summaries.iter().map(|s| row(scenario, s)));
+    let columns = rows[0].len();
+    let widths: Vec<usize> = (0..columns)
+        .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+        .collect();
+    let mut text = String::new();
+    for r in &rows {
+        let line: Vec<String> = r
+            .iter()
+            .zip(&widths)
+            .map(|(cell, w)| format!("{cell:<w$}", w = *w))
+            .collect();
+        let _ = writeln!(text, "{}", line.join("  ").trim_end());
+    }
+    text
+}
+
+fn markdown_table(scenario: &Scenario, summaries: &[Summary]) -> String {
+    let head = header(scenario);
+    let mut text = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
+    for s in summaries {
+        let _ = writeln!(text, "| {} |", row(scenario, s).join(" | "));
+    }
+    text
+}
+
+/// Where the figures of a run are, relative to the output folder.
+pub struct FigureFiles<'a> {
+    pub scenario: &'a [String],
+    /// Per case, in case order.
+    pub cases: &'a [Vec<std::path::PathBuf>],
+}
+
+/// `report.md`: the setting, the case table and every plot. `source` says where the steps
+/// came from (the service instance, or in-process).
+pub fn markdown(
+    scenario: &Scenario,
+    summaries: &[Summary],
+    figures: &FigureFiles<'_>,
+    source: &str,
+) -> String {
+    let robot = &scenario.robot;
+    let servo = &scenario.servo;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Scenario `{}`\n\n{}\n",
+        scenario.name, scenario.description
+    );
+    let _ = writeln!(
+        md,
+        "- Robot: `{}` — {}\n- Task: {}\n- Control: {} Hz ({:.0} ms period), {:.1} s simulated (longest case); steps from {source}\n\
+         - Drives: proportional servos, bandwidth {} rad/s, integrated at {} Hz; speed limits {:?}; \
+         valve lag {} s; dead band {} rad\n",
+        robot.name(),
+        robot.description(),
+        robot
+            .solver()
+            .task()
+            .components()
+            .iter()
+            .map(|c| format!("`{c}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        robot.rate_hz(),
+        scenario.dt * 1000.0,
+        scenario.duration(),
+        servo.bandwidth,
+        servo.internal_rate_hz,
+        servo.max_speed,
+        servo.valve_time_constant,
+        servo.dead_band,
+    );
+    md.push_str("## Cases\n\n");
+    for s in summaries {
+        let _ = writeln!(md, "- **{}** — {}: {}", s.case, s.label, s.solution);
+    }
+    md.push('\n');
+    md.push_str(&markdown_table(scenario, summaries));
+    md.push_str(
+        "\nErrors are the largest accumulated task errors ∫(ẋ − J q̇) dt per component (m or rad); \
+         y₀ error is the tool's base-frame y against its reference. *Demand/limit* compares the joint \
+         speed the IK asked for, before the solver's own speed scaling (δq / (velocity_scale · δt)), \
+         with the drive's flow limit: above 1 the drive cannot follow and the arm breaks down. \
+         *Δ(δq/δt)* is the largest change of the step's joint rate between two periods (continuity).\n\n",
+    );
+    for (s, b) in summaries
+        .iter()
+        .filter_map(|s| Some((s, s.breakdown.as_ref()?)))
+    {
+        let _ = writeln!(
+            md,
+            "- `{}` broke down at t = {:.2} s (σ̂ = {:.4}): {}",
+            s.case, b.time, b.sigma_hat, b.reason
+        );
+    }
+    md.push_str("\n## Figures\n\n");
+    for f in figures.scenario {
+        let _ = writeln!(md, "![{f}]({f})\n");
+    }
+    for (s, files) in summaries.iter().zip(figures.cases) {
+        let _ = writeln!(md, "### {}\n", s.label);
+        for f in files {
+            let _ = writeln!(md, "![{}]({})\n", f.display(), f.display());
+        }
+        let _ = writeln!(
+            md,
+            "Data: [`{0}/timeseries.csv`]({0}/timeseries.csv), [`{0}/summary.json`]({0}/summary.json)\n",
+            s.case
+        );
+    }
+    md
+}

@@ -1,0 +1,542 @@
+//! Scenario files (`scenarios/*.toml`): which robot, where it starts, what ẋ(t) is commanded,
+//! how its drives behave, and which solutions (cases) fly it. Loading resolves and checks
+//! everything up front, so that a run never stops half-way on a typo.
+
+use crate::command::{Command, Segment};
+use crate::servo::{ServoParams, ServoSection};
+use crate::SimError;
+use ikd_model::Component;
+use ikd_profile::Robot;
+use ikd_solver::{LambdaRule, Mode, Overrides, StepSettings, WeightRule, MAX_TASK_ROWS};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The scenarios shipped with the simulator.
+pub const BUILTIN_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    #[serde(default)]
+    description: String,
+    /// A robot profile name (or profile/URDF path), resolved like `ikd --robot`.
+    robot: String,
+    /// The maneuver every case flies unless it has its own.
+    #[serde(flatten)]
+    maneuver: ManeuverSection,
+    #[serde(default)]
+    servo: ServoSection,
+    /// Solution settings shared by every case; a case's own values win.
+    #[serde(default)]
+    solution: SolutionSection,
+    case: Vec<CaseSection>,
+    #[serde(default)]
+    figures: FiguresSection,
+}
+
+/// What a case asks of the solver, as [`ikd_solver::Overrides`] of the robot's defaults.
+/// Components are named as in the profile's `task` (`"lin y base"`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SolutionSection {
+    mode: Option<String>,
+    lambda: Option<f64>,
+    lambda_max: Option<f64>,
+    epsilon: Option<f64>,
+    w_min: Option<f64>,
+    weights: Option<Vec<f64>>,
+    weighted: Option<Vec<String>>,
+}
+
+impl SolutionSection {
+    /// These values, with `base` filling the gaps.
+    fn or(self, base: &Self) -> Self {
+        Self {
+            mode: self.mode.or_else(|| base.mode.clone()),
+            lambda: self.lambda.or(base.lambda),
+            lambda_max: self.lambda_max.or(base.lambda_max),
+            epsilon: self.epsilon.or(base.epsilon),
+            w_min: self.w_min.or(base.w_min),
+            weights: self.weights.or_else(|| base.weights.clone()),
+            weighted: self.weighted.or_else(|| base.weighted.clone()),
+        }
+    }
+}
+
+/// Where the arm starts and what it is commanded: `start_q`, `[[segment]]`s and `duration`
+/// (default: until the command ends), at the top level or in a case.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ManeuverSection {
+    start_q: Option<Vec<f64>>,
+    duration: Option<f64>,
+    segment: Option<Vec<Segment>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CaseSection {
+    /// Folder name of the case's outputs: letters, digits, `-` and `_`.
+    name: String,
+    label: Option<String>,
+    #[serde(default)]
+    solution: SolutionSection,
+    /// A maneuver of the case's own (e.g. one per singularity); default: the scenario's.
+    #[serde(flatten)]
+    maneuver: ManeuverSection,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FiguresSection {
+    /// Figure 2: this base-frame coordinate of the tool point (`x`, `y` or `z`) against time.
+    position_axis: Option<String>,
+    /// The cases drawn in figure 2; default: the weighted (wdls) ones, as in the paper.
+    position_cases: Option<Vec<String>>,
+    /// Figure 3: this joint against time for every case; default: the last joint.
+    joint: Option<String>,
+    /// A dashed horizontal line in figure 3 (the singular value of the joint).
+    joint_marker: Option<f64>,
+}
+
+/// What one case flies: start, commanded ẋ(t) and simulated time.
+#[derive(Debug, Clone)]
+pub struct Maneuver {
+    pub start_q: Vec<f64>,
+    pub command: Command,
+    pub duration: f64,
+}
+
+/// One solution flown through a maneuver.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    pub label: String,
+    pub maneuver: Maneuver,
+    /// What the step requests carry.
+    pub overrides: Overrides,
+    /// The robot's defaults with the overrides applied: what the solver will use.
+    pub settings: StepSettings,
+}
+
+/// What the scenario-level figures show.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figures {
+    /// 0, 1, 2 for x, y, z.
+    pub position_axis: usize,
+    pub position_cases: Vec<String>,
+    pub joint: usize,
+    pub joint_marker: Option<f64>,
+}
+
+/// A loaded, checked scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The file's stem (`tr400-paper`).
+    pub name: String,
+    pub path: PathBuf,
+    pub description: String,
+    /// The robot as the scenario names it (what a service must serve).
+    pub robot_name: String,
+    pub robot: Robot,
+    /// Control period δt: the robot's rate.
+    pub dt: f64,
+    pub servo: ServoParams,
+    pub cases: Vec<Case>,
+    pub figures: Figures,
+}
+
+/// The names of the built-in scenarios, sorted.
+pub fn builtin_names() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(BUILTIN_DIR)
+        .into_iter()
+        .flatten()
+        .filter_map(Result::ok)
+        .filter_map(|e| {
+            let path = e.path();
+            (path.extension()? == "toml").then(|| path.file_stem()?.to_str().map(String::from))?
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+impl Scenario {
+    /// The longest case's simulated time (the time axis of the scenario's figures).
+    pub fn duration(&self) -> f64 {
+        self.cases
+            .iter()
+            .map(|c| c.maneuver.duration)
+            .fold(0.0, f64::max)
+    }
+
+    /// The file `name_or_path` names: an existing file, else a built-in scenario's name.
+    pub fn locate(name_or_path: &str) -> Result<PathBuf, SimError> {
+        let path = Path::new(name_or_path);
+        if path.is_file() {
+            return Ok(path.to_path_buf());
+        }
+        let builtin = Path::new(BUILTIN_DIR).join(format!("{name_or_path}.toml"));
+        if builtin.is_file() {
+            return Ok(builtin);
+        }
+        Err(SimError::UnknownScenario {
+            name: name_or_path.to_string(),
+            known: builtin_names().join(", "),
+        })
+    }
+
+    /// Loads the scenario file at `path`; its robot is resolved under `robots_dir`.
+    pub fn load(path: &Path, robots_dir: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file: ScenarioFile = toml::from_str(&text).map_err(|e| SimError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let robot = Robot::resolve(&file.robot, robots_dir, &Default::default())?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario".into());
+        Checker {
+            path,
+            robot: &robot,
+        }
+        .build(name, file, robot.clone())
+    }
+}
+
+/// Turns a parsed file into a [`Scenario`], naming the key at fault on any bad value.
+struct Checker<'a> {
+    path: &'a Path,
+    robot: &'a Robot,
+}
+
+impl Checker<'_> {
+    fn bad(&self, key: &str, message: impl Into<String>) -> SimError {
+        SimError::BadValue {
+            path: self.path.to_path_buf(),
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn build(&self, name: String, file: ScenarioFile, robot: Robot) -> Result<Scenario, SimError> {
+        let n = robot.chain().dof();
+        let servo = self.servo(&file.servo, n)?;
+        let cases = file
+            .case
+            .into_iter()
+            .enumerate()
+            .map(|(i, c)| self.case(i, c, &file.solution, &file.maneuver))
+            .collect::<Result<Vec<_>, _>>()?;
+        if cases.is_empty() {
+            return Err(self.bad("case", "a scenario needs at least one [[case]]"));
+        }
+        for (i, c) in cases.iter().enumerate() {
+            if cases[..i].iter().any(|d| d.name == c.name) {
+                return Err(self.bad("case.name", format!("'{}' is used twice", c.name)));
+            }
+        }
+        let figures = self.figures(file.figures, &cases)?;
+        Ok(Scenario {
+            name,
+            path: self.path.to_path_buf(),
+            description: file.description,
+            robot_name: file.robot,
+            dt: robot.dt(),
+            robot,
+            servo,
+            cases,
+            figures,
+        })
+    }
+
+    /// The case's maneuver, its own values before the scenario's. `key` names the case.
+    fn maneuver(
+        &self,
+        own: ManeuverSection,
+        shared: &ManeuverSection,
+        key: &str,
+    ) -> Result<Maneuver, SimError> {
+        let start_q = own
+            .start_q
+            .or_else(|| shared.start_q.clone())
+            .ok_or_else(|| {
+                self.bad(
+                    &format!("{key}.start_q"),
+                    "missing (neither the case nor the scenario gives it)",
+                )
+            })?;
+        self.start(&start_q, &format!("{key}.start_q"))?;
+        let segments = own
+            .segment
+            .or_else(|| shared.segment.clone())
+            .ok_or_else(|| {
+                self.bad(
+                    &format!("{key}.segment"),
+                    "missing (neither the case nor the scenario gives it)",
+                )
+            })?;
+        let command = Command::new(self.robot.solver().task().rows(), &segments)
+            .map_err(|message| self.bad(&format!("{key}.segment"), message))?;
+        let duration = own
+            .duration
+            .or(shared.duration)
+            .unwrap_or(command.duration());
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(self.bad(
+                &format!("{key}.duration"),
+                format!("must be > 0 seconds, not {duration}"),
+            ));
+        }
+        Ok(Maneuver {
+            start_q,
+            command,
+            duration,
+        })
+    }
+
+    fn start(&self, q: &[f64], key: &str) -> Result<(), SimError> {
+        let chain = self.robot.chain();
+        if q.len() != chain.dof() {
+            return Err(self.bad(
+                key,
+                format!(
+                    "has {} entries, {} has {} joints",
+                    q.len(),
+                    self.robot.name(),
+                    chain.dof()
+                ),
+            ));
+        }
+        let limits = self.robot.solver().limits();
+        limits
+            .check_position(q, chain)
+            .map_err(|e| self.bad(key, e.to_string()))
+    }
+
+    fn servo(&self, section: &ServoSection, n: usize) -> Result<ServoParams, SimError> {
+        let positive = |key: &str, v: f64, allow_zero: bool| {
+            if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
+                Ok(())
+            } else {
+                Err(self.bad(&format!("servo.{key}"), format!("must be > 0, not {v}")))
+            }
+        };
+        positive("bandwidth", section.bandwidth, false)?;
+        positive("internal_rate_hz", section.internal_rate_hz, false)?;
+        positive("valve_time_constant", section.valve_time_constant, true)?;
+        positive("dead_band", section.dead_band, true)?;
+        let max_speed = match &section.max_speed {
+            Some(v) if v.len() != n => {
+                return Err(self.bad(
+                    "servo.max_speed",
+                    format!("has {} entries, the robot has {n} joints", v.len()),
+                ))
+            }
+            Some(v) => v.clone(),
+            None => self
+                .robot
+                .solver()
+                .limits()
+                .joints()
+                .iter()
+                .enumerate()
+                .map(|(j, l)| {
+                    l.velocity.ok_or_else(|| {
+                        self.bad(
+                            "servo.max_speed",
+                            format!(
+                                "joint '{}' has no velocity limit in the profile: give the drives' speeds",
+                                self.robot.chain().variables()[j].name
+                            ),
+                        )
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        for v in &max_speed {
+            positive("max_speed", *v, false)?;
+        }
+        Ok(ServoParams {
+            bandwidth: section.bandwidth,
+            max_speed,
+            valve_time_constant: section.valve_time_constant,
+            dead_band: section.dead_band,
+            internal_rate_hz: section.internal_rate_hz,
+        })
+    }
+
+    fn case(
+        &self,
+        index: usize,
+        c: CaseSection,
+        shared: &SolutionSection,
+        shared_maneuver: &ManeuverSection,
+    ) -> Result<Case, SimError> {
+        let key = |k: &str| format!("case[{index}].{k}");
+        if c.name.is_empty()
+            || !c
+                .name
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_')
+        {
+            return Err(self.bad(
+                &key("name"),
+                format!("'{}' must be letters, digits, '-' or '_'", c.name),
+            ));
+        }
+        let solution = c.solution.or(shared);
+        let overrides = self.overrides(&solution, &key("solution"))?;
+        let settings = overrides
+            .apply(self.robot.defaults())
+            .and_then(|s| {
+                let task = self.robot.solver().task();
+                s.validate(task.rows(), self.robot.chain().dof())
+                    .map(|()| s)
+            })
+            .map_err(|e| self.bad(&key("solution"), e.to_string()))?;
+        let maneuver = self.maneuver(c.maneuver, shared_maneuver, &format!("case[{index}]"))?;
+        Ok(Case {
+            label: c.label.unwrap_or_else(|| c.name.clone()),
+            name: c.name,
+            maneuver,
+            overrides,
+            settings,
+        })
+    }
+
+    fn overrides(&self, s: &SolutionSection, key: &str) -> Result<Overrides, SimError> {
+        let task = self.robot.solver().task();
+        let mode = s
+            .mode
+            .as_deref()
+            .map(Mode::parse)
+            .transpose()
+            .map_err(|e| self.bad(&format!("{key}.mode"), e.to_string()))?;
+        let weights = match &s.weights {
+            None => None,
+            Some(w) if w.len() != task.rows() => {
+                return Err(self.bad(
+                    &format!("{key}.weights"),
+                    format!(
+                        "has {} entries, the task has {} components",
+                        w.len(),
+                        task.rows()
+                    ),
+                ))
+            }
+            Some(w) => {
+                let mut fixed = [1.0; MAX_TASK_ROWS];
+                fixed[..w.len()].copy_from_slice(w);
+                Some(fixed)
+            }
+        };
+        let weighted = match &s.weighted {
+            None => None,
+            Some(names) => {
+                let mut mask = [false; MAX_TASK_ROWS];
+                for text in names {
+                    let row = Component::parse(text)
+                        .ok()
+                        .and_then(|c| task.components().iter().position(|t| *t == c))
+                        .ok_or_else(|| {
+                            self.bad(
+                                &format!("{key}.weighted"),
+                                format!("'{text}' is not a task component"),
+                            )
+                        })?;
+                    mask[row] = true;
+                }
+                Some(mask)
+            }
+        };
+        Ok(Overrides {
+            mode,
+            lambda: s.lambda,
+            lambda_max: s.lambda_max,
+            epsilon: s.epsilon,
+            w_min: s.w_min,
+            weights,
+            weighted,
+        })
+    }
+
+    fn figures(&self, f: FiguresSection, cases: &[Case]) -> Result<Figures, SimError> {
+        let position_axis = match f.position_axis.as_deref().unwrap_or("y") {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            other => {
+                return Err(self.bad(
+                    "figures.position_axis",
+                    format!("'{other}' is not x, y or z"),
+                ))
+            }
+        };
+        let position_cases = match f.position_cases {
+            Some(names) => {
+                if let Some(unknown) = names.iter().find(|n| !cases.iter().any(|c| &c.name == *n)) {
+                    return Err(self.bad("figures.position_cases", format!("no case '{unknown}'")));
+                }
+                names
+            }
+            None => cases
+                .iter()
+                .filter(|c| c.settings.mode == Mode::Wdls)
+                .map(|c| c.name.clone())
+                .collect(),
+        };
+        let variables = self.robot.chain().variables();
+        let joint = match f.joint {
+            None => variables.len() - 1,
+            Some(name) => variables
+                .iter()
+                .position(|v| v.name == name)
+                .ok_or_else(|| {
+                    self.bad("figures.joint", format!("no joint '{name}' on the chain"))
+                })?,
+        };
+        Ok(Figures {
+            position_axis,
+            position_cases,
+            joint,
+            joint_marker: f.joint_marker,
+        })
+    }
+}
+
+impl Case {
+    /// The solution in one line, e.g. `wdls: W = diag(w on lin y base), w_min 0.1; λmax 0.15, ε 0.2`.
+    pub fn solution_text(&self, task: &ikd_model::Task) -> String {
+        let s = &self.settings;
+        let damping = match s.lambda {
+            LambdaRule::Fixed(l) => format!("λ {l}"),
+            LambdaRule::Region { lambda_max } => format!("λmax {lambda_max}, ε {}", s.epsilon),
+        };
+        match s.mode {
+            Mode::Pinv => "pinv (resolved rate, λ = 0)".into(),
+            Mode::Dls => format!("dls, W = I; {damping}"),
+            Mode::Wdls => {
+                let weighting = match s.weights {
+                    WeightRule::Fixed(w) => format!("W = diag{:?}", &w[..task.rows()]),
+                    WeightRule::Region { w_min, variable } => {
+                        let names: Vec<String> = task
+                            .components()
+                            .iter()
+                            .zip(variable)
+                            .filter(|(_, v)| *v)
+                            .map(|(c, _)| c.to_string())
+                            .collect();
+                        format!("w on {}, w_min {w_min}", names.join(" + "))
+                    }
+                };
+                format!("wdls, {weighting}; {damping}")
+            }
+        }
+    }
+}

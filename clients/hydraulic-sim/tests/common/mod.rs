@@ -1,0 +1,32 @@
+//! Flies a built-in scenario in-process. Each test binary uses a part of it.
+#![allow(dead_code)]
+
+use ikd_hydraulic_sim::{fly_case, CaseRun, InProcess, Scenario};
+use std::path::Path;
+
+pub const ROBOTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots");
+
+pub fn load(name: &str) -> Scenario {
+    Scenario::load(&Scenario::locate(name).unwrap(), Path::new(ROBOTS)).unwrap()
+}
+
+/// Every case of the scenario, flown with the solver in this process.
+pub fn fly(name: &str) -> (Scenario, Vec<CaseRun>) {
+    let scenario = load(name);
+    let mut source = InProcess::new(&scenario.robot);
+    let runs = scenario
+        .cases
+        .iter()
+        .map(|case| {
+            let log = fly_case(&scenario, case, &mut source, &mut |_| {}).unwrap();
+            CaseRun::new(&scenario, log)
+        })
+        .collect();
+    (scenario, runs)
+}
+
+pub fn find<'a>(runs: &'a [CaseRun], case: &str) -> &'a CaseRun {
+    runs.iter()
+        .find(|r| r.summary.case == case)
+        .unwrap_or_else(|| panic!("no case {case}"))
+}

@@ -1,0 +1,161 @@
+//! The paper's TR400 experiment flown in-process: the qualitative results of its four
+//! solutions (METHOD.md, "What was observed"), asserted from the case summaries.
+
+mod common;
+
+use ikd_hydraulic_sim::{CaseRun, Scenario, Summary};
+use std::f64::consts::FRAC_PI_2;
+use std::sync::OnceLock;
+
+/// The scenario and its four runs, flown once for all tests.
+fn flown() -> &'static (Scenario, Vec<CaseRun>) {
+    static RUNS: OnceLock<(Scenario, Vec<CaseRun>)> = OnceLock::new();
+    RUNS.get_or_init(|| common::fly("tr400-paper"))
+}
+
+fn summary(case: &str) -> &'static Summary {
+    &common::find(&flown().1, case).summary
+}
+
+/// Largest |accumulated error| of one task component.
+fn error(s: &Summary, component: &str) -> f64 {
+    s.max_abs_task_error[component]
+}
+
+/// q5 starts below π/2 and ends above it.
+fn crosses_the_wrist_singularity(s: &Summary) -> bool {
+    let [lo, hi] = s.joint_range[4];
+    lo < FRAC_PI_2 && hi > FRAC_PI_2
+}
+
+#[test]
+fn the_four_paper_cases_are_there() {
+    let names: Vec<&str> = flown().0.cases.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["pinv", "dls", "wdls-w1", "wdls-w2"]);
+}
+
+#[test]
+fn case_1_pinv_demands_speeds_beyond_the_drives_near_the_singularity() {
+    let s = summary("pinv");
+    assert!(s.broke_down, "{s:#?}");
+    let b = s.breakdown.as_ref().unwrap();
+    // It breaks down inside the singular region (|cos q5| < ε = 0.2), not before.
+    assert!(b.sigma_hat < 0.2, "broke down at σ̂ = {}", b.sigma_hat);
+    assert!(b.time > 1.0, "broke down at t = {}", b.time);
+    // The demand does not just graze the limit: it grows without bound near q5 = π/2.
+    assert!(
+        s.max_demand_ratio > 100.0,
+        "max demand / limit = {}",
+        s.max_demand_ratio
+    );
+}
+
+#[test]
+fn case_2_dls_crosses_with_bounded_speeds_and_a_clear_y0_deviation() {
+    let s = summary("dls");
+    assert!(!s.broke_down, "{:?}", s.breakdown);
+    assert!(crosses_the_wrist_singularity(s), "{:?}", s.joint_range[4]);
+    assert!(s.max_demand_ratio < 1.0, "{}", s.max_demand_ratio);
+    assert_eq!(s.scaled_steps, 0, "the solver never had to scale δq");
+    // A clear deviation in y0 (centimetres, where the weighted W2 case keeps millimetres).
+    assert!(s.max_y0_error > 0.01, "max y0 error {}", s.max_y0_error);
+    assert!(s.max_y0_error > 3.0 * summary("wdls-w2").max_y0_error);
+}
+
+#[test]
+fn case_3_loses_y0_far_more_than_case_4() {
+    let (w1, w2) = (summary("wdls-w1"), summary("wdls-w2"));
+    let ratio = w1.max_y0_error / w2.max_y0_error;
+    // The paper: 0.54 m against 0.03 m (18×). Here about 0.54 m against 6 mm.
+    assert!(ratio > 10.0, "y0 error ratio case 3 / case 4 = {ratio}");
+    assert!(
+        w1.max_y0_error > 0.3,
+        "case 3 max y0 error {}",
+        w1.max_y0_error
+    );
+    assert!(
+        w2.max_y0_error < 0.03,
+        "case 4 max y0 error {}",
+        w2.max_y0_error
+    );
+}
+
+#[test]
+fn case_4_gives_up_omega_y_instead() {
+    let (w1, w2) = (summary("wdls-w1"), summary("wdls-w2"));
+    assert!(
+        error(w2, "ang y tool") > error(w1, "ang y tool"),
+        "ω_y error: case 4 {} vs case 3 {}",
+        error(w2, "ang y tool"),
+        error(w1, "ang y tool")
+    );
+}
+
+#[test]
+fn cases_3_and_4_cross_the_singularity_continuously() {
+    for case in ["wdls-w1", "wdls-w2"] {
+        let s = summary(case);
+        assert!(!s.broke_down, "{case}: {:?}", s.breakdown);
+        assert!(
+            crosses_the_wrist_singularity(s),
+            "{case}: {:?}",
+            s.joint_range[4]
+        );
+        assert_eq!(
+            s.singularity_crossings,
+            Some(1),
+            "{case}: det J changes sign once"
+        );
+        // No jump: between two periods the step's joint rate changes by under 10 % of the
+        // fastest joint speed of the run (a discontinuity is a jump of the order of the speed).
+        assert!(
+            s.max_step_rate_jump < 0.1 * s.max_joint_speed,
+            "{case}: jump {} vs speed {}",
+            s.max_step_rate_jump,
+            s.max_joint_speed
+        );
+    }
+    // The measure does see a discontinuity: the pseudo-inverse's rate flips sign at once.
+    let pinv = summary("pinv");
+    assert!(
+        pinv.max_step_rate_jump > pinv.max_joint_speed,
+        "{}",
+        pinv.max_step_rate_jump
+    );
+}
+
+#[test]
+fn degenerate_direction_couples_y0_and_omega_y_as_the_paper_says() {
+    // u5 = (0, a, 0, ±√(1−a²), 0): only y0 and ω_y. W1 turns it towards y0, W2 onto ω_y.
+    for case in ["dls", "wdls-w1", "wdls-w2"] {
+        let u = &summary(case).degenerate_direction_at_min_sigma;
+        for r in [0, 2, 4] {
+            assert!(u[r].abs() < 0.05, "{case}: u = {u:?}");
+        }
+    }
+    let a = |case| summary(case).degenerate_direction_at_min_sigma[1].abs();
+    assert!(
+        a("wdls-w1") > a("dls") && a("dls") > a("wdls-w2"),
+        "{} {} {}",
+        a("wdls-w1"),
+        a("dls"),
+        a("wdls-w2")
+    );
+    assert!(a("wdls-w2") < 0.01);
+}
+
+#[test]
+fn integrated_task_error_matches_the_forward_kinematics() {
+    // Two independent measures of the y0 deviation: ∫(ẏ − J_y q̇) dt and FK against the
+    // reference. They agree to a fraction of a millimetre.
+    for run in &flown().1 {
+        let s = &run.summary;
+        let integrated = error(s, "lin y base");
+        assert!(
+            (integrated - s.max_y0_error).abs() < 5e-4,
+            "{}: {integrated} vs {}",
+            s.case,
+            s.max_y0_error
+        );
+    }
+}

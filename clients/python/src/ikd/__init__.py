@@ -1,0 +1,60 @@
+"""Python client of ikd, the weighted damped-least-squares inverse-kinematics service.
+
+Steps a served robot instance over iceoryx2 shared memory, with no Rust toolchain::
+
+    import ikd
+
+    with ikd.Client("tr400", timeout=0.1) as arm:
+        result = arm.step(q, dx)          # overrides: mode, dt, lambda_, w_min, ...
+        q += result.dq
+
+The wire layout, names and waiting rules are those of ``docs/protocol.md``.
+"""
+
+from .client import Client
+from .discovery import list_instances
+from .errors import (
+    BadVersionError,
+    IkdError,
+    IkdTimeoutError,
+    InputError,
+    InternalError,
+    InvalidSettingError,
+    IpcError,
+    NoServerError,
+    NonFiniteError,
+    OutOfRangeError,
+    ProtocolError,
+    RefusedError,
+    UnknownModeError,
+    UnknownStatusError,
+    UnusableError,
+    WrongJointCountError,
+    WrongTaskSizeError,
+)
+from .result import InstanceDescription, JointRange, StepResult
+
+__all__ = [
+    "BadVersionError",
+    "Client",
+    "IkdError",
+    "IkdTimeoutError",
+    "InputError",
+    "InstanceDescription",
+    "InternalError",
+    "InvalidSettingError",
+    "IpcError",
+    "JointRange",
+    "NoServerError",
+    "NonFiniteError",
+    "OutOfRangeError",
+    "ProtocolError",
+    "RefusedError",
+    "StepResult",
+    "UnknownModeError",
+    "UnknownStatusError",
+    "UnusableError",
+    "WrongJointCountError",
+    "WrongTaskSizeError",
+    "list_instances",
+]

@@ -1,0 +1,199 @@
+"""``Client``: steps one served instance over shared memory."""
+
+from __future__ import annotations
+
+import time
+from typing import Iterable, List, Optional, Sequence, Union
+
+from . import transport, wire
+from .discovery import discover
+from .errors import IpcError, NoServerError, ProtocolError, IkdTimeoutError, refusal
+from .request import ModeArg, encode
+from .result import InstanceDescription, StepResult
+
+#: Failures after which the connection is dropped and the next call opens it afresh.
+_CONNECTION_LOST = (NoServerError, IkdTimeoutError, IpcError)
+
+
+class Client:
+    """A connection to one instance's step endpoint (``ikd/<instance>/step``).
+
+    It survives its server: after a timeout or a lost server it drops its ports, cleans up
+    dead nodes, and the next call opens the services again, so the same client resumes once a
+    server serves the instance again (e.g. after ``ikd serve`` was killed and restarted).
+
+    ``timeout`` (s) bounds every call. ``config`` is the path of the iceoryx2 config file of
+    the server's namespace (default ``$IKD_ICEORYX_CONFIG``, else iceoryx2's own lookup).
+    ``wait`` is ``"spin"`` (poll: lowest latency, burns a core), ``"event"`` (sleep on the
+    response-ready event at once) or ``"hybrid"`` (poll ``spin`` s, then sleep).
+
+    Not thread-safe: use one client per thread (and one instance per controlled arm).
+    """
+
+    def __init__(
+        self,
+        instance: str,
+        timeout: float = 0.5,
+        *,
+        config: Optional[str] = None,
+        wait: str = "hybrid",
+        spin: float = transport.DEFAULT_SPIN,
+    ) -> None:
+        transport.check_wait(wait, timeout)
+        self.instance = instance
+        self.timeout = timeout
+        self._names = wire.EndpointNames.step(instance)
+        self._wait, self._spin = wait, spin
+        self._node = transport.create_node("ikd-py-client", transport.load_config(config))
+        self._reply_tag = transport.new_reply_tag()
+        self._seq = 0
+        self._task: Optional[List[str]] = None
+        self._endpoint: Optional[transport.Endpoint] = None
+        self._response = wire.StepResponse()
+        self._connect()  # a missing server is reported now, not at the first step
+
+    def _connect(self) -> transport.Endpoint:
+        if self._endpoint is None:
+            self._endpoint = transport.Endpoint(
+                self._node,
+                self._names,
+                wire.StepRequest,
+                wire.StepResponse,
+                self._reply_tag,
+                self._wait,
+                self._spin,
+            )
+        return self._endpoint
+
+    def _disconnect(self) -> None:
+        """Forgets the connection after a failure. Dead nodes (a killed server) are cleaned
+        up so the next open sees only live servers; this costs tens of µs, only on failures."""
+        if self._endpoint is not None:
+            self._endpoint.close()
+            self._endpoint = None
+        self._node.try_cleanup_dead_nodes()
+
+    def close(self) -> None:
+        """Releases the ports now rather than when the client is garbage-collected."""
+        if self._endpoint is not None:
+            self._endpoint.close()
+            self._endpoint = None
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def step(
+        self,
+        q: Sequence[float],
+        dx: Sequence[float],
+        *,
+        mode: ModeArg = None,
+        dt: Optional[float] = None,
+        lambda_: Optional[float] = None,
+        lambda_max: Optional[float] = None,
+        epsilon: Optional[float] = None,
+        w_min: Optional[float] = None,
+        weights: Optional[Sequence[float]] = None,
+        weighted: Optional[Iterable[Union[int, str]]] = None,
+    ) -> StepResult:
+        """One weighted DLS step at joint positions ``q`` for the task increment ``dx``
+        (= ẋ·δt, in the instance's task components, see ``describe().task``).
+
+        Every override left ``None`` keeps the instance profile's setting: ``mode``
+        (``"pinv"``, ``"dls"``, ``"wdls"``), ``dt`` (control period, s), ``lambda_`` (fixed
+        damping), ``lambda_max`` (region damping), ``epsilon`` (singular-region size),
+        ``w_min`` (region weighting), ``weights`` (fixed task weights, one per row) and
+        ``weighted`` (rows, by index or label, whose weight follows the region law).
+
+        Raises the ``RefusedError`` subclass of the server's status for a refused request,
+        ``IkdTimeoutError`` when no response arrives in time, ``NoServerError`` when no
+        server serves the instance.
+        """
+        request = encode(
+            q,
+            dx,
+            self._task_labels,
+            mode=mode,
+            dt=dt,
+            lambda_=lambda_,
+            lambda_max=lambda_max,
+            epsilon=epsilon,
+            w_min=w_min,
+            weights=weights,
+            weighted=weighted,
+        )
+        response = self.call(request)
+        if response.status != wire.STATUS_OK:
+            raise refusal(response.status, wire.text(response.detail))
+        return StepResult.from_wire(response)
+
+    def call(self, request: wire.StepRequest) -> wire.StepResponse:
+        """Sends a wire request as given (only ``seq``, ``wake`` and ``reply_tag`` are set
+        here) and returns the server's response whatever its status. The returned struct is
+        the client's own buffer, overwritten by the next call: copy what you keep."""
+        try:
+            return self._exchange(request)
+        except _CONNECTION_LOST:
+            self._disconnect()
+            raise
+
+    def _exchange(self, request: wire.StepRequest) -> wire.StepResponse:
+        deadline = time.perf_counter() + self.timeout
+        endpoint = self._connect()
+        self._seq += 1
+        request.seq = self._seq
+        request.reply_tag = self._reply_tag
+        request.wake = endpoint.wake_code
+        pending = endpoint.send(request)
+        response = self._response
+
+        def poll() -> Optional[wire.StepResponse]:
+            # The connection state is read first: the server disconnects right after it
+            # responds, so a response sent before a disconnect is then still seen.
+            connected = pending.is_connected
+            sample = pending.receive()
+            if sample is not None:
+                endpoint.take(sample, response)
+                return response
+            if not connected:
+                raise NoServerError(
+                    f"no server for '{self._names.rpc}': the server dropped the request "
+                    "unanswered (it shut down)"
+                )
+            return None
+
+        try:
+            received = endpoint.wait_for(deadline, poll)
+        finally:
+            pending.delete()
+        if received is None:
+            raise IkdTimeoutError(
+                f"no response from '{self._names.rpc}' within {self.timeout} s: the server "
+                "is dead (iceoryx2 does not notice a killed server) or overloaded"
+            )
+        if response.seq != request.seq or response.version != wire.PROTOCOL_VERSION:
+            raise ProtocolError(
+                f"sent seq {request.seq} (version {wire.PROTOCOL_VERSION}), got seq "
+                f"{response.seq} (version {response.version})"
+            )
+        return response
+
+    def describe(self) -> InstanceDescription:
+        """The served description of this client's instance (task labels, joint ranges,
+        rate), asked through discovery."""
+        for description in discover(
+            self._node, self.timeout, self._wait, self._spin, self._reply_tag
+        ):
+            if description.name == self.instance:
+                self._task = description.task
+                return description
+        raise NoServerError(f"no server lists the instance '{self.instance}'")
+
+    def _task_labels(self) -> List[str]:
+        """The instance's task labels, asked once (for ``weighted`` rows named by label)."""
+        if self._task is None:
+            self.describe()
+        return self._task

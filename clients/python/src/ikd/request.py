@@ -1,0 +1,99 @@
+"""Encoding a step call (``q``, ``dx`` and keyword overrides) into a ``wire.StepRequest``.
+
+Only what the wire cannot carry is refused here (``InputError``). Everything it can carry is
+sent as given and checked by the server, which knows the instance: a wrong joint count, a
+negative λ or a NaN comes back as the matching ``RefusedError``, with the server's wording.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable, Optional, Sequence, Union
+
+from . import wire
+from .errors import InputError
+
+_MODES = {m.name.lower(): int(m) for m in wire.Mode}
+_WEIGHTED_MASK_BITS = 32
+
+#: A mode by name (``"pinv"``, ``"dls"``, ``"wdls"``, ``"default"``) or by wire code.
+ModeArg = Union[str, int, None]
+
+
+def _fill(field, values: Sequence[float], what: str) -> int:
+    """Copies ``values`` into a fixed-capacity wire array; returns how many were given."""
+    n = len(values)
+    if n > len(field):
+        raise InputError(f"{what} has {n} entries; the wire carries at most {len(field)}")
+    field[:n] = [float(v) for v in values]
+    return n
+
+
+def _mode_code(mode: ModeArg) -> int:
+    if mode is None:
+        return int(wire.Mode.DEFAULT)
+    if isinstance(mode, str):
+        code = _MODES.get(mode.lower())
+        if code is None:
+            raise InputError(f"mode {mode!r} is not one of {', '.join(_MODES)}")
+        return code
+    return int(mode)  # any number: the server refuses one it does not know
+
+
+def _weighted_mask(rows: Iterable[Union[int, str]], task: Callable[[], Sequence[str]]) -> int:
+    """The mask of the rows whose weight follows the region law, named by index or label."""
+    mask = 0
+    for row in rows:
+        if isinstance(row, str):
+            labels = task()
+            if row not in labels:
+                raise InputError(f"task label {row!r} is not one of {list(labels)}")
+            row = labels.index(row)
+        if not 0 <= row < _WEIGHTED_MASK_BITS:
+            raise InputError(f"weighted row {row} does not fit the 32-bit weighted_mask")
+        mask |= 1 << row
+    return mask
+
+
+def encode(
+    q: Sequence[float],
+    dx: Sequence[float],
+    task: Callable[[], Sequence[str]],
+    *,
+    mode: ModeArg = None,
+    dt: Optional[float] = None,
+    lambda_: Optional[float] = None,
+    lambda_max: Optional[float] = None,
+    epsilon: Optional[float] = None,
+    w_min: Optional[float] = None,
+    weights: Optional[Sequence[float]] = None,
+    weighted: Optional[Iterable[Union[int, str]]] = None,
+) -> wire.StepRequest:
+    """A version-1 request; a ``None`` override keeps the instance profile's setting.
+
+    ``task`` returns the instance's task labels; it is called only when ``weighted`` names a
+    row by label, so that a plain step never costs a discovery round trip.
+    """
+    req = wire.StepRequest()
+    req.version = wire.PROTOCOL_VERSION
+    req.n_joints = _fill(req.q, q, "q")
+    req.n_rows = _fill(req.dx, dx, "dx")
+    req.mode = _mode_code(mode)
+    req.dt = 0.0 if dt is None else float(dt)
+    bits = 0
+    for bit, field, value in (
+        (wire.Override.LAMBDA, "lambda", lambda_),
+        (wire.Override.LAMBDA_MAX, "lambda_max", lambda_max),
+        (wire.Override.EPSILON, "epsilon", epsilon),
+        (wire.Override.W_MIN, "w_min", w_min),
+    ):
+        if value is not None:
+            bits |= bit
+            setattr(req, field, float(value))
+    if weights is not None:
+        bits |= wire.Override.WEIGHTS
+        _fill(req.weights, weights, "weights")
+    if weighted is not None:
+        bits |= wire.Override.WEIGHTED
+        req.weighted_mask = _weighted_mask(weighted, task)
+    req.overrides = int(bits)
+    return req

@@ -1,0 +1,245 @@
+"""The ikd wire protocol, version 1: payload structs, codes and service names.
+
+Written from ``docs/protocol.md`` (the protocol's reference) and nothing else, so that this
+module is what any foreign client would write. ``tests/test_protocol_doc.py`` parses that
+page's tables and checks every struct, field offset, size, type name and code here against
+them; the Rust side checks the same page against its types, which chains Rust ⇔ doc ⇔ Python.
+
+Every struct is a C layout with explicit padding, so plain ``ctypes.Structure`` (natural
+alignment, no ``_pack_``) reproduces it on the little-endian 64-bit machines ikd runs on.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import enum
+from typing import NamedTuple
+
+from .errors import InputError
+
+PROTOCOL_VERSION = 1
+#: Joint capacity of a request or response (``q``, ``dq``, joint limits).
+MAX_JOINTS = 16
+#: Task-row capacity (the full twist: ``dx``, ``weights`` and the per-row results).
+MAX_TASK_ROWS = 6
+#: Capacity of ``StepResponse.detail``.
+DETAIL_LEN = 96
+#: Capacity of the instance and profile name fields (and longest instance name).
+NAME_LEN = 32
+#: Most instances one server lists in a discovery response.
+MAX_INSTANCES = 64
+#: Response-ready listeners are named this plus the reply tag in 16 lowercase hex digits.
+LISTENER_NAME_PREFIX = "ikd-client-"
+DISCOVERY_SERVICE = "ikd/discovery"
+
+_u8, _u32, _u64, _f64 = ctypes.c_uint8, ctypes.c_uint32, ctypes.c_uint64, ctypes.c_double
+
+
+class Mode(enum.IntEnum):
+    """``StepRequest.mode``."""
+
+    DEFAULT = 0
+    PINV = 1
+    DLS = 2
+    WDLS = 3
+
+
+class Override(enum.IntFlag):
+    """Bits of ``StepRequest.overrides``: which override value fields are used."""
+
+    LAMBDA = 1
+    LAMBDA_MAX = 2
+    EPSILON = 4
+    W_MIN = 8
+    WEIGHTS = 16
+    WEIGHTED = 32
+
+
+class Wake(enum.IntEnum):
+    """``wake`` of a request: how the server tells the client its response is ready."""
+
+    NONE = 0
+    TAGGED = 1
+    BROADCAST = 2
+
+
+class Flag(enum.IntFlag):
+    """Bits of ``StepResponse.flags``."""
+
+    IN_REGION = 1
+    SCALED = 2
+    CLIPPED = 4
+
+
+#: ``status`` of a successful step; every other code is a refusal (see ``errors.REFUSALS``).
+STATUS_OK = 0
+
+
+#: Label of each task component code (``InstanceInfo.task``), indexed by code; 0 = unused row.
+TASK_LABELS = (
+    "",
+    "lin x base",
+    "lin y base",
+    "lin z base",
+    "ang x base",
+    "ang y base",
+    "ang z base",
+    "lin x tool",
+    "lin y tool",
+    "lin z tool",
+    "ang x tool",
+    "ang y tool",
+    "ang z tool",
+)
+
+WAKE_NONE = int(Wake.NONE)
+WAKE_TAGGED = int(Wake.TAGGED)
+
+
+class _Payload(ctypes.Structure):
+    """A payload struct with the iceoryx2 type name the Python binding looks up: it calls
+    ``type_name()`` on the class when one is defined, and that name must equal the Rust
+    server's ``#[type_name]`` or opening the service fails."""
+
+    TYPE_NAME = ""
+
+    @classmethod
+    def type_name(cls) -> str:
+        return cls.TYPE_NAME
+
+
+class StepRequest(_Payload):
+    TYPE_NAME = "ikd_step_request_v1"
+    _fields_ = [
+        ("version", _u32),
+        ("n_joints", _u32),
+        ("n_rows", _u32),
+        ("mode", _u32),
+        ("seq", _u64),
+        ("reply_tag", _u64),
+        ("wake", _u32),
+        ("overrides", _u32),
+        ("weighted_mask", _u32),
+        ("_pad0", _u32),
+        ("dt", _f64),
+        ("lambda", _f64),
+        ("lambda_max", _f64),
+        ("epsilon", _f64),
+        ("w_min", _f64),
+        ("weights", _f64 * MAX_TASK_ROWS),
+        ("dx", _f64 * MAX_TASK_ROWS),
+        ("q", _f64 * MAX_JOINTS),
+    ]
+
+
+class StepResponse(_Payload):
+    TYPE_NAME = "ikd_step_response_v1"
+    _fields_ = [
+        ("version", _u32),
+        ("status", _u32),
+        ("seq", _u64),
+        ("solve_ns", _u64),
+        ("instance_seq", _u64),
+        ("n_joints", _u32),
+        ("n_rows", _u32),
+        ("flags", _u32),
+        ("clipped_joints", _u32),
+        ("lambda", _f64),
+        ("sigma_hat", _f64),
+        ("condition_number", _f64),
+        ("velocity_scale", _f64),
+        ("dq", _f64 * MAX_JOINTS),
+        ("singular_values", _f64 * MAX_TASK_ROWS),
+        ("weights", _f64 * MAX_TASK_ROWS),
+        ("achieved_dx", _f64 * MAX_TASK_ROWS),
+        ("task_error", _f64 * MAX_TASK_ROWS),
+        ("degenerate_direction", _f64 * MAX_TASK_ROWS),
+        ("detail", _u8 * DETAIL_LEN),
+    ]
+
+
+class DiscoveryRequest(_Payload):
+    TYPE_NAME = "ikd_discovery_request_v1"
+    _fields_ = [
+        ("version", _u32),
+        ("wake", _u32),
+        ("seq", _u64),
+        ("reply_tag", _u64),
+    ]
+
+
+class InstanceInfo(ctypes.Structure):
+    """One served instance (an element of ``DiscoveryResponse.instances``; no type name)."""
+
+    _fields_ = [
+        ("name", _u8 * NAME_LEN),
+        ("profile", _u8 * NAME_LEN),
+        ("n_joints", _u32),
+        ("n_rows", _u32),
+        ("rate_hz", _f64),
+        ("task", _u8 * MAX_TASK_ROWS),
+        ("_pad0", _u8 * 2),
+        ("lower", _f64 * MAX_JOINTS),
+        ("upper", _f64 * MAX_JOINTS),
+        ("velocity", _f64 * MAX_JOINTS),
+    ]
+
+
+class DiscoveryResponse(_Payload):
+    TYPE_NAME = "ikd_discovery_response_v1"
+    _fields_ = [
+        ("version", _u32),
+        ("status", _u32),
+        ("seq", _u64),
+        ("server_pid", _u32),
+        ("n_instances", _u32),
+        ("instances", InstanceInfo * MAX_INSTANCES),
+    ]
+
+
+def text(field: ctypes.Array) -> str:
+    """A NUL-padded UTF-8 field as text (all of it if it has no NUL); invalid UTF-8 is
+    replaced rather than refused, since the bytes come from another process."""
+    raw = bytes(field)
+    end = raw.find(b"\0")
+    return raw[: end if end >= 0 else len(raw)].decode("utf-8", errors="replace")
+
+
+class EndpointNames(NamedTuple):
+    """The three services of one endpoint."""
+
+    rpc: str
+    request_ready: str
+    response_ready: str
+
+    @classmethod
+    def of(cls, base: str) -> EndpointNames:
+        return cls(base, f"{base}/request-ready", f"{base}/response-ready")
+
+    @classmethod
+    def step(cls, instance: str) -> EndpointNames:
+        """``ikd/<instance>/step`` and its events; refuses a name the protocol forbids."""
+        check_instance_name(instance)
+        return cls.of(f"ikd/{instance}/step")
+
+    @classmethod
+    def discovery(cls) -> EndpointNames:
+        return cls.of(DISCOVERY_SERVICE)
+
+
+_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
+
+
+def check_instance_name(name: str) -> None:
+    """Instance names are 1 to 32 bytes of ASCII letters, digits, ``_``, ``-`` and ``.``
+    (one segment of a service name, and short enough for ``InstanceInfo.name``)."""
+    if not 1 <= len(name.encode()) <= NAME_LEN or not set(name) <= _NAME_CHARS:
+        raise InputError(
+            f"instance name {name!r} is invalid: 1 to {NAME_LEN} ASCII letters, digits, "
+            "'_', '-' or '.'"
+        )
+
+
+def listener_name(reply_tag: int) -> str:
+    """The name of the response-ready listener a request with this reply tag wakes."""
+    return f"{LISTENER_NAME_PREFIX}{reply_tag:016x}"

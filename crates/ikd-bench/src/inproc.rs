@@ -1,0 +1,270 @@
+//! In-process step benchmark: per robot and scenario, the cost of each stage and of the whole
+//! `Solver::step` (warm-started SVD, the default, and faer every step), against the peer's
+//! Jacobian and step on the same configurations. Every kind of measurement is taken on the same
+//! configuration before moving to the next, so noise from the shared cores lands on all of
+//! them alike and the ratios compare like with like.
+
+use crate::peer::{self, Peer};
+use crate::progress;
+use crate::stages::StagedStep;
+use crate::stats::{ratio, Summary};
+use crate::trajectory::{self, Scenario, Step, Sweep};
+use ikd_profile::Robot;
+use ikd_solver::{StepInput, SvdMethod, Workspace};
+use serde::Serialize;
+use std::time::Instant;
+
+/// How much to measure.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Consecutive control steps per scenario.
+    pub steps: usize,
+    /// Timed passes over them (each after one untimed warm-up pass).
+    pub passes: usize,
+}
+
+/// Stage costs of the staged ikd step (see `stages`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Stages {
+    /// Forward kinematics + geometric Jacobian + task rows.
+    pub jacobian: Summary,
+    /// SVD of W₀J, plus of W(σ̂)J inside the region when the weights vary.
+    pub svd: Summary,
+    /// σ̂, λ and W, SVD-form δq, speed and range limits, J δq.
+    pub policy: Summary,
+}
+
+/// How closely ikd and the peer agree (computed once over all steps, untimed).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Agreement {
+    /// Largest |J_ikd − J_k| entry of the 6×n geometric Jacobians.
+    pub jacobian_max_abs: f64,
+    /// Largest ‖δq_ikd − δq_k‖∞ / max(‖δq_ikd‖∞, 1e-9) over the steps.
+    pub dq_max_rel: f64,
+    /// Largest ‖δq_staged − δq_step‖∞: the staged pipeline does the solver's work.
+    pub staged_dq_max_abs: f64,
+}
+
+/// How the warm-started SVD of the default step fared (from `Workspace::svd_stats`).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct WarmStart {
+    pub warm: u64,
+    pub cold: u64,
+    pub fallbacks: u64,
+    pub mean_sweeps: f64,
+}
+
+/// One robot and scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepResult {
+    pub robot: String,
+    pub scenario: Scenario,
+    /// Task rows m × joints n.
+    pub shape: String,
+    pub configurations: usize,
+    /// The joint the singular path sweeps, and where σ̂ is smallest on it.
+    pub sweep: Option<Sweep>,
+    /// Fraction of the configurations with σ̂ < ε (the region policy acting).
+    pub in_region_fraction: f64,
+    /// The whole `Solver::step`, default (warm-started) SVD: median and p99.
+    pub median_ns: u64,
+    pub p99_ns: u64,
+    /// The peer's whole step, median.
+    pub peer_median_ns: u64,
+    /// Peer median / ikd median (> 1: ikd is faster).
+    pub speedup_vs_peer: Option<f64>,
+    /// Peer Jacobian median / ikd stage-1 median.
+    pub jacobian_speedup_vs_peer: Option<f64>,
+    pub step: Summary,
+    /// `Solver::step` with faer's SVD every step (`SvdMethod::Faer`).
+    pub step_faer_svd: Summary,
+    pub stages: Stages,
+    pub peer_step: Summary,
+    pub peer_jacobian: Summary,
+    pub agreement: Agreement,
+    pub warm_start: WarmStart,
+}
+
+/// One `Solver::step` with the robot's default settings.
+fn step(robot: &Robot, ws: &mut Workspace, s: &Step) -> anyhow::Result<()> {
+    let input = StepInput {
+        q: &s.q,
+        dx: &s.dx,
+        dt: robot.dt(),
+    };
+    robot.solver().step(ws, &input, robot.defaults())?;
+    Ok(())
+}
+
+fn since(start: Instant) -> u64 {
+    u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX)
+}
+
+fn max_abs_diff(a: impl Iterator<Item = f64>, b: impl Iterator<Item = f64>) -> f64 {
+    a.zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// What the measurement loop needs for one robot.
+struct Subjects<'r> {
+    robot: &'r Robot,
+    staged: StagedStep<'r>,
+    warm: Workspace,
+    faer: Workspace,
+    peer: &'r Peer,
+}
+
+impl<'r> Subjects<'r> {
+    fn new(robot: &'r Robot, peer: &'r Peer) -> Self {
+        let solver = robot.solver();
+        let mut faer = solver.workspace();
+        faer.set_svd_method(SvdMethod::Faer);
+        Self {
+            robot,
+            staged: StagedStep::new(solver, *robot.defaults(), SvdMethod::default()),
+            warm: solver.workspace(),
+            faer,
+            peer,
+        }
+    }
+
+    /// One untimed pass: agreement of every measured path, and the region fraction.
+    fn check(&mut self, steps: &[Step]) -> anyhow::Result<(Agreement, f64)> {
+        let mut a = Agreement {
+            jacobian_max_abs: 0.0,
+            dq_max_rel: 0.0,
+            staged_dq_max_abs: 0.0,
+        };
+        let mut in_region = 0usize;
+        let dt = self.robot.dt();
+        for s in steps {
+            self.staged.run(&s.q, &s.dx, dt);
+            step(self.robot, &mut self.warm, s)?;
+            let report = self.warm.report();
+            in_region += usize::from(report.in_singular_region);
+            let dq = report.dq();
+            a.staged_dq_max_abs = a.staged_dq_max_abs.max(max_abs_diff(
+                dq.iter().copied(),
+                self.staged.dq().iter().copied(),
+            ));
+            let peer_dq = self.peer.step(&s.q, &s.dx, dt)?;
+            let scale = dq.iter().fold(1e-9f64, |m, x| m.max(x.abs()));
+            a.dq_max_rel = a
+                .dq_max_rel
+                .max(max_abs_diff(dq.iter().copied(), peer_dq.into_iter()) / scale);
+            let peer_j = self.peer.jacobian(&s.q)?;
+            let ikd_j = self.warm.geometric_jacobian();
+            let ikd_entries = (0..ikd_j.ncols()).flat_map(|c| (0..6).map(move |r| ikd_j[(r, c)]));
+            a.jacobian_max_abs = a
+                .jacobian_max_abs
+                .max(max_abs_diff(ikd_entries, peer_j.iter().copied()));
+        }
+        Ok((a, in_region as f64 / steps.len().max(1) as f64))
+    }
+}
+
+/// Samples of every measured path, one per configuration per pass.
+#[derive(Default)]
+struct Samples {
+    jacobian: Vec<u64>,
+    svd: Vec<u64>,
+    policy: Vec<u64>,
+    step: Vec<u64>,
+    step_faer: Vec<u64>,
+    peer_step: Vec<u64>,
+    peer_jacobian: Vec<u64>,
+}
+
+fn measure(subjects: &mut Subjects<'_>, steps: &[Step], passes: usize) -> anyhow::Result<Samples> {
+    let mut out = Samples::default();
+    let dt = subjects.robot.dt();
+    for _ in 0..passes {
+        for s in steps {
+            let t = subjects.staged.run(&s.q, &s.dx, dt);
+            out.jacobian.push(t.jacobian_ns);
+            out.svd.push(t.svd_ns);
+            out.policy.push(t.policy_ns);
+            let start = Instant::now();
+            step(subjects.robot, &mut subjects.warm, s)?;
+            out.step.push(since(start));
+            let start = Instant::now();
+            step(subjects.robot, &mut subjects.faer, s)?;
+            out.step_faer.push(since(start));
+            let start = Instant::now();
+            std::hint::black_box(subjects.peer.step(&s.q, &s.dx, dt)?);
+            out.peer_step.push(since(start));
+            let start = Instant::now();
+            std::hint::black_box(subjects.peer.jacobian(&s.q)?);
+            out.peer_jacobian.push(since(start));
+        }
+    }
+    Ok(out)
+}
+
+/// Runs one robot through both scenarios.
+pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResult>> {
+    let peer = Peer::new(robot)?;
+    let shape = format!("{}x{}", robot.solver().rows(), robot.solver().joints());
+    let mut results = Vec::new();
+    for scenario in Scenario::ALL {
+        progress(format!(
+            "in-process: {} {} ({shape}), {} steps x {} passes",
+            robot.name(),
+            scenario.as_str(),
+            options.steps,
+            options.passes
+        ));
+        let trajectory = trajectory::build(robot, scenario, options.steps)?;
+        let steps = trajectory.steps;
+        let mut subjects = Subjects::new(robot, &peer);
+        let (agreement, in_region_fraction) = subjects.check(&steps)?;
+        let before = subjects.warm.svd_stats();
+        let mut samples = measure(&mut subjects, &steps, options.passes)?;
+        let svd = subjects.warm.svd_stats();
+        let warm = svd.warm - before.warm;
+        let step = Summary::of(&mut samples.step);
+        let peer_step = Summary::of(&mut samples.peer_step);
+        let jacobian = Summary::of(&mut samples.jacobian);
+        let peer_jacobian = Summary::of(&mut samples.peer_jacobian);
+        results.push(StepResult {
+            robot: robot.name().to_string(),
+            scenario,
+            shape: shape.clone(),
+            configurations: steps.len(),
+            sweep: trajectory.sweep,
+            in_region_fraction,
+            median_ns: step.p50_ns,
+            p99_ns: step.p99_ns,
+            peer_median_ns: peer_step.p50_ns,
+            speedup_vs_peer: ratio(peer_step.p50_ns, step.p50_ns),
+            jacobian_speedup_vs_peer: ratio(peer_jacobian.p50_ns, jacobian.p50_ns),
+            step,
+            step_faer_svd: Summary::of(&mut samples.step_faer),
+            stages: Stages {
+                jacobian,
+                svd: Summary::of(&mut samples.svd),
+                policy: Summary::of(&mut samples.policy),
+            },
+            peer_step,
+            peer_jacobian,
+            agreement,
+            warm_start: WarmStart {
+                warm,
+                cold: svd.cold - before.cold,
+                fallbacks: svd.fallbacks - before.fallbacks,
+                mean_sweeps: (svd.sweeps - before.sweeps) as f64 / warm.max(1) as f64,
+            },
+        });
+    }
+    Ok(results)
+}
+
+/// Method notes recorded with the in-process results.
+pub fn methods() -> serde_json::Value {
+    serde_json::json!({
+        "ikd_step": "Solver::step with the robot's default settings (warm-started SVD), one call per configuration, timed with std::time::Instant",
+        "ikd_step_faer_svd": "the same with Workspace::set_svd_method(SvdMethod::Faer)",
+        "ikd_stages": "the step rebuilt from public pieces (Chain::jacobian + Task::task_jacobian | ikd_solver::Svd | region laws + SVD-form dq + limits + J dq), each stage timed",
+        "peer_step": peer::STEP_METHOD,
+        "peer_jacobian": peer::JACOBIAN_METHOD,
+    })
+}

@@ -1,0 +1,164 @@
+//! Many robots: N instances in one server, stepped by M client processes, every instance at a
+//! fixed control rate for a fixed time; then the same server flat out. Reports what a
+//! deployment needs to know: the rate actually achieved, deadline misses, latency tails, and
+//! what the server costs in CPU and memory.
+
+use crate::client_role::{Outcome, Wait};
+use crate::procfs::{rss_bytes, CpuWindow};
+use crate::progress;
+use crate::served::{split, ClientPlan, Launcher, Served};
+use crate::stats::Summary;
+use ikd_profile::Robot;
+use serde::Serialize;
+use std::cell::Cell;
+use std::time::Duration;
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// `(instances, client processes)` levels.
+    pub levels: Vec<(usize, usize)>,
+    pub rate_hz: f64,
+    pub duration: Duration,
+    pub flat_out: Duration,
+    pub warmup_steps: usize,
+    pub start_in: Duration,
+}
+
+/// The client's waiting in these runs: the client library's default.
+const WAIT: Wait = Wait::Hybrid { spin_us: 20 };
+/// The server's poll window: `ikd serve`'s default.
+const SERVER_SPIN_US: u64 = 50;
+
+/// What a many-robot run contains, recorded with the results.
+pub const METHOD: &str = "one `ikd serve` with N instances of the served robot, M `ikd bench --client-role` \
+    processes each stepping its share of the instances once per tick (1 kHz schedule from a common start; \
+    hybrid waiting, server poll window 50 us); a step misses its deadline when its response arrives after \
+    the end of its tick, and every step of a tick skipped because the client fell a whole tick behind \
+    also counts as missed; server CPU from /proc/<pid>/stat over the paced run, RSS from /proc/<pid>/status \
+    after it; flat out: the same clients back to back";
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MultiResult {
+    pub instances: usize,
+    pub clients: usize,
+    pub rate_hz: f64,
+    pub duration_s: f64,
+    /// Completed steps per instance per second, averaged over the instances.
+    pub achieved_hz: f64,
+    pub deadline_misses: u64,
+    pub steps: u64,
+    pub errors: u64,
+    /// Round trip percentiles over every step of every instance.
+    pub p50_ns: u64,
+    pub p99_ns: u64,
+    pub p999_ns: u64,
+    pub max_ns: u64,
+    pub solve: Summary,
+    /// Server CPU during the paced run, in cores (1.0 = one core busy).
+    pub server_cpu: f64,
+    /// Server resident memory after the paced run, and its peak.
+    pub server_rss_bytes: u64,
+    pub server_rss_peak_bytes: u64,
+    /// All instances together, stepped back to back by the same clients.
+    pub flat_out_steps_per_s: f64,
+    pub flat_out_p99_ns: u64,
+}
+
+fn pooled_rtt(outcomes: &[Outcome]) -> Summary {
+    let mut rtt: Vec<u64> = outcomes
+        .iter()
+        .flat_map(|o| o.rtt_ns.iter().copied())
+        .collect();
+    Summary::of(&mut rtt)
+}
+
+/// Steps per second of all clients together (each over its own timed run).
+fn steps_per_s(outcomes: &[Outcome]) -> f64 {
+    outcomes
+        .iter()
+        .map(|o| o.rtt_ns.len() as f64 / o.elapsed_s.max(1e-9))
+        .sum()
+}
+
+fn level(
+    launcher: &Launcher,
+    robot: &Robot,
+    options: &Options,
+    instances: usize,
+    clients: usize,
+) -> anyhow::Result<MultiResult> {
+    progress(format!(
+        "multi: {instances} instances, {clients} clients, {} Hz for {:?}, then flat out for {:?}",
+        options.rate_hz, options.duration, options.flat_out
+    ));
+    let served = Served::start(
+        launcher,
+        &format!("multi-{instances}"),
+        robot,
+        instances,
+        SERVER_SPIN_US,
+    )?;
+    let groups = split(served.instances(), clients);
+    let plan = ClientPlan {
+        wait: WAIT,
+        rate_hz: Some(options.rate_hz),
+        warmup_steps: options.warmup_steps,
+        duration: options.duration,
+        max_steps: None,
+        start_in: options.start_in,
+    };
+    let window = Cell::new(None);
+    let paced = served.run_clients(&groups, &plan, || {
+        window.set(Some(CpuWindow::start(served.pid())?));
+        Ok(())
+    })?;
+    let server_cpu = window.take().map_or(Ok(0.0), |w| w.share())?;
+    let (server_rss_bytes, server_rss_peak_bytes) = rss_bytes(served.pid())?;
+    let flat_plan = ClientPlan {
+        rate_hz: None,
+        duration: options.flat_out,
+        warmup_steps: 0,
+        ..plan
+    };
+    let flat = served.run_clients(&groups, &flat_plan, || Ok(()))?;
+    let rtt = pooled_rtt(&paced);
+    let mut solve: Vec<u64> = paced
+        .iter()
+        .flat_map(|o| o.solve_ns.iter().copied())
+        .collect();
+    let steps: u64 = paced.iter().map(|o| o.rtt_ns.len() as u64).sum();
+    let elapsed = paced.iter().map(|o| o.elapsed_s).fold(0.0, f64::max);
+    Ok(MultiResult {
+        instances,
+        clients: groups.len(),
+        rate_hz: options.rate_hz,
+        duration_s: elapsed,
+        achieved_hz: steps_per_s(&paced) / instances as f64,
+        deadline_misses: paced.iter().map(|o| o.deadline_misses).sum(),
+        steps,
+        errors: paced.iter().chain(&flat).map(|o| o.errors).sum(),
+        p50_ns: rtt.p50_ns,
+        p99_ns: rtt.p99_ns,
+        p999_ns: rtt.p999_ns,
+        max_ns: rtt.max_ns,
+        solve: Summary::of(&mut solve),
+        server_cpu,
+        server_rss_bytes,
+        server_rss_peak_bytes,
+        flat_out_steps_per_s: steps_per_s(&flat),
+        flat_out_p99_ns: pooled_rtt(&flat).p99_ns,
+    })
+}
+
+/// Every level, smallest first.
+pub fn run(
+    launcher: &Launcher,
+    robot: &Robot,
+    options: &Options,
+) -> anyhow::Result<Vec<MultiResult>> {
+    options
+        .levels
+        .iter()
+        .map(|&(instances, clients)| level(launcher, robot, options, instances, clients))
+        .collect()
+}

@@ -1,0 +1,128 @@
+//! The peer: openrr's `k` crate (with its own urdf-rs and nalgebra) on the same URDF and the
+//! same configurations. Its step is built the straightforward way from k's API and nalgebra,
+//! and computes the same δq as ikd: k's Jacobian, the same task rows, σ̂ and the same
+//! region laws for λ and W, the DLS normal equations, and ikd's own speed and range limits
+//! (shared code, so the limits cost the same on both sides).
+
+use crate::policy;
+use anyhow::{anyhow, bail, Context};
+use ikd_model::{Axis, Component, Frame, Motion};
+use ikd_profile::Robot;
+use ikd_solver::{JointLimits, StepSettings};
+use k::nalgebra::{DMatrix, DVector};
+
+/// Exactly what a timed peer step does, recorded with the results.
+pub const STEP_METHOD: &str = "k 0.32: SerialChain::set_joint_positions + update_transforms + \
+    k::jacobian; task rows (tool-frame rows via the end node's world rotation); sigma_hat as the \
+    profile defines it (nalgebra singular_values of W0 J when exact, |cos q_j| when structural); \
+    lambda and W by the same region laws; dq = Jw^T (Jw Jw^T + lambda^2 I)^-1 W dx by nalgebra \
+    Cholesky (Jw = W J); the same joint speed and range limits";
+/// Exactly what a timed peer Jacobian does.
+pub const JACOBIAN_METHOD: &str =
+    "k 0.32: SerialChain::set_joint_positions + update_transforms + k::jacobian (6 x n)";
+
+/// One robot as k sees it.
+pub struct Peer {
+    arm: k::SerialChain<f64>,
+    /// The node whose link is the tip: its world transform gives the tool axes.
+    end: k::Node<f64>,
+    components: Vec<Component>,
+    settings: StepSettings,
+    limits: JointLimits,
+}
+
+fn axis_index(axis: Axis) -> usize {
+    match axis {
+        Axis::X => 0,
+        Axis::Y => 1,
+        Axis::Z => 2,
+    }
+}
+
+impl Peer {
+    /// k's serial chain between the same base and tip links as ikd's chain. Fails unless k
+    /// finds the same joint variables in the same order.
+    pub fn new(robot: &Robot) -> anyhow::Result<Self> {
+        let urdf = robot.urdf_path();
+        let tree = k::Chain::<f64>::from_urdf_file(urdf)
+            .map_err(|e| anyhow!("k cannot load {}: {e}", urdf.display()))?;
+        let chain = robot.chain();
+        let find = |link: &str| {
+            tree.find_link(link)
+                .cloned()
+                .with_context(|| format!("k has no link '{link}' in {}", urdf.display()))
+        };
+        let end = find(chain.tip())?;
+        let arm = k::SerialChain::from_end_to_root(&end, &find(chain.base())?);
+        let peer_joints: Vec<String> = arm.iter_joints().map(|j| j.name.clone()).collect();
+        let ikd_joints: Vec<&str> = chain.variables().iter().map(|v| v.name.as_str()).collect();
+        if peer_joints != ikd_joints {
+            bail!("k's chain has joints {peer_joints:?}, ikd's {ikd_joints:?}");
+        }
+        Ok(Self {
+            arm,
+            end,
+            components: robot.solver().task().components().to_vec(),
+            settings: *robot.defaults(),
+            limits: robot.solver().limits().clone(),
+        })
+    }
+
+    /// k's geometric Jacobian at `q`: 6×n, rows `[v; ω]` in base axes, tip origin.
+    pub fn jacobian(&self, q: &[f64]) -> anyhow::Result<DMatrix<f64>> {
+        self.arm
+            .set_joint_positions(q)
+            .map_err(|e| anyhow!("k refuses q: {e}"))?;
+        self.arm.update_transforms();
+        Ok(k::jacobian(&self.arm))
+    }
+
+    /// The task rows of `geometric` (m×n), as `Task::task_jacobian` forms them.
+    fn task_rows(&self, geometric: &DMatrix<f64>) -> anyhow::Result<DMatrix<f64>> {
+        let rotation = self
+            .end
+            .world_transform()
+            .context("k computed no tip transform")?
+            .rotation
+            .to_rotation_matrix();
+        let rotation = rotation.matrix();
+        let n = geometric.ncols();
+        Ok(DMatrix::from_fn(self.components.len(), n, |row, col| {
+            let c = self.components[row];
+            let block = match c.motion {
+                Motion::Linear => 0,
+                Motion::Angular => 3,
+            };
+            let a = axis_index(c.axis);
+            match c.frame {
+                Frame::Base => geometric[(block + a, col)],
+                Frame::Tool => (0..3)
+                    .map(|i| rotation[(i, a)] * geometric[(block + i, col)])
+                    .sum(),
+            }
+        }))
+    }
+
+    /// One step at `q` for `dx` over `dt` (see [`STEP_METHOD`]); returns δq.
+    pub fn step(&self, q: &[f64], dx: &[f64], dt: f64) -> anyhow::Result<Vec<f64>> {
+        let task = self.task_rows(&self.jacobian(q)?)?;
+        let m = task.nrows();
+        let weigh = |w: &[f64]| DMatrix::from_fn(m, task.ncols(), |r, c| w[r] * task[(r, c)]);
+        let base = policy::base_weights(&self.settings);
+        let sigma_hat =
+            policy::sigma_hat(&self.settings, q, || weigh(&base).singular_values().min());
+        let choice = policy::choose(&self.settings, sigma_hat, m);
+        let jw = weigh(&choice.weights);
+        let wdx = DVector::from_fn(m, |r, _| choice.weights[r] * dx[r]);
+        let normal =
+            &jw * jw.transpose() + DMatrix::identity(m, m) * (choice.lambda * choice.lambda);
+        let y = normal
+            .cholesky()
+            .context("the DLS normal equations are singular")?
+            .solve(&wdx);
+        let mut dq: Vec<f64> = (jw.transpose() * y).iter().copied().collect();
+        self.limits.scale_to_velocity(&mut dq, dt);
+        self.limits.clip_to_range(q, &mut dq);
+        Ok(dq)
+    }
+}

@@ -1,0 +1,226 @@
+//! SVG plots of a run: the round-trip distribution of every IPC mode, and the scaling curve of
+//! the many-robot runs. Each figure is built as data ([`Chart`]) and drawn by one function.
+
+use crate::ipc::IpcResult;
+use crate::multi::MultiResult;
+use anyhow::anyhow;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+struct Line {
+    name: String,
+    points: Vec<(f64, f64)>,
+}
+
+/// One panel: lines over a linear x axis.
+struct Chart {
+    title: String,
+    x_label: String,
+    y_label: String,
+    /// The x axis spans this range; plotters puts ticks on its integers.
+    x_range: (f64, f64),
+    /// The label of an x tick.
+    x_format: fn(&f64) -> String,
+    /// A logarithmic y axis, for latencies (they span decades); linear otherwise.
+    log_y: bool,
+    lines: Vec<Line>,
+}
+
+/// Where a percentile sits on the distribution's x axis: −log10(1 − p), so 90, 99, 99.9 …
+/// are evenly spaced and the tail gets the room it deserves.
+fn percentile_x(p: f64) -> f64 {
+    -(1.0 - (p / 100.0).min(0.99999)).log10()
+}
+
+fn percentile_label(x: &f64) -> String {
+    let p = 100.0 * (1.0 - 10f64.powf(-x));
+    format!("p{}", (p * 1e3).round() / 1e3)
+}
+
+/// Instance counts are powers of two apart: x is log2(instances).
+fn instances_label(x: &f64) -> String {
+    format!("{}", 2f64.powf(*x).round())
+}
+
+fn latency_chart(ipc: &[IpcResult]) -> Chart {
+    let lines = ipc
+        .iter()
+        .map(|r| Line {
+            name: format!("{}, {}", r.wait, r.pacing),
+            points: r
+                .curve
+                .iter()
+                .map(|[p, ns]| (percentile_x(*p), ns / 1e3))
+                .collect(),
+        })
+        .collect();
+    Chart {
+        title: "IPC round trip (client process → ikd serve → client)".into(),
+        x_label: "percentile".into(),
+        y_label: "round trip (µs)".into(),
+        x_range: (0.0, 5.0),
+        x_format: percentile_label,
+        log_y: true,
+        lines,
+    }
+}
+
+fn scaling_charts(multi: &[MultiResult]) -> [Chart; 2] {
+    let x = |m: &MultiResult| (m.instances as f64).log2();
+    let x_range = (0.0, multi.iter().map(x).fold(1.0, f64::max));
+    let rate = multi.first().map_or(0.0, |m| m.rate_hz);
+    let latency = Chart {
+        title: format!("Round trip with every instance at {rate} Hz"),
+        x_label: "instances (one server)".into(),
+        y_label: "round trip (µs)".into(),
+        x_range,
+        x_format: instances_label,
+        log_y: true,
+        lines: vec![
+            Line {
+                name: "p50".into(),
+                points: multi
+                    .iter()
+                    .map(|m| (x(m), m.p50_ns as f64 / 1e3))
+                    .collect(),
+            },
+            Line {
+                name: "p99".into(),
+                points: multi
+                    .iter()
+                    .map(|m| (x(m), m.p99_ns as f64 / 1e3))
+                    .collect(),
+            },
+        ],
+    };
+    let throughput = Chart {
+        title: "Flat-out throughput (all instances, back to back)".into(),
+        x_label: "instances (one server)".into(),
+        y_label: "steps / s".into(),
+        x_range,
+        x_format: instances_label,
+        log_y: false,
+        lines: vec![Line {
+            name: "steps/s".into(),
+            points: multi
+                .iter()
+                .map(|m| (x(m), m.flat_out_steps_per_s))
+                .collect(),
+        }],
+    };
+    [latency, throughput]
+}
+
+/// The span of `values`, or (1, 10) when there are none.
+fn range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+    let lo = values.clone().fold(f64::INFINITY, f64::min);
+    let hi = values.fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (1.0, 10.0)
+    }
+}
+
+fn draw_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (y0, y1) = range(chart.lines.iter().flat_map(|l| l.points.iter()).map(|p| p.1).filter(|y| *y > 0.0));
+    if chart.log_y {
+        draw_on(area, chart, (y0 * 0.8..y1 * 1.25).log_scale())
+    } else {
+        draw_on(area, chart, 0.0..y1 * 1.1)
+    }
+}
+
+/// Draws `chart` with the y coordinate `y` (linear or logarithmic).
+fn draw_on<DB, Y>(area: &DrawingArea<DB, Shift>, chart: &Chart, y: Y) -> anyhow::Result<()>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing '{}': {e:?}", chart.title);
+    let (x0, x1) = chart.x_range;
+    let pad = (x1 - x0).max(1e-9) * 0.04;
+    let mut ctx = ChartBuilder::on(area)
+        .caption(&chart.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0 - pad..x1 + pad, y)
+        .map_err(fail)?;
+    ctx.configure_mesh()
+        .x_desc(&chart.x_label)
+        .y_desc(&chart.y_label)
+        .x_labels((x1 - x0).round() as usize + 1)
+        .x_label_formatter(&chart.x_format)
+        .y_label_formatter(&|v: &f64| format!("{v:.0}"))
+        // The minor grid of a log axis crowds into a grey band near each power of ten.
+        .light_line_style(TRANSPARENT)
+        .draw()
+        .map_err(fail)?;
+    for (i, line) in chart.lines.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        let style = ShapeStyle::from(&color).stroke_width(2);
+        ctx.draw_series(LineSeries::new(line.points.clone(), style))
+            .map_err(fail)?
+            .label(line.name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        ctx.draw_series(line.points.iter().map(|&p| Circle::new(p, 3, color.filled())))
+            .map_err(fail)?;
+    }
+    ctx.configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(fail)?;
+    Ok(())
+}
+
+/// Draws `charts` stacked in one SVG file.
+fn draw(path: &Path, charts: &[Chart]) -> anyhow::Result<()> {
+    let height = 480 * charts.len() as u32;
+    let root = SVGBackend::new(path, (960, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    for (area, chart) in root.split_evenly((charts.len(), 1)).iter().zip(charts) {
+        draw_chart(area, chart)?;
+    }
+    root.present()
+        .map_err(|e| anyhow!("writing {}: {e:?}", path.display()))
+}
+
+/// `latency.svg` (when there are IPC results) and `scaling.svg` (many-robot results) in
+/// `dir`; returns the files written.
+pub fn write(
+    dir: &Path,
+    ipc: &[IpcResult],
+    multi: &[MultiResult],
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let mut files = Vec::new();
+    if !ipc.is_empty() {
+        let path = dir.join("latency.svg");
+        draw(&path, &[latency_chart(ipc)])?;
+        files.push(path);
+    }
+    if !multi.is_empty() {
+        let path = dir.join("scaling.svg");
+        draw(&path, &scaling_charts(multi))?;
+        files.push(path);
+    }
+    Ok(files)
+}

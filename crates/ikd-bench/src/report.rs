@@ -1,0 +1,179 @@
+//! The files of a run besides the plots: the JSON of everything measured, and the markdown
+//! tables (printed by `ikd bench`, and written next to the JSON).
+
+use crate::suite::Results;
+use anyhow::Context;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// Nanoseconds as microseconds with two decimals: the unit every target is stated in.
+fn us(ns: u64) -> String {
+    format!("{:.2}", ns as f64 / 1e3)
+}
+
+fn times(ratio: Option<f64>) -> String {
+    ratio.map_or("–".into(), |r| format!("{r:.1}×"))
+}
+
+/// Every table of the run.
+pub fn markdown(r: &Results) -> String {
+    let mut out = String::new();
+    let m = &r.machine;
+    let _ = writeln!(
+        out,
+        "Machine: {} logical cores, {}, kernel {}, load average {:.2} at start and {:.2} at end, {} build{}; one clock read {} ns.\n",
+        m.cores,
+        m.cpu_model,
+        m.kernel,
+        m.load_average,
+        r.load_average_end,
+        m.build,
+        if r.quick { ", quick run" } else { "" },
+        m.clock_read_ns,
+    );
+    if !r.step.is_empty() {
+        out.push_str(&step_table(r));
+    }
+    if !r.ipc.is_empty() {
+        out.push_str(&ipc_table(r));
+    }
+    if !r.multi.is_empty() {
+        out.push_str(&multi_table(r));
+    }
+    out.push_str(&targets_table(r));
+    out
+}
+
+fn ipc_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### IPC round trip, one client process (µs)\n\n\
+         | wait | pacing | p50 | p99 | p99.9 | max | solve p50 | transport p50 | transport p99 | errors |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for i in &r.ipc {
+        let _ = writeln!(
+            out,
+            "| {} | {} | **{}** | **{}** | {} | {} | {} | {} | {} | {} |",
+            i.wait,
+            i.pacing,
+            us(i.p50_ns),
+            us(i.p99_ns),
+            us(i.p999_ns),
+            us(i.max_ns),
+            us(i.solve.p50_ns),
+            us(i.transport.p50_ns),
+            us(i.transport.p99_ns),
+            i.errors,
+        );
+    }
+    out.push('\n');
+    out
+}
+
+fn multi_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### Many robots, one server (round trips in µs)\n\n\
+         | instances | clients | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for m in &r.multi {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            m.instances,
+            m.clients,
+            m.rate_hz,
+            m.achieved_hz,
+            m.deadline_misses,
+            m.steps,
+            us(m.p50_ns),
+            us(m.p99_ns),
+            us(m.p999_ns),
+            100.0 * m.server_cpu,
+            m.server_rss_bytes as f64 / 1e6,
+            m.server_rss_peak_bytes as f64 / 1e6,
+            m.flat_out_steps_per_s,
+        );
+    }
+    out.push('\n');
+    out
+}
+
+fn targets_table(r: &Results) -> String {
+    let mut out =
+        String::from("### Targets\n\n| target | goal | this run | met |\n|---|---|---|---|\n");
+    for t in &r.targets {
+        let met = match t.met {
+            Some(true) => "met",
+            Some(false) => "**not met**",
+            None => "–",
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} |",
+            t.name, t.target, t.measured, met
+        );
+    }
+    out.push('\n');
+    out
+}
+
+fn step_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### In-process step (µs)\n\n\
+         | robot | path | m×n | in region | FK+J p50 | SVD p50 | policy+δq p50 | step p50 | step p99 | step (faer SVD) p50 | peer step p50 | peer p99 | speed-up vs peer | J speed-up |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for s in &r.step {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {:.0}% | {} | {} | {} | **{}** | {} | {} | {} | {} | {} | {} |",
+            s.robot,
+            s.scenario.as_str(),
+            s.shape,
+            100.0 * s.in_region_fraction,
+            us(s.stages.jacobian.p50_ns),
+            us(s.stages.svd.p50_ns),
+            us(s.stages.policy.p50_ns),
+            us(s.median_ns),
+            us(s.p99_ns),
+            us(s.step_faer_svd.p50_ns),
+            us(s.peer_median_ns),
+            us(s.peer_step.p99_ns),
+            times(s.speedup_vs_peer),
+            times(s.jacobian_speedup_vs_peer),
+        );
+    }
+    out.push_str("\nAgreement with the peer (untimed pass over every configuration):\n\n");
+    for s in &r.step {
+        let _ = writeln!(
+            out,
+            "- {} {}{}: max |J_ikd − J_k| = {:.1e}, max relative δq difference = {:.1e}, staged vs step δq = {:.1e}; warm starts {} (fallbacks {}, cold {}, {:.2} sweeps each)",
+            s.robot,
+            s.scenario.as_str(),
+            s.sweep
+                .as_ref()
+                .map_or(String::new(), |w| format!(" (sweeps {} through {:.3})", w.joint, w.value)),
+            s.agreement.jacobian_max_abs,
+            s.agreement.dq_max_rel,
+            s.agreement.staged_dq_max_abs,
+            s.warm_start.warm,
+            s.warm_start.fallbacks,
+            s.warm_start.cold,
+            s.warm_start.mean_sweeps,
+        );
+    }
+    out.push('\n');
+    out
+}
+
+/// Writes `results.json` and `results.md` into `dir` (created if needed); returns the paths.
+pub fn write(results: &Results, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let json = dir.join("results.json");
+    let md = dir.join("results.md");
+    let text = serde_json::to_string_pretty(results).context("serialising the results")?;
+    std::fs::write(&json, text).with_context(|| format!("writing {}", json.display()))?;
+    std::fs::write(&md, markdown(results)).with_context(|| format!("writing {}", md.display()))?;
+    Ok(vec![json, md])
+}

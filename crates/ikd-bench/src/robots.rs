@@ -1,0 +1,36 @@
+//! Loading the robots the suite measures, through `ikd-profile` exactly as the CLI and the
+//! server load them, so a benchmarked step is the step a user gets.
+
+use anyhow::Context;
+use ikd_model::ChainSpec;
+use ikd_profile::{Robot, PROFILE_FILE};
+use std::path::Path;
+
+/// `spec` is a profile name under `robots_dir` (or anything [`Robot::resolve`] takes). A
+/// robot folder that has a URDF but no profile yet (`<dir>/<name>/<name>.urdf`) is loaded as
+/// a bare URDF with the default settings, so the suite runs before every profile exists.
+pub fn load(spec: &str, robots_dir: &Path) -> anyhow::Result<Robot> {
+    let folder = robots_dir.join(spec);
+    let bare_urdf = folder.join(format!("{spec}.urdf"));
+    if !folder.join(PROFILE_FILE).is_file() && bare_urdf.is_file() {
+        return Robot::from_urdf(&bare_urdf, &ChainSpec::default())
+            .with_context(|| format!("loading {}", bare_urdf.display()));
+    }
+    Robot::resolve(spec, robots_dir, &ChainSpec::default())
+        .with_context(|| format!("loading robot '{spec}'"))
+}
+
+/// `(lower, upper)` of every joint; a continuous joint gets one turn around 0 so that paths
+/// through it stay bounded.
+pub fn joint_ranges(robot: &Robot) -> Vec<(f64, f64)> {
+    robot
+        .solver()
+        .limits()
+        .joints()
+        .iter()
+        .map(|l| {
+            l.position
+                .unwrap_or((-std::f64::consts::PI, std::f64::consts::PI))
+        })
+        .collect()
+}

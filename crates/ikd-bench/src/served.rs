@@ -1,0 +1,219 @@
+//! A server process (`ikd serve`) and client processes (`ikd bench --client-role`) in a
+//! private iceoryx2 namespace, so a benchmark never sees, or disturbs, any other ikd on the
+//! machine. Every process is guarded (killed when dropped) and every wait is bounded.
+
+use crate::client_role::{Job, Outcome, Wait};
+use crate::process::Guarded;
+use anyhow::Context;
+use ikd_client::{Client, ClientOptions, Namespace};
+use ikd_profile::{Robot, RobotSource};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// Longest wait for a server to serve all its instances.
+const SERVER_READY: Duration = Duration::from_secs(30);
+/// Slack on a client's run beyond its duration (start-up, warm-up, writing its outcome).
+const CLIENT_SLACK: Duration = Duration::from_secs(60);
+
+/// What starts the processes and where their files go.
+#[derive(Debug, Clone)]
+pub struct Launcher {
+    /// The `ikd` executable.
+    pub exe: PathBuf,
+    pub robots_dir: PathBuf,
+    /// Folder for the children's logs and outcome files.
+    pub work_dir: PathBuf,
+}
+
+/// The file `ikd serve --instance NAME=FILE` and the clients load the robot from.
+pub fn robot_file(robot: &Robot) -> PathBuf {
+    match robot.source() {
+        RobotSource::Profile(path) | RobotSource::Urdf(path) => path.clone(),
+    }
+}
+
+/// A running server and the namespace it lives in (removed after the server is killed).
+pub struct Served {
+    // Field order matters: the server is killed before its namespace's files are removed.
+    server: Guarded,
+    namespace: Namespace,
+    instances: Vec<String>,
+    robot: PathBuf,
+    launcher: Launcher,
+    label: String,
+}
+
+fn unix_ns() -> u128 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos())
+}
+
+impl Served {
+    /// Starts `ikd serve` with `count` instances of `robot` (named r0, r1, …) that poll for
+    /// `spin_us` after each request before sleeping, and waits until every one answers.
+    pub fn start(
+        launcher: &Launcher,
+        label: &str,
+        robot: &Robot,
+        count: usize,
+        spin_us: u64,
+    ) -> anyhow::Result<Self> {
+        let namespace = Namespace::unique("ikdbench").context("creating an iceoryx2 namespace")?;
+        let instances: Vec<String> = (0..count).map(|i| format!("r{i}")).collect();
+        let file = robot_file(robot);
+        let mut command = Command::new(&launcher.exe);
+        command
+            .arg("serve")
+            .arg("--spin-us")
+            .arg(spin_us.to_string());
+        command.arg("--iceoryx-config").arg(namespace.config_file());
+        command.arg("--robots").arg(&launcher.robots_dir);
+        for name in &instances {
+            command
+                .arg("--instance")
+                .arg(format!("{name}={}", file.display()));
+        }
+        let log = launcher.work_dir.join(format!("server-{label}.log"));
+        let server = Guarded::spawn(format!("server '{label}'"), command, &log)?;
+        let mut served = Self {
+            server,
+            namespace,
+            instances,
+            robot: file,
+            launcher: launcher.clone(),
+            label: label.to_string(),
+        };
+        served.wait_ready()?;
+        Ok(served)
+    }
+
+    /// Connects to each instance (the last one created is the last to appear) until all answer.
+    fn wait_ready(&mut self) -> anyhow::Result<()> {
+        let options = ClientOptions {
+            iceoryx: Some(self.namespace.config().clone()),
+            ..ClientOptions::default()
+        };
+        let deadline = Instant::now() + SERVER_READY;
+        for name in &self.instances {
+            loop {
+                self.server.check_running()?;
+                match Client::connect(name, options.clone()) {
+                    Ok(_) => break,
+                    Err(e) if Instant::now() >= deadline => {
+                        anyhow::bail!(
+                            "{} never served '{name}': {e}; {}",
+                            self.server.name(),
+                            self.server.log_tail()
+                        )
+                    }
+                    Err(_) => std::thread::sleep(Duration::from_millis(20)),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.server.pid()
+    }
+
+    pub fn instances(&self) -> &[String] {
+        &self.instances
+    }
+
+    /// Runs one client process per entry of `groups` (the instances each steps), all starting
+    /// their timed run together `start_in` from now; `on_start` runs at that moment (to open
+    /// a CPU window). Returns each client's outcome.
+    pub fn run_clients(
+        &self,
+        groups: &[Vec<String>],
+        plan: &ClientPlan,
+        on_start: impl FnOnce() -> anyhow::Result<()>,
+    ) -> anyhow::Result<Vec<Outcome>> {
+        let start_unix_ns = unix_ns() + plan.start_in.as_nanos();
+        let mut children = Vec::with_capacity(groups.len());
+        let mut outputs = Vec::with_capacity(groups.len());
+        for (i, instances) in groups.iter().enumerate() {
+            let output = self
+                .launcher
+                .work_dir
+                .join(format!("client-{}-{i}.json", self.label));
+            let job = Job {
+                iceoryx_config: self.namespace.config_file().to_path_buf(),
+                robots_dir: self.launcher.robots_dir.clone(),
+                robot: self.robot.display().to_string(),
+                instances: instances.clone(),
+                wait: plan.wait,
+                rate_hz: plan.rate_hz,
+                warmup_steps: plan.warmup_steps,
+                start_unix_ns,
+                duration_ms: u64::try_from(plan.duration.as_millis()).unwrap_or(u64::MAX),
+                max_steps: plan.max_steps,
+                timeout_ms: 1_000,
+                output: output.clone(),
+            };
+            let mut command = Command::new(&self.launcher.exe);
+            command
+                .arg("bench")
+                .arg("--client-role")
+                .arg(serde_json::to_string(&job)?);
+            let log = self
+                .launcher
+                .work_dir
+                .join(format!("client-{}-{i}.log", self.label));
+            children.push(Guarded::spawn(
+                format!("client {i} of '{}'", self.label),
+                command,
+                &log,
+            )?);
+            outputs.push(output);
+        }
+        std::thread::sleep(plan.start_in);
+        on_start()?;
+        let limit = plan.duration + plan.start_in + CLIENT_SLACK;
+        for child in children {
+            child.finish(limit)?;
+        }
+        outputs
+            .iter()
+            .map(|path| {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                // Raw samples, already in the results once parsed: only the logs stay.
+                let _ = std::fs::remove_file(path);
+                serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+            })
+            .collect()
+    }
+}
+
+/// How the clients of one run behave.
+#[derive(Debug, Clone)]
+pub struct ClientPlan {
+    pub wait: Wait,
+    pub rate_hz: Option<f64>,
+    pub warmup_steps: usize,
+    pub duration: Duration,
+    pub max_steps: Option<usize>,
+    /// Time for the clients to start, connect and warm up before the timed run.
+    pub start_in: Duration,
+}
+
+/// `instances` split into `clients` groups of (nearly) equal size, round robin.
+pub fn split(instances: &[String], clients: usize) -> Vec<Vec<String>> {
+    let mut groups = vec![Vec::new(); clients.clamp(1, instances.len().max(1))];
+    let n = groups.len();
+    for (i, name) in instances.iter().enumerate() {
+        groups[i % n].push(name.clone());
+    }
+    groups
+}
+
+/// Where the launcher's files go, created if needed.
+pub fn work_dir(out_dir: &Path) -> anyhow::Result<PathBuf> {
+    let dir = out_dir.join("processes");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(dir)
+}

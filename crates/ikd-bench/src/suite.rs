@@ -1,0 +1,195 @@
+//! The whole suite: which sections run, how big each is (full or `--quick`), and where the
+//! results go.
+
+use crate::inproc::{self, StepResult};
+use crate::ipc::{self, IpcResult};
+use crate::machine::{self, Machine};
+use crate::multi::{self, MultiResult};
+use crate::served::{self, Launcher};
+use crate::targets::{self, Target};
+use crate::{plots, progress, report, robots};
+use anyhow::bail;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+/// Which parts of the suite run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sections {
+    pub inproc: bool,
+    pub ipc: bool,
+    pub multi: bool,
+}
+
+impl Sections {
+    pub const NAMES: [&'static str; 3] = ["inproc", "ipc", "multi"];
+
+    /// From `--only` names; an empty list selects every section.
+    pub fn parse(names: &[String]) -> anyhow::Result<Self> {
+        if let Some(bad) = names.iter().find(|n| !Self::NAMES.contains(&n.as_str())) {
+            bail!(
+                "unknown section '{bad}' (one of {})",
+                Self::NAMES.join(", ")
+            );
+        }
+        let has = |n: &str| names.is_empty() || names.iter().any(|x| x == n);
+        Ok(Self {
+            inproc: has("inproc"),
+            ipc: has("ipc"),
+            multi: has("multi"),
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub quick: bool,
+    pub robots_dir: PathBuf,
+    /// Robots for the in-process section (profile names or URDF paths).
+    pub robots: Vec<String>,
+    /// The robot the IPC and many-robot sections serve.
+    pub served_robot: String,
+    pub out_dir: PathBuf,
+    pub sections: Sections,
+    /// The `ikd` executable, started as the server and the client processes.
+    pub exe: PathBuf,
+    /// Overrides the length of each paced IPC run and of each many-robot level.
+    pub duration: Option<Duration>,
+}
+
+/// tr400 and irb2000 from the robots folder, and the 7-DOF test arm of the source tree next
+/// to it.
+pub fn default_robots(robots_dir: &Path) -> Vec<String> {
+    let arm7 = robots_dir.join("../tests/urdf/arm7_continuous.urdf");
+    vec!["tr400".into(), "irb2000".into(), arm7.display().to_string()]
+}
+
+/// Everything one run measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Results {
+    pub machine: Machine,
+    /// Seconds since the Unix epoch at the start of the run.
+    pub started_unix_s: u64,
+    pub quick: bool,
+    /// The 1-minute load average when the run ended (the start's is in `machine`).
+    pub load_average_end: f64,
+    /// What each timed quantity contains.
+    pub methods: serde_json::Value,
+    pub step: Vec<StepResult>,
+    pub ipc: Vec<IpcResult>,
+    pub multi: Vec<MultiResult>,
+    /// The targets, each met or not by this run.
+    pub targets: Vec<Target>,
+    /// Files written besides the JSON (markdown, plots).
+    pub files: Vec<PathBuf>,
+}
+
+impl Results {
+    /// The results as one JSON object (what `--json` prints).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("results serialise")
+    }
+
+    pub fn markdown(&self) -> String {
+        report::markdown(self)
+    }
+}
+
+/// Sizes of a full and of a quick run.
+struct Plan {
+    inproc: inproc::Options,
+    ipc: ipc::Options,
+    multi: multi::Options,
+}
+
+const LEVELS: [(usize, usize); 4] = [(1, 1), (4, 2), (16, 4), (64, 8)];
+const RATE_HZ: f64 = 1_000.0;
+
+impl Plan {
+    fn new(quick: bool, duration: Option<Duration>) -> Self {
+        let (steps, passes, rtts, paced, level, flat, start_in) = if quick {
+            (1_000, 1, 5_000, 0.5, 0.5, 0.25, 0.5)
+        } else {
+            (20_000, 3, 100_000, 10.0, 10.0, 3.0, 2.0)
+        };
+        let secs = Duration::from_secs_f64;
+        Self {
+            inproc: inproc::Options { steps, passes },
+            ipc: ipc::Options {
+                steps: rtts,
+                paced: duration.unwrap_or(secs(paced)),
+                rate_hz: RATE_HZ,
+                warmup_steps: rtts / 50,
+                start_in: secs(start_in),
+            },
+            multi: multi::Options {
+                levels: LEVELS.to_vec(),
+                rate_hz: RATE_HZ,
+                duration: duration.unwrap_or(secs(level)),
+                flat_out: duration.map_or(secs(flat), |d| d / 2),
+                warmup_steps: 50,
+                start_in: secs(start_in),
+            },
+        }
+    }
+}
+
+/// Runs the selected sections and writes the results into `options.out_dir`.
+pub fn run(options: &Options) -> anyhow::Result<Results> {
+    let machine = Machine::detect();
+    progress(format!(
+        "{} cores, {}, {} build{}",
+        machine.cores,
+        machine.cpu_model,
+        machine.build,
+        if options.quick { ", quick" } else { "" }
+    ));
+    let started_unix_s = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let plan = Plan::new(options.quick, options.duration);
+    let mut step = Vec::new();
+    if options.sections.inproc {
+        for spec in &options.robots {
+            let robot = robots::load(spec, &options.robots_dir)?;
+            step.extend(inproc::run_robot(&robot, plan.inproc)?);
+        }
+    }
+    let (mut ipc, mut multi) = (Vec::new(), Vec::new());
+    if options.sections.ipc || options.sections.multi {
+        let robot = robots::load(&options.served_robot, &options.robots_dir)?;
+        let launcher = Launcher {
+            exe: options.exe.clone(),
+            robots_dir: options.robots_dir.clone(),
+            work_dir: served::work_dir(&options.out_dir)?,
+        };
+        if options.sections.ipc {
+            ipc = ipc::run(&launcher, &robot, plan.ipc)?;
+        }
+        if options.sections.multi {
+            multi = multi::run(&launcher, &robot, &plan.multi)?;
+        }
+    }
+    let mut results = Results {
+        machine,
+        started_unix_s,
+        quick: options.quick,
+        load_average_end: machine::load_average(),
+        methods: serde_json::json!({
+            "step": inproc::methods(),
+            "ipc": ipc::METHOD,
+            "multi": multi::METHOD,
+        }),
+        targets: targets::evaluate(&step, &ipc, &multi),
+        step,
+        ipc,
+        multi,
+        files: Vec::new(),
+    };
+    results.files = plots::write(&options.out_dir, &results.ipc, &results.multi)?;
+    results
+        .files
+        .extend(report::write(&results, &options.out_dir)?);
+    progress(format!("results in {}", options.out_dir.display()));
+    Ok(results)
+}

@@ -1,0 +1,97 @@
+//! The performance targets, each judged against a run's results: stated, measured,
+//! and met or not, so a report never leaves the comparison to the reader's arithmetic.
+
+use crate::inproc::StepResult;
+use crate::ipc::IpcResult;
+use crate::multi::MultiResult;
+use crate::trajectory::Scenario;
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Target {
+    pub name: String,
+    pub target: String,
+    pub measured: String,
+    /// `None` when this run did not measure it.
+    pub met: Option<bool>,
+}
+
+fn target(name: &str, target: &str, measured: Option<(String, bool)>) -> Target {
+    Target {
+        name: name.into(),
+        target: target.into(),
+        measured: measured
+            .as_ref()
+            .map_or("not measured".into(), |m| m.0.clone()),
+        met: measured.map(|m| m.1),
+    }
+}
+
+fn us(ns: u64) -> String {
+    format!("{:.2} µs", ns as f64 / 1e3)
+}
+
+/// The IRB 2000's in-process step along the smooth path (the realistic workload).
+fn irb_path(step: &[StepResult]) -> Option<&StepResult> {
+    step.iter()
+        .find(|s| s.robot == "irb2000" && s.scenario == Scenario::Path)
+}
+
+pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -> Vec<Target> {
+    let irb = irb_path(step);
+    let hybrid = ipc
+        .iter()
+        .find(|r| r.wait.starts_with("hybrid") && r.pacing == "back-to-back");
+    let many = multi.iter().find(|m| m.instances == 64);
+    vec![
+        target(
+            "IRB 2000 in-process step, median",
+            "≤ 1.0 µs",
+            irb.map(|s| (us(s.median_ns), s.median_ns <= 1_000)),
+        ),
+        target(
+            "IRB 2000 in-process step, p99",
+            "≤ 2 µs",
+            irb.map(|s| (us(s.p99_ns), s.p99_ns <= 2_000)),
+        ),
+        target(
+            "IRB 2000 step vs peer (k)",
+            "≥ 5× faster",
+            irb.and_then(|s| s.speedup_vs_peer)
+                .map(|r| (format!("{r:.1}×"), r >= 5.0)),
+        ),
+        target(
+            "IPC hybrid round trip, p50",
+            "≤ 4 µs",
+            hybrid.map(|r| (us(r.p50_ns), r.p50_ns <= 4_000)),
+        ),
+        target(
+            "IPC hybrid round trip, p99",
+            "≤ 25 µs",
+            hybrid.map(|r| (us(r.p99_ns), r.p99_ns <= 25_000)),
+        ),
+        target(
+            "64 instances at 1 kHz: deadline misses",
+            "0",
+            many.map(|m| {
+                (
+                    m.deadline_misses.to_string(),
+                    m.deadline_misses == 0 && m.errors == 0,
+                )
+            }),
+        ),
+        target(
+            "64 instances at 1 kHz: round trip p99",
+            "≤ 100 µs",
+            many.map(|m| (us(m.p99_ns), m.p99_ns <= 100_000)),
+        ),
+        target(
+            "64 instances: server RSS",
+            "≤ 30 MB",
+            many.map(|m| {
+                let mb = m.server_rss_peak_bytes as f64 / 1e6;
+                (format!("{mb:.1} MB (peak)"), mb <= 30.0)
+            }),
+        ),
+    ]
+}

@@ -1,0 +1,67 @@
+//! `ikd call`: one step through a running `ikd serve`, printed exactly like `ikd solve`.
+use super::args::StepArgs;
+use crate::{output, Global};
+use anyhow::Context;
+use ikd_client::{step_request, Client, ClientOptions, WaitStrategy};
+use ikd_service::convert::{encode_overrides, report_from_response};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The served instance (see `ikd serve`).
+    instance: String,
+    #[command(flatten)]
+    step: StepArgs,
+    #[command(flatten)]
+    connect: ConnectArgs,
+}
+
+/// How a client reaches the service (shared by `call` and `ping`).
+#[derive(clap::Args)]
+pub struct ConnectArgs {
+    /// Longest wait (ms) for a response.
+    #[arg(long, default_value_t = 1000)]
+    timeout_ms: u64,
+    /// spin (poll), event (sleep on the wake-up) or hybrid (poll --spin-us, then sleep).
+    #[arg(long, default_value = "hybrid")]
+    wait: String,
+    /// Polling time (µs) of the hybrid strategy.
+    #[arg(long, default_value_t = 20)]
+    spin_us: u64,
+    /// iceoryx2 config file of the server's namespace (default: $IKD_ICEORYX_CONFIG, else
+    /// iceoryx2's own lookup).
+    #[arg(long, value_name = "FILE")]
+    iceoryx_config: Option<PathBuf>,
+}
+
+impl ConnectArgs {
+    pub fn options(&self) -> anyhow::Result<ClientOptions> {
+        let wait = match self.wait.as_str() {
+            "spin" => WaitStrategy::Spin,
+            "event" => WaitStrategy::Event,
+            "hybrid" => WaitStrategy::Hybrid {
+                spin: Duration::from_micros(self.spin_us),
+            },
+            other => anyhow::bail!("--wait '{other}' is not spin, event or hybrid"),
+        };
+        Ok(ClientOptions {
+            timeout: Duration::from_millis(self.timeout_ms),
+            wait,
+            iceoryx: ikd_client::iceoryx_config(self.iceoryx_config.as_deref())?,
+        })
+    }
+}
+
+pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
+    let mut client = Client::connect(&args.instance, args.connect.options()?)?;
+    let served = client.describe()?;
+    let mut request = step_request(&args.step.joints.q.0, &args.step.dx.0)?;
+    request.dt = args.step.dt.unwrap_or(0.0);
+    encode_overrides(&args.step.overrides(served.task.len())?, &mut request);
+    let response = client
+        .step(&request)
+        .with_context(|| format!("instance '{}'", args.instance))?;
+    output::print_step(&report_from_response(&response), &served.task, global.json);
+    Ok(())
+}

@@ -1,0 +1,106 @@
+//! `ikd serve`: serves robot instances over iceoryx2 until SIGINT/SIGTERM.
+use crate::Global;
+use anyhow::{bail, Context};
+use ikd_model::ChainSpec;
+use ikd_profile::Robot;
+use ikd_service::{InstanceSpec, Limits, ServeConfig};
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// An instance to serve, `NAME=PROFILE` (repeatable; several names may share a profile).
+    /// Default: one instance per profile under --robots, named as the profile.
+    #[arg(long = "instance", value_name = "NAME=PROFILE")]
+    instances: Vec<String>,
+    /// Keep polling this long (µs) after the last request before sleeping; 0 sleeps at once.
+    #[arg(long, default_value_t = 50)]
+    spin_us: u64,
+    /// Period (s) of the per-instance latency summary log line.
+    #[arg(long, default_value_t = 10.0)]
+    summary_secs: f64,
+    /// Period (ms) of the cleanup of dead clients' resources.
+    #[arg(long, default_value_t = 1000)]
+    cleanup_ms: u64,
+    /// Client ports each instance accepts.
+    #[arg(long, default_value_t = Limits::default().max_clients)]
+    max_clients: usize,
+    /// iceoryx2 config file (its root path and prefix select the namespace clients must use;
+    /// default: $IKD_ICEORYX_CONFIG, else iceoryx2's own lookup).
+    #[arg(long, value_name = "FILE")]
+    iceoryx_config: Option<PathBuf>,
+}
+
+/// `NAME=PROFILE` pairs, or every profile under its own name.
+fn instance_pairs(args: &Args, global: &Global) -> anyhow::Result<Vec<(String, String)>> {
+    if args.instances.is_empty() {
+        let dir = global.robots_dir();
+        let names = ikd_profile::discover(&dir)?;
+        if names.is_empty() {
+            bail!(
+                "no robot profiles under {}; name instances with --instance NAME=PROFILE",
+                dir.display()
+            );
+        }
+        return Ok(names.into_iter().map(|n| (n.clone(), n)).collect());
+    }
+    args.instances
+        .iter()
+        .map(|text| match text.split_once('=') {
+            Some((name, profile)) if !name.is_empty() && !profile.is_empty() => {
+                Ok((name.to_string(), profile.to_string()))
+            }
+            _ => bail!("--instance '{text}' is not NAME=PROFILE"),
+        })
+        .collect()
+}
+
+/// The instances, each profile loaded once however many instances share it.
+fn instance_specs(
+    pairs: Vec<(String, String)>,
+    global: &Global,
+) -> anyhow::Result<Vec<InstanceSpec>> {
+    let mut robots: HashMap<String, Arc<Robot>> = HashMap::new();
+    pairs
+        .into_iter()
+        .map(|(name, profile)| {
+            let robot = match robots.get(&profile) {
+                Some(robot) => Arc::clone(robot),
+                None => {
+                    let robot =
+                        Robot::resolve(&profile, &global.robots_dir(), &ChainSpec::default())
+                            .with_context(|| format!("instance '{name}'"))?;
+                    Arc::clone(robots.entry(profile).or_insert(Arc::new(robot)))
+                }
+            };
+            Ok(InstanceSpec { name, robot })
+        })
+        .collect()
+}
+
+pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    if !(args.summary_secs.is_finite() && args.summary_secs > 0.0) {
+        bail!("--summary-secs must be > 0");
+    }
+    let instances = instance_specs(instance_pairs(&args, global)?, global)?;
+    let mut config = ServeConfig::new(instances);
+    config.iceoryx = ikd_client::iceoryx_config(args.iceoryx_config.as_deref())?;
+    config.spin = Duration::from_micros(args.spin_us);
+    config.summary_interval = Duration::from_secs_f64(args.summary_secs);
+    config.cleanup_interval = Duration::from_millis(args.cleanup_ms.max(1));
+    config.limits.max_clients = args.max_clients;
+    // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
+    let never = AtomicBool::new(false);
+    ikd_service::serve(config, &never)?;
+    Ok(())
+}

@@ -1,0 +1,125 @@
+//! `ikd bench --quick --json` as CI runs it: the real binary starts its own server and client
+//! processes. Checks the shape and sanity of the results (every number positive, quantiles in
+//! order, ikd and the peer agreeing, files written), never how fast anything was: speed is
+//! measured by the suite, not asserted by a test on a shared machine.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// A fresh output folder, removed when dropped.
+struct OutDir(PathBuf);
+
+impl Drop for OutDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn positive(v: &Value, key: &str) -> f64 {
+    let x = v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing in {v}"));
+    assert!(x > 0.0 && x.is_finite(), "{key} = {x} in {v}");
+    x
+}
+
+fn list<'a>(results: &'a Value, key: &str) -> &'a Vec<Value> {
+    results[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("no list '{key}'"))
+}
+
+#[test]
+fn quick_bench_json_has_every_section_and_sane_numbers() {
+    let out = OutDir(std::env::temp_dir().join(format!("ikd-bench-quick-{}", std::process::id())));
+    let output = Command::new(env!("CARGO_BIN_EXE_ikd"))
+        .args(["bench", "--quick", "--json", "--duration", "0.3", "--out"])
+        .arg(&out.0)
+        .arg("--robots")
+        .arg(repo().join("robots"))
+        .output()
+        .expect("ikd runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "ikd bench failed: {stderr}");
+    let results: Value = serde_json::from_slice(&output.stdout).expect("one JSON object on stdout");
+
+    let machine = &results["machine"];
+    positive(machine, "cores");
+    assert!(!machine["cpu_model"].as_str().unwrap().is_empty());
+
+    let step = list(&results, "step");
+    let robots: Vec<&str> = step.iter().map(|s| s["robot"].as_str().unwrap()).collect();
+    for robot in ["tr400", "irb2000", "arm7_continuous"] {
+        assert!(
+            robots.contains(&robot),
+            "no in-process result for {robot}: {robots:?}"
+        );
+    }
+    for s in step {
+        let median = positive(s, "median_ns");
+        assert!(positive(s, "p99_ns") >= median, "{s}");
+        positive(s, "peer_median_ns");
+        positive(s, "speedup_vs_peer");
+        for stage in ["jacobian", "svd", "policy"] {
+            positive(&s["stages"][stage], "p50_ns");
+        }
+        let agreement = &s["agreement"];
+        assert!(
+            agreement["jacobian_max_abs"].as_f64().unwrap() < 1e-9,
+            "{s}"
+        );
+        assert!(agreement["dq_max_rel"].as_f64().unwrap() < 1e-6, "{s}");
+        assert!(
+            agreement["staged_dq_max_abs"].as_f64().unwrap() < 1e-9,
+            "{s}"
+        );
+    }
+
+    let ipc = list(&results, "ipc");
+    for wait in ["busy-poll", "event", "hybrid"] {
+        assert!(
+            ipc.iter()
+                .any(|i| i["wait"].as_str().unwrap().starts_with(wait)),
+            "no {wait} result"
+        );
+    }
+    for i in ipc {
+        let p50 = positive(i, "p50_ns");
+        let p99 = positive(i, "p99_ns");
+        let p999 = positive(i, "p999_ns");
+        assert!(p50 <= p99 && p99 <= p999, "{i}");
+        positive(&i["solve"], "p50_ns");
+        assert_eq!(i["errors"], 0, "{i}");
+    }
+
+    let multi = list(&results, "multi");
+    let levels: Vec<u64> = multi
+        .iter()
+        .map(|m| m["instances"].as_u64().unwrap())
+        .collect();
+    assert_eq!(levels, [1, 4, 16, 64]);
+    for m in multi {
+        positive(m, "clients");
+        positive(m, "rate_hz");
+        positive(m, "achieved_hz");
+        positive(m, "p99_ns");
+        positive(m, "server_rss_bytes");
+        positive(m, "flat_out_steps_per_s");
+        assert!(m["deadline_misses"].is_u64(), "{m}");
+        assert_eq!(m["errors"], 0, "{m}");
+    }
+
+    assert!(!list(&results, "targets").is_empty());
+    for file in ["results.json", "results.md", "latency.svg", "scaling.svg"] {
+        let path = out.0.join(file);
+        assert!(
+            path.is_file() && std::fs::metadata(&path).unwrap().len() > 0,
+            "{file} not written"
+        );
+    }
+}

@@ -1,0 +1,208 @@
+//! The server side of one endpoint (step or discovery): the request-response server port, the
+//! request-ready listener it sleeps on, and the response-ready notifier that wakes clients.
+
+use crate::{Limits, ServeError};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::server::ServerCreateError;
+use iceoryx2::service::port_factory::{event, request_response};
+use ikd_wire::codes::wake;
+use ikd_wire::{listener_name, DiscoveryRequest, Endpoint, StepRequest};
+use std::fmt::Debug;
+
+/// How a request asks to be woken when its response is ready.
+pub trait WakeRequest {
+    /// `(wake, reply_tag)`.
+    fn wake(&self) -> (u32, u64);
+}
+
+impl WakeRequest for StepRequest {
+    fn wake(&self) -> (u32, u64) {
+        (self.wake, self.reply_tag)
+    }
+}
+
+impl WakeRequest for DiscoveryRequest {
+    fn wake(&self) -> (u32, u64) {
+        (self.wake, self.reply_tag)
+    }
+}
+
+/// Whose service this is, for error messages.
+#[derive(Debug, Clone, Copy)]
+pub enum Owner<'a> {
+    Instance(&'a str),
+    Discovery,
+}
+
+/// A served endpoint. The port factories are kept so the services live as long as the ports.
+pub struct ServedEndpoint<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySend + 'static> {
+    names: Endpoint,
+    _rpc: request_response::PortFactory<ipc::Service, Req, (), Resp, ()>,
+    server: Server<ipc::Service, Req, (), Resp, ()>,
+    _request_ready: event::PortFactory<ipc::Service>,
+    listener: Listener<ipc::Service>,
+    _response_ready: event::PortFactory<ipc::Service>,
+    notifier: Notifier<ipc::Service>,
+}
+
+fn ipc_error(what: &'static str, service: &str, error: impl std::fmt::Display) -> ServeError {
+    ServeError::Ipc {
+        what,
+        service: service.to_string(),
+        error: error.to_string(),
+    }
+}
+
+fn service_name(name: &str) -> Result<ServiceName, ServeError> {
+    ServiceName::new(name).map_err(|e| ipc_error("naming", name, format!("{e:?}")))
+}
+
+fn open_event(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: &Limits,
+) -> Result<event::PortFactory<ipc::Service>, ServeError> {
+    let ports = limits.max_clients + limits.max_discovery_servers;
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(ports)
+        .max_listeners(ports)
+        .max_nodes(limits.max_nodes)
+        .open_or_create()
+        .map_err(|e| ipc_error("opening the event service", name, e))
+}
+
+impl<Req, Resp> ServedEndpoint<Req, Resp>
+where
+    Req: Debug + ZeroCopySend + WakeRequest,
+    Resp: Debug + ZeroCopySend + Default + 'static,
+{
+    /// Opens (or creates) the endpoint's services and its ports. `max_servers` is 1 for a step
+    /// endpoint (one owner per instance) and larger for discovery (every server answers).
+    pub fn open(
+        node: &Node<ipc::Service>,
+        names: Endpoint,
+        owner: Owner<'_>,
+        limits: &Limits,
+        max_servers: usize,
+        max_active_requests: usize,
+    ) -> Result<Self, ServeError> {
+        let rpc = node
+            .service_builder(&service_name(&names.rpc)?)
+            .request_response::<Req, Resp>()
+            .max_servers(max_servers)
+            .max_clients(limits.max_clients)
+            .max_nodes(limits.max_nodes)
+            .max_active_requests_per_client(max_active_requests)
+            .max_response_buffer_size(2)
+            .max_loaned_requests(2)
+            .open_or_create()
+            .map_err(|e| ipc_error("opening the request-response service", &names.rpc, e))?;
+        let server = rpc
+            .server_builder()
+            .create()
+            .map_err(|e| match (e, owner) {
+                (ServerCreateError::ExceedsMaxSupportedServers, Owner::Instance(instance)) => {
+                    ServeError::AlreadyServed {
+                        instance: instance.to_string(),
+                        service: names.rpc.clone(),
+                    }
+                }
+                (e, _) => ipc_error("creating the server port", &names.rpc, e),
+            })?;
+        let request_ready = open_event(node, &names.request_ready, limits)?;
+        let listener = request_ready
+            .listener_builder()
+            .create()
+            .map_err(|e| ipc_error("creating the listener", &names.request_ready, e))?;
+        let response_ready = open_event(node, &names.response_ready, limits)?;
+        let notifier = response_ready
+            .notifier_builder()
+            .create()
+            .map_err(|e| ipc_error("creating the notifier", &names.response_ready, e))?;
+        Ok(Self {
+            names,
+            _rpc: rpc,
+            server,
+            _request_ready: request_ready,
+            listener,
+            _response_ready: response_ready,
+            notifier,
+        })
+    }
+
+    pub fn names(&self) -> &Endpoint {
+        &self.names
+    }
+
+    /// The listener clients notify after sending a request (for the server's WaitSet).
+    pub fn listener(&self) -> &Listener<ipc::Service> {
+        &self.listener
+    }
+
+    /// Consumes pending request-ready notifications (they merge, so one wake-up may stand for
+    /// many requests: the caller polls every server port after draining).
+    pub fn drain_wakeups(&self) {
+        if let Err(e) = self.listener.try_wait(|_| {}) {
+            tracing::warn!(service = %self.names.request_ready, error = ?e, "draining notifications failed");
+        }
+    }
+
+    /// Answers every request waiting at the server port with `answer`, writing the response
+    /// in place in shared memory, and wakes each requester as it asked. Returns how many
+    /// requests were answered. IPC failures are logged and end the batch; they never panic.
+    pub fn answer_pending(&self, mut answer: impl FnMut(&Req, &mut Resp)) -> usize {
+        let mut answered = 0;
+        loop {
+            let active = match self.server.receive() {
+                Ok(Some(active)) => active,
+                Ok(None) => return answered,
+                Err(e) => {
+                    tracing::warn!(service = %self.names.rpc, error = ?e, "receiving a request failed");
+                    return answered;
+                }
+            };
+            let loan = match active.loan_uninit() {
+                Ok(loan) => loan,
+                Err(e) => {
+                    tracing::warn!(service = %self.names.rpc, error = ?e, "loaning a response failed");
+                    return answered;
+                }
+            };
+            let mut response = loan.write_payload(Resp::default());
+            answer(active.payload(), response.payload_mut());
+            if let Err(e) = response.send() {
+                // The client went away (timed out, or was killed) before its answer.
+                tracing::debug!(service = %self.names.rpc, error = ?e, "sending a response failed");
+            }
+            self.wake(active.payload().wake());
+            answered += 1;
+        }
+    }
+
+    fn wake(&self, (mode, tag): (u32, u64)) {
+        let result = match mode {
+            wake::TAGGED => {
+                let name = listener_name(tag);
+                let mut result = Ok(());
+                self.notifier.for_each_listener(|listener, details| {
+                    if details.listener_name.as_str().as_bytes() == name {
+                        result = listener.notify();
+                        CallbackProgression::Stop
+                    } else {
+                        CallbackProgression::Continue
+                    }
+                });
+                result
+            }
+            wake::BROADCAST => self.notifier.notify().map(|_| ()),
+            _ => Ok(()),
+        };
+        if let Err(e) = result {
+            tracing::debug!(service = %self.names.response_ready, error = ?e, "waking a client failed");
+        }
+    }
+}

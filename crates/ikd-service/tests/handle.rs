@@ -1,0 +1,218 @@
+//! `Instance::handle`, the pure request → response function: every status, no panic on any
+//! input, and no allocation at all, OK or refused.
+
+use ikd_profile::Robot;
+use ikd_service::Instance;
+use ikd_solver::StepInput;
+use ikd_wire::codes::{overrides, status};
+use ikd_wire::{StepRequest, StepResponse, PROTOCOL_VERSION};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+
+/// Counts the allocations of the current thread (tests run on several threads).
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
+
+fn tr400() -> Arc<Robot> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/tr400/profile.toml"
+    );
+    Arc::new(Robot::from_profile(std::path::Path::new(path)).unwrap())
+}
+
+const Q: [f64; 5] = [0.0, -0.1, 0.1, -0.1, std::f64::consts::FRAC_PI_2 - 0.4];
+const DX: [f64; 5] = [0.0, 0.0, 0.0, 0.0007, 0.0017];
+
+fn request(q: &[f64; 5]) -> StepRequest {
+    let mut r = StepRequest::zeroed();
+    r.version = PROTOCOL_VERSION;
+    r.n_joints = 5;
+    r.n_rows = 5;
+    r.q[..5].copy_from_slice(q);
+    r.dx[..5].copy_from_slice(&DX);
+    r
+}
+
+#[test]
+fn an_ok_step_equals_the_solver_and_echoes_seq() {
+    let robot = tr400();
+    let mut instance = Instance::new("left", Arc::clone(&robot));
+    let mut ws = robot.solver().workspace();
+    let mut resp = StepResponse::zeroed();
+    let mut q = Q;
+    for seq in 0..200 {
+        let mut req = request(&q);
+        req.seq = 1000 + seq;
+        instance.handle(&req, &mut resp);
+        assert_eq!(resp.status, status::OK, "{}", resp.detail_str());
+        assert_eq!(
+            (resp.seq, resp.instance_seq, resp.version),
+            (req.seq, seq, PROTOCOL_VERSION)
+        );
+        let input = StepInput {
+            q: &q,
+            dx: &DX,
+            dt: robot.dt(),
+        };
+        let expected = robot
+            .solver()
+            .step(&mut ws, &input, robot.defaults())
+            .unwrap();
+        assert_eq!(&ikd_service::convert::report_from_response(&resp), expected);
+        q.iter_mut().zip(expected.dq()).for_each(|(qj, d)| *qj += d);
+    }
+}
+
+#[test]
+fn every_refusal_has_its_status_and_a_detail() {
+    let mut instance = Instance::new("left", tr400());
+    let good = request(&Q);
+    let with = |f: fn(&mut StepRequest)| {
+        let mut r = good;
+        f(&mut r);
+        r
+    };
+    let cases = [
+        (
+            with(|r| r.version = 7),
+            status::BAD_VERSION,
+            "request version 7",
+        ),
+        (with(|r| r.mode = 99), status::UNKNOWN_MODE, "mode 99"),
+        (
+            with(|r| r.n_joints = 17),
+            status::WRONG_JOINT_COUNT,
+            "n_joints is 17",
+        ),
+        (
+            with(|r| r.n_rows = 0),
+            status::WRONG_TASK_SIZE,
+            "n_rows is 0",
+        ),
+        (
+            with(|r| r.q[3] = f64::NAN),
+            status::NON_FINITE,
+            "q[3] is NaN",
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::WEIGHTS;
+                r.weights[2] = f64::NEG_INFINITY
+            }),
+            status::NON_FINITE,
+            "weights[2] is -inf",
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::EPSILON;
+                r.epsilon = -0.2
+            }),
+            status::INVALID_SETTING,
+            "epsilon=-0.2",
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::WEIGHTS | overrides::W_MIN;
+                r.w_min = 0.5
+            }),
+            status::INVALID_SETTING,
+            "exclude",
+        ),
+        (
+            with(|r| r.q[1] = -2.0),
+            status::OUT_OF_RANGE,
+            "q[1]=-2 outside",
+        ),
+    ];
+    let mut resp = StepResponse::zeroed();
+    for (req, code, detail) in cases {
+        instance.handle(&req, &mut resp);
+        assert_eq!(resp.status, code, "{}", resp.detail_str());
+        assert!(
+            resp.detail_str().contains(detail),
+            "{:?} lacks {detail:?}",
+            resp.detail_str()
+        );
+        assert_eq!(resp.dq, [0.0; 16], "a refusal carries no result");
+    }
+    assert_eq!(instance.stats().requests(), 9);
+    assert_eq!(instance.stats().ok(), 0);
+    assert_eq!(instance.stats().with_status(status::NON_FINITE), 2);
+}
+
+#[test]
+fn handling_allocates_nothing() {
+    let mut instance = Instance::new("left", tr400());
+    let mut resp = StepResponse::zeroed();
+    let good = request(&Q);
+    let mut bad = good;
+    bad.q[4] = 9.0;
+    let mut nan = good;
+    nan.dx[0] = f64::NAN;
+    instance.handle(&good, &mut resp); // the first step may size lazily-built state
+    let before = allocations();
+    for i in 0..10_000u64 {
+        let req = match i % 4 {
+            0 => &bad,
+            1 => &nan,
+            _ => &good,
+        };
+        instance.handle(req, &mut resp);
+    }
+    assert_eq!(allocations() - before, 0);
+    assert_eq!(instance.stats().ok(), 1 + 5_000);
+}
+
+#[test]
+fn random_bytes_never_panic() {
+    let mut instance = Instance::new("left", tr400());
+    let mut resp = StepResponse::zeroed();
+    let mut state = 0x243f_6a88_85a3_08d3u64;
+    let size = std::mem::size_of::<StepRequest>();
+    for _ in 0..50_000 {
+        let mut bytes = vec![0u8; size];
+        for b in bytes.iter_mut() {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            *b = state as u8;
+        }
+        // Half the requests keep the header valid so that they reach the later checks.
+        let mut req: StepRequest = unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast()) };
+        if state % 2 == 0 {
+            req.version = PROTOCOL_VERSION;
+            req.n_joints = 5;
+            req.n_rows = 5;
+            req.mode = (state % 4) as u32;
+        }
+        instance.handle(&req, &mut resp);
+        assert_eq!(resp.seq, req.seq);
+        assert_eq!(resp.detail.last(), Some(&0), "the detail is NUL-terminated");
+    }
+}

@@ -1,0 +1,224 @@
+//! The server loop and the Rust client in one process (server on its own thread), each test
+//! in its own iceoryx2 namespace.
+
+use ikd_client::{step_request, Client, ClientError, ClientOptions, Namespace, WaitStrategy};
+use ikd_profile::Robot;
+use ikd_service::{serve, InstanceSpec, ServeConfig, ServeError, Server};
+use ikd_solver::{Overrides, StepInput};
+use ikd_wire::codes::status;
+use std::path::Path as StdPath;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+fn namespace() -> Namespace {
+    Namespace::unique("ikdsvc").unwrap()
+}
+
+fn tr400() -> Arc<Robot> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/tr400/profile.toml"
+    );
+    Arc::new(Robot::from_profile(StdPath::new(path)).unwrap())
+}
+
+struct Running {
+    shutdown: Arc<AtomicBool>,
+    thread: Option<JoinHandle<Result<Vec<ikd_service::InstanceReport>, ServeError>>>,
+}
+
+impl Running {
+    fn start(config: ServeConfig) -> Self {
+        let shutdown = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&shutdown);
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let thread = std::thread::spawn(move || {
+            let server = Server::start(config);
+            let _ = ready_tx.send(server.as_ref().err().map(|e| e.to_string()));
+            server?.run(&flag)
+        });
+        let started = ready_rx
+            .recv_timeout(Duration::from_secs(20))
+            .expect("server start");
+        assert_eq!(started, None, "server failed to start");
+        Self {
+            shutdown,
+            thread: Some(thread),
+        }
+    }
+
+    fn stop(mut self) -> Vec<ikd_service::InstanceReport> {
+        self.shutdown.store(true, Ordering::Relaxed);
+        self.thread.take().unwrap().join().unwrap().unwrap()
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.shutdown.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn config(ns: &Namespace, names: &[&str]) -> ServeConfig {
+    let robot = tr400();
+    let instances = names
+        .iter()
+        .map(|n| InstanceSpec {
+            name: n.to_string(),
+            robot: Arc::clone(&robot),
+        })
+        .collect();
+    let mut c = ServeConfig::new(instances);
+    c.iceoryx = Some(ns.config().clone());
+    c
+}
+
+fn options(ns: &Namespace, wait: WaitStrategy) -> ClientOptions {
+    ClientOptions {
+        timeout: Duration::from_secs(2),
+        wait,
+        iceoryx: Some(ns.config().clone()),
+    }
+}
+
+const Q: [f64; 5] = [0.0, -0.1, 0.1, -0.1, std::f64::consts::FRAC_PI_2 - 0.4];
+const DX: [f64; 5] = [0.0, 0.0, 0.0, 0.0007, 0.0017];
+
+#[test]
+fn steps_equal_the_in_process_solver_for_every_wait_strategy() {
+    let ns = namespace();
+    let server = Running::start(config(&ns, &["left", "right"]));
+    let robot = tr400();
+    let mut ws = robot.solver().workspace();
+    for wait in [
+        WaitStrategy::Spin,
+        WaitStrategy::Event,
+        WaitStrategy::default(),
+    ] {
+        let mut client = Client::connect("right", options(&ns, wait)).unwrap();
+        let mut q = Q;
+        for _ in 0..50 {
+            let resp = client.step(&step_request(&q, &DX).unwrap()).unwrap();
+            let input = StepInput {
+                q: &q,
+                dx: &DX,
+                dt: robot.dt(),
+            };
+            let expected = *robot
+                .solver()
+                .step(&mut ws, &input, robot.defaults())
+                .unwrap();
+            assert_eq!(ikd_service::convert::report_from_response(&resp), expected);
+            for (qj, dqj) in q.iter_mut().zip(expected.dq()) {
+                *qj += dqj;
+            }
+        }
+    }
+    let reports = server.stop();
+    assert_eq!(reports[1].name, "right");
+    assert_eq!(reports[1].stats.ok(), 150);
+}
+
+#[test]
+fn overrides_reach_the_solver() {
+    let ns = namespace();
+    let _server = Running::start(config(&ns, &["left"]));
+    let robot = tr400();
+    let mut ws = robot.solver().workspace();
+    let o = Overrides {
+        mode: Some(ikd_solver::Mode::Dls),
+        lambda: Some(0.05),
+        ..Default::default()
+    };
+    let mut req = step_request(&Q, &DX).unwrap();
+    ikd_service::convert::encode_overrides(&o, &mut req);
+    req.dt = 0.02;
+    let mut client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
+    let resp = client.step(&req).unwrap();
+    let settings = o.apply(robot.defaults()).unwrap();
+    let input = StepInput {
+        q: &Q,
+        dx: &DX,
+        dt: 0.02,
+    };
+    let expected = *robot.solver().step(&mut ws, &input, &settings).unwrap();
+    assert_eq!(ikd_service::convert::report_from_response(&resp), expected);
+    assert_eq!(resp.lambda, 0.05);
+}
+
+#[test]
+fn refusals_carry_their_status_and_the_server_keeps_serving() {
+    let ns = namespace();
+    let _server = Running::start(config(&ns, &["left"]));
+    let mut client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
+    let good = step_request(&Q, &DX).unwrap();
+    let mut cases: Vec<(StepRequest_, u32)> = Vec::new();
+    type StepRequest_ = ikd_wire::StepRequest;
+    let mut bad = |f: &dyn Fn(&mut StepRequest_), code| {
+        let mut r = good;
+        f(&mut r);
+        cases.push((r, code));
+    };
+    bad(&|r| r.n_joints = 6, status::WRONG_JOINT_COUNT);
+    bad(&|r| r.n_rows = 6, status::WRONG_TASK_SIZE);
+    bad(&|r| r.q[2] = f64::NAN, status::NON_FINITE);
+    bad(&|r| r.dx[0] = f64::INFINITY, status::NON_FINITE);
+    bad(&|r| r.mode = 9, status::UNKNOWN_MODE);
+    bad(&|r| r.q[4] = 7.0, status::OUT_OF_RANGE);
+    bad(
+        &|r| {
+            r.overrides = ikd_wire::codes::overrides::LAMBDA;
+            r.lambda = -1.0
+        },
+        status::INVALID_SETTING,
+    );
+    for (req, code) in cases {
+        let err = client.step(&req).unwrap_err();
+        assert_eq!(err.status(), Some(code), "{err}");
+    }
+    assert!(client.step(&good).is_ok());
+}
+
+#[test]
+fn discovery_lists_the_instances() {
+    let ns = namespace();
+    let _server = Running::start(config(&ns, &["left", "right"]));
+    let client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
+    let d = client.describe().unwrap();
+    assert_eq!((d.name.as_str(), d.profile.as_str()), ("left", "tr400"));
+    assert_eq!(d.task[3], "ang y tool");
+    assert_eq!(d.joints.len(), 5);
+    let all = ikd_client::list_instances(&options(&ns, WaitStrategy::Event)).unwrap();
+    let names: Vec<_> = all.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(names, ["left", "right"]);
+}
+
+#[test]
+fn a_second_server_for_an_instance_is_refused() {
+    let ns = namespace();
+    let _server = Running::start(config(&ns, &["left"]));
+    let shutdown = AtomicBool::new(false);
+    let err = serve(config(&ns, &["other", "left"]), &shutdown).unwrap_err();
+    assert!(
+        matches!(&err, ServeError::AlreadyServed { instance, .. } if instance == "left"),
+        "{err}"
+    );
+    let mut client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
+    assert!(client.step(&step_request(&Q, &DX).unwrap()).is_ok());
+}
+
+#[test]
+fn a_missing_server_is_reported_at_once() {
+    let ns = namespace();
+    let start = Instant::now();
+    let err = Client::connect("nobody", options(&ns, WaitStrategy::default()))
+        .err()
+        .unwrap();
+    assert!(matches!(err, ClientError::NoServer { .. }), "{err}");
+    assert!(start.elapsed() < Duration::from_secs(2));
+}

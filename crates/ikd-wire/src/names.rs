@@ -1,0 +1,130 @@
+//! Service and port names. Every name a server or client uses is derived here, so the two
+//! sides (and `docs/protocol.md`) cannot drift apart.
+
+/// Longest instance name, in bytes (it must also fit `InstanceInfo::name`).
+pub const MAX_INSTANCE_NAME: usize = crate::NAME_LEN;
+/// Base name of the discovery endpoint.
+pub const DISCOVERY_NAME: &str = "ikd/discovery";
+/// Response-ready listeners are named this prefix plus the reply tag in 16 lowercase hex digits.
+pub const LISTENER_NAME_PREFIX: &str = "ikd-client-";
+const LISTENER_NAME_LEN: usize = LISTENER_NAME_PREFIX.len() + 16;
+
+/// The three iceoryx2 services of one request-response endpoint: the request-response service
+/// itself and the two event services that let either side sleep instead of polling.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Endpoint {
+    /// Request-response service (`<base>`).
+    pub rpc: String,
+    /// Event service a client notifies after sending a request (`<base>/request-ready`).
+    pub request_ready: String,
+    /// Event service a server notifies after sending a response (`<base>/response-ready`).
+    pub response_ready: String,
+}
+
+/// An instance name that cannot be used in service names.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NameError {
+    pub name: String,
+    pub why: &'static str,
+}
+
+impl std::fmt::Display for NameError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "instance name '{}' is invalid: {}", self.name, self.why)
+    }
+}
+
+impl std::error::Error for NameError {}
+
+impl Endpoint {
+    fn with_base(base: String) -> Self {
+        Self {
+            request_ready: format!("{base}/request-ready"),
+            response_ready: format!("{base}/response-ready"),
+            rpc: base,
+        }
+    }
+
+    /// The step endpoint of an instance: `ikd/<instance>/step`.
+    pub fn step(instance: &str) -> Result<Self, NameError> {
+        validate_instance_name(instance)?;
+        Ok(Self::with_base(format!("ikd/{instance}/step")))
+    }
+
+    /// The discovery endpoint: `ikd/discovery`.
+    pub fn discovery() -> Self {
+        Self::with_base(DISCOVERY_NAME.to_string())
+    }
+}
+
+/// 1 to [`MAX_INSTANCE_NAME`] bytes of ASCII letters, digits, `_`, `-` or `.`: one path
+/// segment of a service name, and short enough for the discovery entry.
+fn validate_instance_name(name: &str) -> Result<(), NameError> {
+    let fail = |why| {
+        Err(NameError {
+            name: name.to_string(),
+            why,
+        })
+    };
+    if name.is_empty() {
+        return fail("it is empty");
+    }
+    if name.len() > MAX_INSTANCE_NAME {
+        return fail("it is longer than 32 bytes");
+    }
+    if !name
+        .bytes()
+        .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+    {
+        return fail("only ASCII letters, digits, '_', '-' and '.' are allowed");
+    }
+    Ok(())
+}
+
+/// The name of the response-ready listener a client with this reply tag waits on, as ASCII
+/// bytes (no allocation: the server compares it on every tagged response).
+pub fn listener_name(reply_tag: u64) -> [u8; LISTENER_NAME_LEN] {
+    const HEX: &[u8; 16] = b"0123456789abcdef";
+    let mut name = [0u8; LISTENER_NAME_LEN];
+    let prefix = LISTENER_NAME_PREFIX.as_bytes();
+    name[..prefix.len()].copy_from_slice(prefix);
+    for (i, byte) in name[prefix.len()..].iter_mut().enumerate() {
+        let nibble = (reply_tag >> (60 - 4 * i)) & 0xf;
+        *byte = HEX[nibble as usize];
+    }
+    name
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_endpoint_names_derive_from_the_instance() {
+        let e = Endpoint::step("left").unwrap();
+        assert_eq!(e.rpc, "ikd/left/step");
+        assert_eq!(e.request_ready, "ikd/left/step/request-ready");
+        assert_eq!(e.response_ready, "ikd/left/step/response-ready");
+        assert_eq!(
+            Endpoint::discovery().response_ready,
+            "ikd/discovery/response-ready"
+        );
+    }
+
+    #[test]
+    fn bad_instance_names_are_refused() {
+        for bad in ["", "a/b", "with space", &"x".repeat(33)] {
+            assert!(Endpoint::step(bad).is_err(), "{bad:?}");
+        }
+        assert!(Endpoint::step(&"x".repeat(32)).is_ok());
+    }
+
+    #[test]
+    fn listener_name_is_prefix_plus_hex_tag() {
+        assert_eq!(
+            &listener_name(0x0123_4567_89ab_cdef),
+            b"ikd-client-0123456789abcdef"
+        );
+        assert_eq!(&listener_name(1), b"ikd-client-0000000000000001");
+    }
+}
