@@ -46,10 +46,11 @@ fn service_name(name: &str) -> Result<ServiceName, ClientError> {
     ServiceName::new(name).map_err(|e| ClientError::ipc("naming a service", e))
 }
 
-fn no_server(service: &str, why: impl Into<String>) -> ClientError {
+/// A service that is not (or no longer, or not yet) there.
+fn no_server(service: &str, state: impl Debug) -> ClientError {
     ClientError::NoServer {
         service: service.to_string(),
-        why: why.into(),
+        why: format!("the service is not available ({state:?}); is `ikd serve` running in this iceoryx2 namespace?"),
     }
 }
 
@@ -63,7 +64,7 @@ fn open_event(
         .map_err(|e| match e {
             EventOpenError::DoesNotExist
             | EventOpenError::IsMarkedForDestruction
-            | EventOpenError::HangsInCreation => no_server(name, format!("{e:?}")),
+            | EventOpenError::HangsInCreation => no_server(name, e),
             e => ClientError::Unusable {
                 service: name.to_string(),
                 why: format!("{e:?}"),
@@ -91,9 +92,7 @@ where
             .map_err(|e| match e {
                 RequestResponseOpenError::DoesNotExist
                 | RequestResponseOpenError::IsMarkedForDestruction
-                | RequestResponseOpenError::HangsInCreation => {
-                    no_server(&names.rpc, format!("{e:?}"))
-                }
+                | RequestResponseOpenError::HangsInCreation => no_server(&names.rpc, e),
                 e => ClientError::Unusable {
                     service: names.rpc.clone(),
                     why: format!("{e:?}"),

@@ -1,6 +1,6 @@
 //! What one client process does (`ikd bench --client-role JOB`): connect to its instances,
-//! step them along a smooth path either back to back or at a fixed rate, and write every
-//! round trip (and the server's own solve time from each response) to a file. The bench
+//! step them along a smooth path either back to back or at a fixed rate,
+//! and write every round trip (and the server's own solve time from each response) to a file. The bench
 //! starts these as separate processes because that is how a controller talks to ikd: the
 //! measured round trip then includes a real cross-process wake-up.
 
@@ -84,8 +84,8 @@ pub struct Outcome {
     /// Steps that failed (timeout, refusal, lost connection).
     pub errors: u64,
     pub first_error: Option<String>,
-    /// Steps that completed after the end of their tick (rate runs only), plus steps of
-    /// ticks skipped because the previous tick ran past them.
+    /// Steps that completed after the end of their tick (rate runs only), plus the steps of
+    /// ticks skipped because the previous tick ran a whole period past them.
     pub deadline_misses: u64,
     /// Wall time of the timed run (s).
     pub elapsed_s: f64,
@@ -112,7 +112,10 @@ impl Stepped {
     }
 }
 
-/// Connects, warms up, waits for the shared start, and runs the timed loop.
+/// Connects to every instance, warms up, waits for the shared start, and runs the timed
+/// loop. One thread steps all of this client's instances in turn, as a cell controller steps
+/// its robots each cycle: a lean load generator (one wake-up per tick, not one per robot),
+/// so the many-robot runs measure the server rather than the scheduling of client threads.
 pub fn run(job: &Job) -> anyhow::Result<Outcome> {
     let robot = robots::load(&job.robot, &job.robots_dir)?;
     let path = trajectory::build(&robot, Scenario::Path, PATH_STEPS)?.steps;
@@ -154,12 +157,15 @@ pub fn run(job: &Job) -> anyhow::Result<Outcome> {
     Ok(timed(job, &mut stepped))
 }
 
+/// The timed loop: every instance stepped once per tick on the rate's schedule (a tick the
+/// loop is already a whole period late for is skipped, its steps counted as missed), or
+/// back to back.
 fn timed(job: &Job, stepped: &mut [Stepped]) -> Outcome {
     let duration = Duration::from_millis(job.duration_ms);
     let max_steps = job.max_steps.unwrap_or(usize::MAX);
     let period = job.rate_hz.map(|hz| Duration::from_secs_f64(1.0 / hz));
     let capacity = match job.rate_hz {
-        Some(hz) => (hz * duration.as_secs_f64()) as usize * stepped.len(),
+        Some(hz) => (hz * duration.as_secs_f64()) as usize * stepped.len() + stepped.len(),
         None => max_steps.min(2_000_000),
     };
     let mut out = Outcome {
@@ -170,21 +176,20 @@ fn timed(job: &Job, stepped: &mut [Stepped]) -> Outcome {
     let start = Instant::now();
     let mut tick = 0u32;
     while start.elapsed() < duration && out.rtt_ns.len() < max_steps {
-        let deadline = period.map(|p| {
+        let deadline = period.map(|p| start + p * (tick + 1));
+        if let (Some(p), Some(end)) = (period, deadline) {
             let scheduled = start + p * tick;
-            (scheduled, scheduled + p)
-        });
-        tick += 1;
-        if let Some((scheduled, end)) = deadline {
             let now = Instant::now();
             if now >= end {
                 out.deadline_misses += stepped.len() as u64;
+                tick += 1;
                 continue;
             }
             if now < scheduled {
                 std::thread::sleep(scheduled - now);
             }
         }
+        tick += 1;
         for s in stepped.iter_mut() {
             let sent = Instant::now();
             match s.step() {
@@ -193,7 +198,7 @@ fn timed(job: &Job, stepped: &mut [Stepped]) -> Outcome {
                     out.rtt_ns
                         .push(u64::try_from((done - sent).as_nanos()).unwrap_or(u64::MAX));
                     out.solve_ns.push(resp.solve_ns);
-                    if deadline.is_some_and(|(_, end)| done > end) {
+                    if deadline.is_some_and(|end| done > end) {
                         out.deadline_misses += 1;
                     }
                 }

@@ -4,6 +4,7 @@
 //! configuration before moving to the next, so noise from the shared cores lands on all of
 //! them alike and the ratios compare like with like.
 
+use crate::interrupt;
 use crate::peer::{self, Peer};
 use crate::progress;
 use crate::stages::StagedStep;
@@ -19,7 +20,8 @@ use std::time::Instant;
 pub struct Options {
     /// Consecutive control steps per scenario.
     pub steps: usize,
-    /// Timed passes over them (each after one untimed warm-up pass).
+    /// Timed passes over them, after the untimed agreement pass (which also warms the caches
+    /// and the warm-started SVDs).
     pub passes: usize,
 }
 
@@ -162,8 +164,8 @@ impl<'r> Subjects<'r> {
     }
 }
 
-/// Samples of every measured path, one per configuration per pass.
-#[derive(Default)]
+/// Samples of every measured path, one per configuration per pass (allocated up front, so
+/// no timed interval includes a reallocation).
 struct Samples {
     jacobian: Vec<u64>,
     svd: Vec<u64>,
@@ -174,8 +176,23 @@ struct Samples {
     peer_jacobian: Vec<u64>,
 }
 
+impl Samples {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            jacobian: v(),
+            svd: v(),
+            policy: v(),
+            step: v(),
+            step_faer: v(),
+            peer_step: v(),
+            peer_jacobian: v(),
+        }
+    }
+}
+
 fn measure(subjects: &mut Subjects<'_>, steps: &[Step], passes: usize) -> anyhow::Result<Samples> {
-    let mut out = Samples::default();
+    let mut out = Samples::with_capacity(passes * steps.len());
     let dt = subjects.robot.dt();
     for _ in 0..passes {
         for s in steps {
@@ -206,6 +223,7 @@ pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResu
     let shape = format!("{}x{}", robot.solver().rows(), robot.solver().joints());
     let mut results = Vec::new();
     for scenario in Scenario::ALL {
+        interrupt::check()?;
         progress(format!(
             "in-process: {} {} ({shape}), {} steps x {} passes",
             robot.name(),

@@ -8,6 +8,7 @@
 
 pub mod client_role;
 pub mod inproc;
+mod interrupt;
 pub mod ipc;
 pub mod machine;
 pub mod multi;

@@ -31,10 +31,10 @@ const SERVER_SPIN_US: u64 = 50;
 
 /// What a many-robot run contains, recorded with the results.
 pub const METHOD: &str = "one `ikd serve` with N instances of the served robot, M `ikd bench --client-role` \
-    processes each stepping its share of the instances once per tick (1 kHz schedule from a common start; \
-    hybrid waiting, server poll window 50 us); a step misses its deadline when its response arrives after \
-    the end of its tick, and every step of a tick skipped because the client fell a whole tick behind \
-    also counts as missed; server CPU from /proc/<pid>/stat over the paced run, RSS from /proc/<pid>/status \
+    processes each stepping its share of the instances in turn once per tick (1 kHz schedule from a \
+    common start; hybrid waiting, server poll window 50 us); a step misses its deadline when its response \
+    arrives after the end of its tick, and every step of a tick skipped because the client fell a whole \
+    period behind also counts as missed; server CPU from /proc/<pid>/stat over the paced run, RSS from /proc/<pid>/status \
     after it; flat out: the same clients back to back";
 
 #[derive(Debug, Clone, Serialize)]

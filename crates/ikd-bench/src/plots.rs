@@ -133,11 +133,21 @@ fn range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     }
 }
 
-fn draw_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> anyhow::Result<()>
+fn draw_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &Chart,
+) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
-    let (y0, y1) = range(chart.lines.iter().flat_map(|l| l.points.iter()).map(|p| p.1).filter(|y| *y > 0.0));
+    let (y0, y1) = range(
+        chart
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter())
+            .map(|p| p.1)
+            .filter(|y| *y > 0.0),
+    );
     if chart.log_y {
         draw_on(area, chart, (y0 * 0.8..y1 * 1.25).log_scale())
     } else {
@@ -180,8 +190,12 @@ where
             .map_err(fail)?
             .label(line.name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        ctx.draw_series(line.points.iter().map(|&p| Circle::new(p, 3, color.filled())))
-            .map_err(fail)?;
+        ctx.draw_series(
+            line.points
+                .iter()
+                .map(|&p| Circle::new(p, 3, color.filled())),
+        )
+        .map_err(fail)?;
     }
     ctx.configure_series_labels()
         .position(SeriesLabelPosition::UpperLeft)

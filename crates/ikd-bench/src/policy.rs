@@ -58,3 +58,54 @@ pub fn sigma_hat(settings: &StepSettings, q: &[f64], smallest: impl FnOnce() -> 
         SigmaHat::AbsCosJoint(j) => q[j].cos().abs(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ikd_solver::Mode;
+
+    /// The TR400 profile's settings: WDLS, region damping and weighting on row 3.
+    fn tr400_like() -> StepSettings {
+        let mut variable = [false; MAX_TASK_ROWS];
+        variable[3] = true;
+        StepSettings {
+            mode: Mode::Wdls,
+            lambda: LambdaRule::Region { lambda_max: 0.15 },
+            weights: WeightRule::Region {
+                w_min: 0.01,
+                variable,
+            },
+            epsilon: 0.2,
+            sigma_hat: SigmaHat::AbsCosJoint(4),
+            rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
+        }
+    }
+
+    #[test]
+    fn outside_the_region_nothing_is_damped_or_weighted() {
+        let c = choose(&tr400_like(), 0.5, 5);
+        assert_eq!((c.lambda, c.reweighted), (0.0, false));
+        assert_eq!(c.weights, [1.0; MAX_TASK_ROWS]);
+    }
+
+    #[test]
+    fn at_the_singularity_damping_and_weight_reach_their_extremes() {
+        let c = choose(&tr400_like(), 0.0, 5);
+        assert!((c.lambda - 0.15).abs() < 1e-15 && c.reweighted);
+        assert!((c.weights[3] - 0.01).abs() < 1e-15);
+        assert_eq!(c.weights[..3], [1.0; 3]);
+    }
+
+    #[test]
+    fn sigma_hat_follows_the_estimator() {
+        let s = tr400_like();
+        let q = [0.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_3];
+        let structural = sigma_hat(&s, &q, || unreachable!("no SVD for |cos q5|"));
+        assert!((structural - 0.5).abs() < 1e-12);
+        let exact = StepSettings {
+            sigma_hat: SigmaHat::Exact,
+            ..s
+        };
+        assert_eq!(sigma_hat(&exact, &q, || 0.25), 0.25);
+    }
+}

@@ -2,6 +2,7 @@
 //! that kills and reaps it when dropped, so an error or a panic anywhere in the suite leaves
 //! no process behind; every wait on a child is bounded.
 
+use crate::interrupt;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -80,7 +81,7 @@ impl Guarded {
                     self.log_tail()
                 );
             }
-            std::thread::sleep(POLL);
+            interrupt::sleep(POLL)?;
         }
     }
 

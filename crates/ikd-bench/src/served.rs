@@ -3,6 +3,7 @@
 //! machine. Every process is guarded (killed when dropped) and every wait is bounded.
 
 use crate::client_role::{Job, Outcome, Wait};
+use crate::interrupt;
 use crate::process::Guarded;
 use anyhow::Context;
 use ikd_client::{Client, ClientOptions, Namespace};
@@ -108,7 +109,7 @@ impl Served {
                             self.server.log_tail()
                         )
                     }
-                    Err(_) => std::thread::sleep(Duration::from_millis(20)),
+                    Err(_) => interrupt::sleep(Duration::from_millis(20))?,
                 }
             }
         }
@@ -170,7 +171,7 @@ impl Served {
             )?);
             outputs.push(output);
         }
-        std::thread::sleep(plan.start_in);
+        interrupt::sleep(plan.start_in)?;
         on_start()?;
         let limit = plan.duration + plan.start_in + CLIENT_SLACK;
         for child in children {
@@ -216,4 +217,17 @@ pub fn work_dir(out_dir: &Path) -> anyhow::Result<PathBuf> {
     let dir = out_dir.join("processes");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     Ok(dir)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split;
+
+    #[test]
+    fn split_shares_instances_round_robin() {
+        let names: Vec<String> = (0..5).map(|i| format!("r{i}")).collect();
+        let groups = split(&names, 2);
+        assert_eq!(groups, [vec!["r0", "r2", "r4"], vec!["r1", "r3"]]);
+        assert_eq!(split(&names[..1], 8).len(), 1);
+    }
 }

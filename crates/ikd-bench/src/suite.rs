@@ -193,3 +193,28 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
     progress(format!("results in {}", options.out_dir.display()));
     Ok(results)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Sections;
+
+    #[test]
+    fn sections_default_to_all_and_refuse_unknown_names() {
+        let all = Sections {
+            inproc: true,
+            ipc: true,
+            multi: true,
+        };
+        assert_eq!(Sections::parse(&[]).unwrap(), all);
+        let only = Sections::parse(&["ipc".into()]).unwrap();
+        assert_eq!(
+            only,
+            Sections {
+                inproc: false,
+                ipc: true,
+                multi: false
+            }
+        );
+        assert!(Sections::parse(&["gpu".into()]).is_err());
+    }
+}

@@ -77,7 +77,11 @@ fn sigma_hat_at(robot: &Robot, ws: &mut ikd_solver::Workspace, q: &[f64]) -> any
 
 /// The joint and value with the smallest σ̂ over single-joint sweeps from `start`: the
 /// singularity the region policy of this robot reacts to (for the TR400, q5 = π/2).
-fn nearest_singularity(robot: &Robot, ranges: &[(f64, f64)], start: &[f64]) -> anyhow::Result<(usize, f64)> {
+fn nearest_singularity(
+    robot: &Robot,
+    ranges: &[(f64, f64)],
+    start: &[f64],
+) -> anyhow::Result<(usize, f64)> {
     let mut ws = robot.solver().workspace();
     let mut best = (f64::INFINITY, 0, 0.0);
     for (j, &(lo, hi)) in ranges.iter().enumerate() {

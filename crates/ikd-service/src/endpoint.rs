@@ -40,6 +40,8 @@ pub enum Owner<'a> {
 /// A served endpoint. The port factories are kept so the services live as long as the ports.
 pub struct ServedEndpoint<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySend + 'static> {
     names: Endpoint,
+    /// Carries the service name to every event logged while serving it.
+    span: tracing::Span,
     _rpc: request_response::PortFactory<ipc::Service, Req, (), Resp, ()>,
     server: Server<ipc::Service, Req, (), Resp, ()>,
     _request_ready: event::PortFactory<ipc::Service>,
@@ -124,6 +126,7 @@ where
             .create()
             .map_err(|e| ipc_error("creating the notifier", &names.response_ready, e))?;
         Ok(Self {
+            span: tracing::info_span!("endpoint", service = %names.rpc),
             names,
             _rpc: rpc,
             server,
@@ -147,7 +150,8 @@ where
     /// many requests: the caller polls every server port after draining).
     pub fn drain_wakeups(&self) {
         if let Err(e) = self.listener.try_wait(|_| {}) {
-            tracing::warn!(service = %self.names.request_ready, error = ?e, "draining notifications failed");
+            let _span = self.span.enter();
+            tracing::warn!(error = ?e, "draining request-ready notifications failed");
         }
     }
 
@@ -155,20 +159,21 @@ where
     /// in place in shared memory, and wakes each requester as it asked. Returns how many
     /// requests were answered. IPC failures are logged and end the batch; they never panic.
     pub fn answer_pending(&self, mut answer: impl FnMut(&Req, &mut Resp)) -> usize {
+        let _span = self.span.enter();
         let mut answered = 0;
         loop {
             let active = match self.server.receive() {
                 Ok(Some(active)) => active,
                 Ok(None) => return answered,
                 Err(e) => {
-                    tracing::warn!(service = %self.names.rpc, error = ?e, "receiving a request failed");
+                    tracing::warn!(error = ?e, "receiving a request failed");
                     return answered;
                 }
             };
             let loan = match active.loan_uninit() {
                 Ok(loan) => loan,
                 Err(e) => {
-                    tracing::warn!(service = %self.names.rpc, error = ?e, "loaning a response failed");
+                    tracing::warn!(error = ?e, "loaning a response failed");
                     return answered;
                 }
             };
@@ -176,7 +181,7 @@ where
             answer(active.payload(), response.payload_mut());
             if let Err(e) = response.send() {
                 // The client went away (timed out, or was killed) before its answer.
-                tracing::debug!(service = %self.names.rpc, error = ?e, "sending a response failed");
+                tracing::debug!(error = ?e, "sending a response failed");
             }
             self.wake(active.payload().wake());
             answered += 1;
@@ -202,7 +207,7 @@ where
             _ => Ok(()),
         };
         if let Err(e) = result {
-            tracing::debug!(service = %self.names.response_ready, error = ?e, "waking a client failed");
+            tracing::debug!(error = ?e, "waking a client failed");
         }
     }
 }

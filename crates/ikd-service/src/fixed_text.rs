@@ -52,7 +52,8 @@ mod tests {
         write!(FixedText::new(&mut field), "q[{}]={}", 3, 2.5).unwrap();
         assert_eq!(&field, b"q[3]=2.\0");
         let mut field = [0xffu8; 8];
-        write!(FixedText::new(&mut field), "ab{}", "σσσσ").unwrap();
+        let sigmas = "σσσσ";
+        write!(FixedText::new(&mut field), "ab{sigmas}").unwrap();
         // 7 usable bytes: "ab" + three 2-byte σ = 8 > 7, so two σ fit.
         assert_eq!(&field[..6], "abσσ".as_bytes());
         assert_eq!(&field[6..], &[0, 0]);

@@ -155,11 +155,7 @@ impl Server {
         }
         let node = builder
             .create::<ipc::Service>()
-            .map_err(|e| ServeError::Ipc {
-                what: "creating the node",
-                service: "ikd-serve".into(),
-                error: e.to_string(),
-            })?;
+            .map_err(|e| node_error("creating the node", e))?;
         let limits = config.limits;
         let mut directory = Box::new(DiscoveryResponse::zeroed());
         directory.version = PROTOCOL_VERSION;
@@ -219,7 +215,7 @@ impl Server {
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
         let waitset = WaitSetBuilder::new()
             .create::<ipc::Service>()
-            .map_err(|e| loop_error("creating the WaitSet", e))?;
+            .map_err(|e| node_error("creating the WaitSet", e))?;
         let ports = &self.ports;
         let mut guards = Vec::with_capacity(ports.steps.len() + 1);
         for endpoint in &ports.steps {
@@ -229,7 +225,7 @@ impl Server {
         let guards = guards
             .into_iter()
             .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| loop_error("attaching a listener", e))?;
+            .map_err(|e| node_error("attaching a listener", e))?;
 
         let start = Instant::now();
         let mut last_request = start;
@@ -274,7 +270,7 @@ impl Server {
                 Ok(WaitSetRunResult::TerminationRequest) => break,
                 Ok(WaitSetRunResult::Interrupt) if termination_requested() => break,
                 Ok(_) => {}
-                Err(e) => return Err(loop_error("waiting", e)),
+                Err(e) => return Err(node_error("waiting", e)),
             }
         }
         drop(guards);
@@ -291,7 +287,8 @@ impl Server {
     }
 }
 
-fn loop_error(what: &'static str, e: impl std::fmt::Display) -> ServeError {
+/// A failure of the server's own node or loop (not of one service).
+fn node_error(what: &'static str, e: impl std::fmt::Display) -> ServeError {
     ServeError::Ipc {
         what,
         service: "ikd-serve".into(),
@@ -314,7 +311,6 @@ impl Ports {
             answered += endpoint.answer_pending(|req, resp| {
                 instance.handle(req, resp);
                 tracing::debug!(
-                    instance = instance.name(),
                     seq = req.seq,
                     status = status::name(resp.status),
                     solve_ns = resp.solve_ns,

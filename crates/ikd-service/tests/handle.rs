@@ -205,7 +205,7 @@ fn random_bytes_never_panic() {
         }
         // Half the requests keep the header valid so that they reach the later checks.
         let mut req: StepRequest = unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast()) };
-        if state % 2 == 0 {
+        if state.is_multiple_of(2) {
             req.version = PROTOCOL_VERSION;
             req.n_joints = 5;
             req.n_rows = 5;

@@ -19,7 +19,7 @@
 //! are compile-time constants (L padded with zero rows to 6, 8 or 16): every inner loop unrolls
 //! into straight SSE2 code, which is most of the speed at this size.
 
-use faer::{ColMut, MatMut, MatRef};
+use faer::{Col, Mat, MatRef};
 
 /// Most columns k = min(m, n) the kernel takes: the task's rows.
 const MAX_SHORT: usize = crate::MAX_TASK_ROWS;
@@ -110,13 +110,8 @@ impl Jacobi {
     }
 
     /// Writes the factors of the last converged solve: A = U diag(s) Vᵀ.
-    pub(crate) fn write(&self, mut u: MatMut<'_, f64>, s: ColMut<'_, f64>, mut v: MatMut<'_, f64>) {
-        on_kernel!(self, kernel => {
-            let (u_source, v_source) = kernel.factors();
-            u.copy_from(u_source);
-            v.copy_from(v_source);
-            kernel.write_sigma(s);
-        })
+    pub(crate) fn write(&self, u: &mut Mat<f64>, s: &mut Col<f64>, v: &mut Mat<f64>) {
+        on_kernel!(self, kernel => kernel.write(u, s, v))
     }
 }
 
@@ -200,7 +195,16 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
-    fn write_sigma(&self, mut s: ColMut<'_, f64>) {
+    /// Copies P, Q and σ out, column by column (faer's generic `copy_from` costs more than
+    /// the copy at this size).
+    fn write(&self, u: &mut Mat<f64>, s: &mut Col<f64>, v: &mut Mat<f64>) {
+        let (p, q) = if self.transposed { (v, u) } else { (u, v) };
+        for (j, b) in self.b.iter().enumerate().take(self.k) {
+            p.col_as_slice_mut(j).copy_from_slice(&b[..self.rows]);
+        }
+        for (j, column) in self.q.iter().enumerate().take(self.k) {
+            q.col_as_slice_mut(j).copy_from_slice(&column[..self.k]);
+        }
         for (j, sigma) in self.norms.iter().enumerate().take(self.k) {
             s[j] = *sigma;
         }
@@ -212,13 +216,14 @@ impl<const L: usize> Kernel<L> {
         let k = self.k;
         let mut largest = 0.0f64;
         for (i, column) in self.g.iter_mut().enumerate().take(k) {
-            for (r, x) in column.iter_mut().enumerate().take(self.rows) {
-                *x = if self.transposed {
-                    a[(i, r)]
-                } else {
-                    a[(r, i)]
-                };
-                largest = largest.max(x.abs());
+            let source = if self.transposed {
+                a.transpose().col(i)
+            } else {
+                a.col(i)
+            };
+            for (x, y) in column.iter_mut().zip(source.iter()) {
+                *x = *y;
+                largest = largest.max(y.abs());
             }
         }
         // Beyond this σ₁ may overflow (and NaN or ∞ fail it too): faer scales for itself.
@@ -230,9 +235,9 @@ impl<const L: usize> Kernel<L> {
             column.iter_mut().for_each(|x| *x *= scale);
         }
         self.extrapolate();
-        // Rotations round: a Q carried over thousands of steps would drift away from
-        // orthogonal (and B = G Q away from G's singular values) without this.
-        self.orthonormalize_q();
+        // Rotations and the extrapolation round: a Q carried over thousands of steps would
+        // drift away from orthogonal (and B = G Q away from G's singular values) without this.
+        self.reorthogonalize_q();
         for (b, q) in self.b.iter_mut().zip(&self.q).take(k) {
             *b = [0.0; L];
             for (g, qij) in self.g.iter().zip(q).take(k) {
@@ -287,17 +292,25 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
-    /// Modified Gram–Schmidt on the columns of Q. One pass: Q is orthogonal to rounding, so
-    /// the result is orthonormal to ~ε.
-    fn orthonormalize_q(&mut self) {
-        for j in 0..self.k {
-            let (done, rest) = self.q.split_at_mut(j);
-            let qj = &mut rest[0];
-            for qi in done.iter() {
-                axpy(-dot(qi, qj), qi, qj);
+    /// One Björck (Newton–Schulz) step on Q: with QᵀQ = I + E, Q ← Q (I − E/2) has
+    /// QᵀQ = I + O(E²). Q is orthogonal to rounding (E ~ 1e-15), so one step leaves it
+    /// orthonormal to ~ε; unlike Gram–Schmidt its dot products are independent of each other,
+    /// with no chain of square roots and divisions.
+    fn reorthogonalize_q(&mut self) {
+        let k = self.k;
+        let q = self.q;
+        let mut e = [[0.0; MAX_SHORT]; MAX_SHORT];
+        for j in 0..k {
+            for i in 0..=j {
+                let eij = dot(&q[i], &q[j]) - if i == j { 1.0 } else { 0.0 };
+                e[j][i] = eij;
+                e[i][j] = eij;
             }
-            let inverse = 1.0 / dot(qj, qj).sqrt();
-            qj.iter_mut().for_each(|x| *x *= inverse);
+        }
+        for (qj, ej) in self.q.iter_mut().zip(&e).take(k) {
+            for (qi, eij) in q.iter().zip(ej).take(k) {
+                axpy(-0.5 * eij, qi, qj);
+            }
         }
     }
 

@@ -124,7 +124,7 @@ impl Svd {
         if let Some(jacobi) = warm {
             match jacobi.solve(a, MAX_SWEEPS) {
                 Outcome::Converged(sweeps) => {
-                    jacobi.write(self.u.as_mut(), self.s.as_mut(), self.v.as_mut());
+                    jacobi.write(&mut self.u, &mut self.s, &mut self.v);
                     self.stats.warm += 1;
                     self.stats.sweeps += u64::from(sweeps);
                     return Ok(());

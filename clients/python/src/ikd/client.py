@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import time
-from typing import Iterable, List, Optional, Sequence, Union
+from typing import Iterable, Sequence
 
 from . import transport, wire
 from .discovery import discover
-from .errors import IpcError, NoServerError, ProtocolError, IkdTimeoutError, refusal
+from .errors import IkdTimeoutError, InputError, IpcError, NoServerError, ProtocolError, refusal
 from .request import ModeArg, encode
 from .result import InstanceDescription, StepResult
 
@@ -22,7 +22,7 @@ class Client:
     dead nodes, and the next call opens the services again, so the same client resumes once a
     server serves the instance again (e.g. after ``ikd serve`` was killed and restarted).
 
-    ``timeout`` (s) bounds every call. ``config`` is the path of the iceoryx2 config file of
+    ``timeout`` (s) bounds the wait for each response. ``config`` is the path of the iceoryx2 config file of
     the server's namespace (default ``$IKD_ICEORYX_CONFIG``, else iceoryx2's own lookup).
     ``wait`` is ``"spin"`` (poll: lowest latency, burns a core), ``"event"`` (sleep on the
     response-ready event at once) or ``"hybrid"`` (poll ``spin`` s, then sleep).
@@ -35,7 +35,7 @@ class Client:
         instance: str,
         timeout: float = 0.5,
         *,
-        config: Optional[str] = None,
+        config: str | None = None,
         wait: str = "hybrid",
         spin: float = transport.DEFAULT_SPIN,
     ) -> None:
@@ -47,15 +47,20 @@ class Client:
         self._node = transport.create_node("ikd-py-client", transport.load_config(config))
         self._reply_tag = transport.new_reply_tag()
         self._seq = 0
-        self._task: Optional[List[str]] = None
-        self._endpoint: Optional[transport.Endpoint] = None
+        self._task: list[str] | None = None
+        self._endpoint: transport.Endpoint | None = None
         self._response = wire.StepResponse()
         self._connect()  # a missing server is reported now, not at the first step
+
+    def _live_node(self):
+        if self._node is None:
+            raise InputError(f"the client of '{self.instance}' is closed")
+        return self._node
 
     def _connect(self) -> transport.Endpoint:
         if self._endpoint is None:
             self._endpoint = transport.Endpoint(
-                self._node,
+                self._live_node(),
                 self._names,
                 wire.StepRequest,
                 wire.StepResponse,
@@ -74,10 +79,12 @@ class Client:
         self._node.try_cleanup_dead_nodes()
 
     def close(self) -> None:
-        """Releases the ports now rather than when the client is garbage-collected."""
+        """Releases the ports and the node now rather than when the client is garbage-
+        collected (the server's limits count them); the client is unusable afterwards."""
         if self._endpoint is not None:
             self._endpoint.close()
             self._endpoint = None
+        self._node = None  # the binding has no Node.delete(): dropping it frees it
 
     def __enter__(self) -> Client:
         return self
@@ -91,13 +98,13 @@ class Client:
         dx: Sequence[float],
         *,
         mode: ModeArg = None,
-        dt: Optional[float] = None,
-        lambda_: Optional[float] = None,
-        lambda_max: Optional[float] = None,
-        epsilon: Optional[float] = None,
-        w_min: Optional[float] = None,
-        weights: Optional[Sequence[float]] = None,
-        weighted: Optional[Iterable[Union[int, str]]] = None,
+        dt: float | None = None,
+        lambda_: float | None = None,
+        lambda_max: float | None = None,
+        epsilon: float | None = None,
+        w_min: float | None = None,
+        weights: Sequence[float] | None = None,
+        weighted: Iterable[int | str] | None = None,
     ) -> StepResult:
         """One weighted DLS step at joint positions ``q`` for the task increment ``dx``
         (= ẋ·δt, in the instance's task components, see ``describe().task``).
@@ -141,8 +148,10 @@ class Client:
             raise
 
     def _exchange(self, request: wire.StepRequest) -> wire.StepResponse:
-        deadline = time.perf_counter() + self.timeout
         endpoint = self._connect()
+        # The timeout bounds the wait for the response; a reconnect's service opening (a
+        # few ms, on the first call after a failure only) comes before it.
+        deadline = time.perf_counter() + self.timeout
         self._seq += 1
         request.seq = self._seq
         request.reply_tag = self._reply_tag
@@ -150,7 +159,7 @@ class Client:
         pending = endpoint.send(request)
         response = self._response
 
-        def poll() -> Optional[wire.StepResponse]:
+        def poll() -> wire.StepResponse | None:
             # The connection state is read first: the server disconnects right after it
             # responds, so a response sent before a disconnect is then still seen.
             connected = pending.is_connected
@@ -181,18 +190,26 @@ class Client:
             )
         return response
 
-    def describe(self) -> InstanceDescription:
+    def describe(self, timeout: float | None = None) -> InstanceDescription:
         """The served description of this client's instance (task labels, joint ranges,
-        rate), asked through discovery."""
-        for description in discover(
-            self._node, self.timeout, self._wait, self._spin, self._reply_tag
-        ):
+        rate), asked through discovery; ``timeout`` defaults to the client's. Discovery opens
+        its services on each call (a few ms): call it once, not in a control loop."""
+        timeout = self.timeout if timeout is None else timeout
+        found, silent = discover(
+            self._live_node(), timeout, self._wait, self._spin, self._reply_tag
+        )
+        for description in found:
             if description.name == self.instance:
                 self._task = description.task
                 return description
+        if silent:
+            raise IkdTimeoutError(
+                f"'{self.instance}' not listed, and {silent} server(s) did not answer "
+                f"discovery within {timeout} s"
+            )
         raise NoServerError(f"no server lists the instance '{self.instance}'")
 
-    def _task_labels(self) -> List[str]:
+    def _task_labels(self) -> list[str]:
         """The instance's task labels, asked once (for ``weighted`` rows named by label)."""
         if self._task is None:
             self.describe()

@@ -9,7 +9,6 @@ said instead of failing.
 from __future__ import annotations
 
 import time
-from typing import List, Optional
 
 import iceoryx2 as iox
 
@@ -19,9 +18,9 @@ from .result import InstanceDescription
 
 def discover(
     node: iox.Node, timeout: float, wait: str, spin: float, reply_tag: int
-) -> List[InstanceDescription]:
-    """The instances of every server answering within ``timeout``, sorted by name."""
-    deadline = time.perf_counter() + timeout
+) -> tuple[list[InstanceDescription], int]:
+    """The instances of every server answering within ``timeout`` (sorted by name), and how
+    many connected servers stayed silent (dead, or slower than the timeout)."""
     endpoint = transport.Endpoint(
         node,
         wire.EndpointNames.discovery(),
@@ -31,17 +30,19 @@ def discover(
         wait,
         spin,
     )
-    found: List[InstanceDescription] = []
+    found: list[InstanceDescription] = []
     try:
         request = wire.DiscoveryRequest(
             version=wire.PROTOCOL_VERSION, wake=endpoint.wake_code, seq=1, reply_tag=reply_tag
         )
+        # The timeout bounds the wait for answers; opening the services came before it.
+        deadline = time.perf_counter() + timeout
         pending = endpoint.send(request)
         servers = pending.number_of_server_connections
         answers = 0
         response = wire.DiscoveryResponse()
 
-        def gather() -> Optional[bool]:
+        def gather() -> bool | None:
             nonlocal answers
             while True:
                 sample = pending.receive()
@@ -61,21 +62,22 @@ def discover(
             pending.delete()
     finally:
         endpoint.close()
-    return sorted(found, key=lambda d: d.name)
+    return sorted(found, key=lambda d: d.name), servers - answers
 
 
 def list_instances(
-    config: Optional[str] = None,
+    config: str | None = None,
     timeout: float = 0.5,
     wait: str = "hybrid",
     spin: float = transport.DEFAULT_SPIN,
-) -> List[InstanceDescription]:
+) -> list[InstanceDescription]:
     """The instances of every running server in the namespace ``config`` selects (a path to
     an iceoryx2 config file; default ``$IKD_ICEORYX_CONFIG``, else iceoryx2's own lookup).
 
-    Raises ``NoServerError`` when no server runs at all. Uses a node of its own; see
+    Servers that do not answer within ``timeout`` (s) are left out rather than failing the
+    list. Raises ``NoServerError`` when no server runs at all. Uses a node of its own; see
     ``Client.describe`` to ask through an existing client.
     """
     transport.check_wait(wait, timeout)
     node = transport.create_node("ikd-py-discover", transport.load_config(config))
-    return discover(node, timeout, wait, spin, transport.new_reply_tag())
+    return discover(node, timeout, wait, spin, transport.new_reply_tag())[0]

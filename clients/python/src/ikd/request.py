@@ -7,7 +7,7 @@ negative λ or a NaN comes back as the matching ``RefusedError``, with the serve
 
 from __future__ import annotations
 
-from typing import Callable, Iterable, Optional, Sequence, Union
+from typing import Callable, Iterable, Sequence, Union
 
 from . import wire
 from .errors import InputError
@@ -19,12 +19,18 @@ _WEIGHTED_MASK_BITS = 32
 ModeArg = Union[str, int, None]
 
 
+_LAMBDA, _LAMBDA_MAX, _EPSILON, _W_MIN, _WEIGHTS, _WEIGHTED = (int(b) for b in wire.Override)
+
+
 def _fill(field, values: Sequence[float], what: str) -> int:
     """Copies ``values`` into a fixed-capacity wire array; returns how many were given."""
     n = len(values)
     if n > len(field):
         raise InputError(f"{what} has {n} entries; the wire carries at most {len(field)}")
-    field[:n] = [float(v) for v in values]
+    try:
+        field[:n] = values
+    except TypeError as e:
+        raise InputError(f"{what} must hold numbers: {e}") from e
     return n
 
 
@@ -39,7 +45,7 @@ def _mode_code(mode: ModeArg) -> int:
     return int(mode)  # any number: the server refuses one it does not know
 
 
-def _weighted_mask(rows: Iterable[Union[int, str]], task: Callable[[], Sequence[str]]) -> int:
+def _weighted_mask(rows: Iterable[int | str], task: Callable[[], Sequence[str]]) -> int:
     """The mask of the rows whose weight follows the region law, named by index or label."""
     mask = 0
     for row in rows:
@@ -60,13 +66,13 @@ def encode(
     task: Callable[[], Sequence[str]],
     *,
     mode: ModeArg = None,
-    dt: Optional[float] = None,
-    lambda_: Optional[float] = None,
-    lambda_max: Optional[float] = None,
-    epsilon: Optional[float] = None,
-    w_min: Optional[float] = None,
-    weights: Optional[Sequence[float]] = None,
-    weighted: Optional[Iterable[Union[int, str]]] = None,
+    dt: float | None = None,
+    lambda_: float | None = None,
+    lambda_max: float | None = None,
+    epsilon: float | None = None,
+    w_min: float | None = None,
+    weights: Sequence[float] | None = None,
+    weighted: Iterable[int | str] | None = None,
 ) -> wire.StepRequest:
     """A version-1 request; a ``None`` override keeps the instance profile's setting.
 
@@ -77,23 +83,29 @@ def encode(
     req.version = wire.PROTOCOL_VERSION
     req.n_joints = _fill(req.q, q, "q")
     req.n_rows = _fill(req.dx, dx, "dx")
-    req.mode = _mode_code(mode)
-    req.dt = 0.0 if dt is None else float(dt)
+    # Plain ints and one test per override: this runs on every step of a control loop.
     bits = 0
-    for bit, field, value in (
-        (wire.Override.LAMBDA, "lambda", lambda_),
-        (wire.Override.LAMBDA_MAX, "lambda_max", lambda_max),
-        (wire.Override.EPSILON, "epsilon", epsilon),
-        (wire.Override.W_MIN, "w_min", w_min),
-    ):
-        if value is not None:
-            bits |= bit
-            setattr(req, field, float(value))
+    if mode is not None:
+        req.mode = _mode_code(mode)
+    if dt is not None:
+        req.dt = dt
+    if lambda_ is not None:
+        bits |= _LAMBDA
+        setattr(req, "lambda", lambda_)
+    if lambda_max is not None:
+        bits |= _LAMBDA_MAX
+        req.lambda_max = lambda_max
+    if epsilon is not None:
+        bits |= _EPSILON
+        req.epsilon = epsilon
+    if w_min is not None:
+        bits |= _W_MIN
+        req.w_min = w_min
     if weights is not None:
-        bits |= wire.Override.WEIGHTS
+        bits |= _WEIGHTS
         _fill(req.weights, weights, "weights")
     if weighted is not None:
-        bits |= wire.Override.WEIGHTED
+        bits |= _WEIGHTED
         req.weighted_mask = _weighted_mask(weighted, task)
-    req.overrides = int(bits)
+    req.overrides = bits
     return req

@@ -7,9 +7,8 @@ lists otherwise, so the client itself needs nothing beyond iceoryx2.
 
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass
-from typing import Any, List
+from typing import Any
 
 from . import wire
 
@@ -21,12 +20,37 @@ except ImportError:  # numpy is optional
 #: Whether vectors are numpy arrays.
 HAS_NUMPY = _np is not None
 
+_IN_REGION, _SCALED, _CLIPPED = (
+    int(f) for f in (wire.Flag.IN_REGION, wire.Flag.SCALED, wire.Flag.CLIPPED)
+)
 
-def vector(field: ctypes.Array, n: int) -> Any:
-    """The first ``n`` entries of a wire ``f64`` array, copied."""
-    if _np is not None:
-        return _np.frombuffer(field, dtype=_np.float64, count=n).copy()
-    return field[:n]
+
+def _f64_index(struct: type, field: str) -> int:
+    """Index of a field in the struct viewed as an array of f64 (every f64 field of the wire
+    structs is 8-byte aligned)."""
+    return getattr(struct, field).offset // 8
+
+
+_RESULT_VECTORS = tuple(
+    (name, _f64_index(wire.StepResponse, name))
+    for name in (
+        "dq",
+        "singular_values",
+        "weights",
+        "achieved_dx",
+        "task_error",
+        "degenerate_direction",
+    )
+)
+
+
+def _vectors(r: wire.StepResponse, lengths: tuple[int, ...]) -> list[Any]:
+    """The result vectors of a response, each cut to its used length. With numpy they are
+    views into one private copy of the response (one copy instead of six)."""
+    if _np is None:
+        return [getattr(r, name)[:n] for (name, _), n in zip(_RESULT_VECTORS, lengths)]
+    doubles = _np.frombuffer(wire.StepResponse.from_buffer_copy(r), dtype=_np.float64)
+    return [doubles[i : i + n] for (_, i), n in zip(_RESULT_VECTORS, lengths)]
 
 
 @dataclass
@@ -59,7 +83,7 @@ class StepResult:
     scaled: bool
     #: δq was clipped to keep q + δq in range; ``clipped_joints`` says which joints.
     clipped: bool
-    clipped_joints: List[int]
+    clipped_joints: list[int]
     #: The request's sequence number, and where it fell in the instance's request order
     #: (the solver warm-starts from the instance's previous step).
     seq: int
@@ -70,25 +94,28 @@ class StepResult:
     @classmethod
     def from_wire(cls, r: wire.StepResponse) -> StepResult:
         n, m = min(r.n_joints, wire.MAX_JOINTS), min(r.n_rows, wire.MAX_TASK_ROWS)
-        flags = r.flags
+        flags, clipped = r.flags, r.clipped_joints
+        dq, singular_values, weights, achieved, error, degenerate = _vectors(
+            r, (n, min(m, n), m, m, m, m)
+        )
         return cls(
-            dq=vector(r.dq, n),
-            singular_values=vector(r.singular_values, min(m, n)),
-            weights=vector(r.weights, m),
-            achieved_dx=vector(r.achieved_dx, m),
-            task_error=vector(r.task_error, m),
-            degenerate_direction=vector(r.degenerate_direction, m),
-            lambda_=getattr(r, "lambda"),
-            sigma_hat=r.sigma_hat,
-            condition_number=r.condition_number,
-            velocity_scale=r.velocity_scale,
-            in_singular_region=bool(flags & wire.Flag.IN_REGION),
-            scaled=bool(flags & wire.Flag.SCALED),
-            clipped=bool(flags & wire.Flag.CLIPPED),
-            clipped_joints=[j for j in range(n) if r.clipped_joints >> j & 1],
-            seq=r.seq,
-            instance_seq=r.instance_seq,
-            solve_ns=r.solve_ns,
+            dq,
+            singular_values,
+            weights,
+            achieved,
+            error,
+            degenerate,
+            getattr(r, "lambda"),
+            r.sigma_hat,
+            r.condition_number,
+            r.velocity_scale,
+            bool(flags & _IN_REGION),
+            bool(flags & _SCALED),
+            bool(flags & _CLIPPED),
+            [j for j in range(n) if clipped >> j & 1] if clipped else [],
+            r.seq,
+            r.instance_seq,
+            r.solve_ns,
         )
 
 
@@ -109,8 +136,8 @@ class InstanceDescription:
     profile: str
     #: Task component labels in row order, e.g. ``"ang y tool"``; ``"?"`` for a code this
     #: client does not know.
-    task: List[str]
-    joints: List[JointRange]
+    task: list[str]
+    joints: list[JointRange]
     #: The robot's control rate; 1 / rate_hz is the default δt.
     rate_hz: float
     #: Process id of the server that serves it.

@@ -16,7 +16,7 @@ import ctypes
 import itertools
 import os
 import time
-from typing import Callable, Optional, TypeVar
+from typing import Callable, TypeVar
 
 import iceoryx2 as iox
 
@@ -52,7 +52,7 @@ def check_wait(wait: str, timeout: float) -> None:
         raise InputError(f"timeout must be > 0 s, got {timeout!r}")
 
 
-def load_config(path: Optional[str]) -> Optional[iox.config.Config]:
+def load_config(path: str | None) -> iox.config.Config | None:
     """The iceoryx2 config from ``path``, else from ``$IKD_ICEORYX_CONFIG``, else ``None``.
 
     ``None`` leaves iceoryx2 to its own lookup (``config/iceoryx2.toml``, then the user and
@@ -70,7 +70,7 @@ def load_config(path: Optional[str]) -> Optional[iox.config.Config]:
         raise IpcError(f"iceoryx2 config {path}: {_why(e)}") from e
 
 
-def create_node(name: str, config: Optional[iox.config.Config]) -> iox.Node:
+def create_node(name: str, config: iox.config.Config | None) -> iox.Node:
     """A node for this process. iceoryx2's signal capture is disabled so that Ctrl-C keeps
     raising ``KeyboardInterrupt`` in the caller's Python loop."""
     builder = (
@@ -190,7 +190,7 @@ class Endpoint:
         ctypes.memmove(ctypes.addressof(into), response.payload_ptr, self._response_size)
         response.delete()
 
-    def wait_for(self, deadline: float, poll: Callable[[], Optional[T]]) -> Optional[T]:
+    def wait_for(self, deadline: float, poll: Callable[[], T | None]) -> T | None:
         """Calls ``poll`` until it returns a value, or returns ``None`` at ``deadline`` (a
         ``time.perf_counter`` value). Polls for ``spin`` seconds, then sleeps on the
         response-ready event."""

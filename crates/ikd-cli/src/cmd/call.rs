@@ -17,15 +17,25 @@ pub struct Args {
     connect: ConnectArgs,
 }
 
+#[derive(clap::ValueEnum, Clone, Copy)]
+enum Wait {
+    /// Poll: lowest latency, one core busy while waiting.
+    Spin,
+    /// Sleep until the server's wake-up.
+    Event,
+    /// Poll for --spin-us, then sleep.
+    Hybrid,
+}
+
 /// How a client reaches the service (shared by `call` and `ping`).
 #[derive(clap::Args)]
 pub struct ConnectArgs {
     /// Longest wait (ms) for a response.
     #[arg(long, default_value_t = 1000)]
     timeout_ms: u64,
-    /// spin (poll), event (sleep on the wake-up) or hybrid (poll --spin-us, then sleep).
-    #[arg(long, default_value = "hybrid")]
-    wait: String,
+    /// How to wait for the response.
+    #[arg(long, value_enum, default_value_t = Wait::Hybrid)]
+    wait: Wait,
     /// Polling time (µs) of the hybrid strategy.
     #[arg(long, default_value_t = 20)]
     spin_us: u64,
@@ -37,13 +47,12 @@ pub struct ConnectArgs {
 
 impl ConnectArgs {
     pub fn options(&self) -> anyhow::Result<ClientOptions> {
-        let wait = match self.wait.as_str() {
-            "spin" => WaitStrategy::Spin,
-            "event" => WaitStrategy::Event,
-            "hybrid" => WaitStrategy::Hybrid {
+        let wait = match self.wait {
+            Wait::Spin => WaitStrategy::Spin,
+            Wait::Event => WaitStrategy::Event,
+            Wait::Hybrid => WaitStrategy::Hybrid {
                 spin: Duration::from_micros(self.spin_us),
             },
-            other => anyhow::bail!("--wait '{other}' is not spin, event or hybrid"),
         };
         Ok(ClientOptions {
             timeout: Duration::from_millis(self.timeout_ms),

@@ -5,6 +5,7 @@ use ikd_model::ChainSpec;
 use ikd_profile::Robot;
 use ikd_service::{InstanceSpec, Limits, ServeConfig};
 use std::collections::HashMap;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -88,6 +89,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .init();
     if !(args.summary_secs.is_finite() && args.summary_secs > 0.0) {
         bail!("--summary-secs must be > 0");

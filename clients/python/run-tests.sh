@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The Python client's tests, from a clean machine: a venv of its own (target/python-venv),
+# the package with pytest and numpy (iceoryx2 from PyPI), the `ikd` binary (cargo build),
+# then pytest against real `ikd serve` processes. Extra arguments go to pytest.
+# Environment: PYTHON (interpreter for the venv, default python3), IKD_BIN (a prebuilt ikd
+# to test instead of building target/debug/ikd).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+repo="$(cd "$here/../.." && pwd)"
+venv="$repo/target/python-venv"
+
+if [ ! -x "$venv/bin/python" ]; then
+    echo "== creating $venv"
+    "${PYTHON:-python3}" -m venv "$venv" || {
+        echo "run-tests.sh: cannot create a venv (on Debian/Ubuntu: apt-get install python3-venv)" >&2
+        exit 1
+    }
+fi
+echo "== installing ikd-client with its test extras"
+# A local directory is rebuilt and reinstalled on every run, so the tests see this source.
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "$here[test]"
+
+if [ -z "${IKD_BIN:-}" ]; then
+    echo "== cargo build -p ikd-cli"
+    (cd "$repo" && cargo build --quiet -p ikd-cli)
+    export IKD_BIN="$repo/target/debug/ikd"
+fi
+
+echo "== pytest"
+cd "$here"
+set +e
+# The tests bound every wait themselves; this only stops a run that hangs regardless.
+timeout 900 "$venv/bin/python" -m pytest -p no:cacheprovider "$@"
+status=$?
+set -e
+case $status in
+    0) ;;
+    5) echo "run-tests.sh: no tests were collected" >&2; exit 1 ;;
+    124) echo "run-tests.sh: pytest did not finish within 900 s" >&2; exit 1 ;;
+    *) exit "$status" ;;
+esac

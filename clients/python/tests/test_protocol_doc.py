@@ -1,0 +1,153 @@
+"""``ikd.wire`` against ``docs/protocol.md``: every struct, field, offset, size, type name and
+code. The Rust wire crate is checked against the same page (``protocol_doc.rs``), so this
+closes the chain Rust ⇔ doc ⇔ Python without either side reading the other."""
+
+from __future__ import annotations
+
+import ctypes
+import re
+
+import pytest
+
+from ikd import errors, wire
+
+from protocol_doc import ProtocolDoc
+
+SCALARS = {
+    "u8": ctypes.c_uint8,
+    "u32": ctypes.c_uint32,
+    "u64": ctypes.c_uint64,
+    "f64": ctypes.c_double,
+}
+
+DOC = ProtocolDoc()
+STRUCTS = DOC.structs()
+
+
+def doc_ctype(doc_type: str):
+    """The ctypes type a doc type (``u32``, ``f64[16]``, ``InstanceInfo[64]``) stands for."""
+    match = re.fullmatch(r"(\w+)(?:\[(\d+)\])?", doc_type)
+    assert match, doc_type
+    base, length = match.groups()
+    element = SCALARS.get(base) or getattr(wire, base)
+    return element * int(length) if length else element
+
+
+def shape(ctype) -> tuple:
+    """A ctypes type as comparable data: arrays by element and length."""
+    if issubclass(ctype, ctypes.Array):
+        return (shape(ctype._type_), ctype._length_)
+    return (ctype,)
+
+
+def test_the_doc_documents_every_wire_struct_and_only_those():
+    ours = {
+        name
+        for name, obj in vars(wire).items()
+        if isinstance(obj, type) and issubclass(obj, ctypes.Structure) and not name.startswith("_")
+    }
+    assert set(STRUCTS) == ours
+    assert len(STRUCTS) == 5
+
+
+@pytest.mark.parametrize("name", sorted(STRUCTS))
+def test_struct_layout_matches_the_doc(name):
+    doc = STRUCTS[name]
+    cls = getattr(wire, name)
+    assert [f.name for f in doc.fields] == [f[0] for f in cls._fields_], "field order"
+    declared = dict(cls._fields_)
+    for field in doc.fields:
+        ours = getattr(cls, field.name)
+        assert (ours.offset, ours.size) == (field.offset, field.size), field.name
+        assert shape(declared[field.name]) == shape(doc_ctype(field.type)), field.name
+    assert ctypes.sizeof(cls) == doc.size
+    assert ctypes.alignment(cls) == doc.alignment
+    # The doc promises no implicit padding: fields tile the struct.
+    ends = [f.offset + f.size for f in doc.fields]
+    assert [f.offset for f in doc.fields[1:]] == ends[:-1] and ends[-1] == doc.size
+
+
+@pytest.mark.parametrize("name", sorted(STRUCTS))
+def test_payload_type_names_match_the_doc(name):
+    doc, cls = STRUCTS[name], getattr(wire, name)
+    if doc.type_name is None:
+        assert not hasattr(cls, "type_name"), "a nested struct needs no iceoryx2 type name"
+    else:
+        assert cls.type_name() == doc.type_name
+
+
+def test_protocol_version_and_capacities():
+    assert re.search(r"^# The ikd wire protocol \(version (\d+)\)", DOC.text, re.M).group(1) == str(
+        wire.PROTOCOL_VERSION
+    )
+    fields = {f.name: f for f in STRUCTS["StepRequest"].fields}
+    assert fields["q"].type == f"f64[{wire.MAX_JOINTS}]"
+    assert fields["dx"].type == f"f64[{wire.MAX_TASK_ROWS}]"
+    response = {f.name: f for f in STRUCTS["StepResponse"].fields}
+    assert response["detail"].type == f"u8[{wire.DETAIL_LEN}]"
+    info = {f.name: f for f in STRUCTS["InstanceInfo"].fields}
+    assert info["name"].type == f"u8[{wire.NAME_LEN}]"
+    discovery = {f.name: f for f in STRUCTS["DiscoveryResponse"].fields}
+    assert discovery["instances"].type == f"InstanceInfo[{wire.MAX_INSTANCES}]"
+
+
+@pytest.mark.parametrize(
+    "caption, enum",
+    [
+        ("Modes", wire.Mode),
+        ("Override bits", wire.Override),
+        ("Wake codes", wire.Wake),
+        ("Result flags", wire.Flag),
+    ],
+)
+def test_codes_match_the_doc(caption, enum):
+    assert DOC.codes(caption) == {int(m): m.name for m in enum}
+
+
+def test_every_status_has_its_exception():
+    documented = DOC.codes("### Status codes")
+    assert documented.pop(wire.STATUS_OK) == "ok"
+    ours = {code: cls.status_name for code, cls in errors.REFUSALS.items()}
+    assert ours == documented
+    for code, cls in errors.REFUSALS.items():
+        assert issubclass(cls, errors.RefusedError) and issubclass(cls, errors.IkdError)
+        assert type(errors.refusal(code, "why")) is cls
+
+
+def test_task_codes_match_the_doc():
+    ours = {code: label for code, label in enumerate(wire.TASK_LABELS) if label}
+    assert DOC.codes("Task component codes") == ours
+    assert wire.TASK_LABELS[0] == ""
+
+
+def test_service_names_match_the_doc():
+    services = next(t for t in DOC.tables if t.header[0] == "service name")
+    # {service name with <instance> = "left": (request type, response type)}
+    documented = {
+        r[0].strip("`").replace("<instance>", "left"): (r[2].strip("`"), r[3].strip("`"))
+        for r in services.rows
+    }
+    step, discovery = wire.EndpointNames.step("left"), wire.EndpointNames.discovery()
+    assert set(documented) == set(step) | set(discovery)
+    for names, request, response in [
+        (step, wire.StepRequest, wire.StepResponse),
+        (discovery, wire.DiscoveryRequest, wire.DiscoveryResponse),
+    ]:
+        assert documented[names.rpc] == (request.type_name(), response.type_name())
+        assert documented[names.request_ready] == documented[names.response_ready] == ("", "")
+        assert names.request_ready == f"{names.rpc}/request-ready"
+        assert names.response_ready == f"{names.rpc}/response-ready"
+
+
+def test_listener_name_matches_the_doc_example():
+    example = re.search(r"`(ikd-client-([0-9a-f]{16}))`", DOC.text)
+    assert wire.listener_name(int(example.group(2), 16)) == example.group(1)
+
+
+def test_instance_name_rules_match_the_doc():
+    longest = int(re.search(r"Instance names are 1 to (\d+) bytes", DOC.text).group(1))
+    wire.check_instance_name("a" * longest)
+    wire.check_instance_name("Arm_1-left.v2")
+    for bad in ["", "a" * (longest + 1), "a/b", "with space", "ü"]:
+        with pytest.raises(errors.InputError):
+            wire.check_instance_name(bad)

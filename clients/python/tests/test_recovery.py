@@ -1,0 +1,103 @@
+"""A server that dies or stops under a connected client, and comes back.
+
+iceoryx2 does not notice a server killed with SIGKILL: its pending responses stay
+"connected". Only the client's timeout catches it, and the client must then resume by itself
+once a server serves the instance again.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import pytest
+
+import ikd
+
+from conftest import TR400_DX, TR400_Q0, Server
+
+TIMEOUT = 0.3
+#: Slack on top of the timeout for a debug-build client on a loaded two-core machine.
+SLACK = 1.0
+
+
+def timed_step(client):
+    start = time.monotonic()
+    try:
+        return client.step(TR400_Q0, TR400_DX), time.monotonic() - start
+    except ikd.IkdError as error:
+        return error, time.monotonic() - start
+
+
+def test_killed_server_times_out_and_the_client_recovers(own_server):
+    own_server.start()
+    client = own_server.client(timeout=TIMEOUT)
+    assert isinstance(client.step(TR400_Q0, TR400_DX), ikd.StepResult)
+
+    own_server.stop(signal.SIGKILL)
+    outcome, elapsed = timed_step(client)
+    assert isinstance(outcome, ikd.IkdTimeoutError), outcome
+    assert TIMEOUT <= elapsed < TIMEOUT + SLACK
+    # The timeout dropped the connection and cleaned up the dead server: the next call
+    # finds no server at once instead of waiting again.
+    outcome, elapsed = timed_step(client)
+    assert isinstance(outcome, ikd.NoServerError), outcome
+    assert elapsed < SLACK
+
+    own_server.start()
+    result, _ = timed_step(client)
+    assert isinstance(result, ikd.StepResult), result
+    assert result.instance_seq == 0  # a fresh server, answered through the same client
+    client.close()
+
+
+def test_kill_and_restart_between_two_steps(own_server):
+    """The client never saw the server die: at most one timeout, then it carries on."""
+    own_server.start()
+    client = own_server.client(timeout=TIMEOUT)
+    client.step(TR400_Q0, TR400_DX)
+    own_server.stop(signal.SIGKILL)
+    own_server.start()
+    outcomes = [timed_step(client)[0] for _ in range(3)]
+    assert all(isinstance(o, (ikd.StepResult, ikd.IkdTimeoutError)) for o in outcomes), outcomes
+    assert sum(isinstance(o, ikd.IkdTimeoutError) for o in outcomes) <= 1, outcomes
+    assert isinstance(outcomes[-1], ikd.StepResult)
+    client.close()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_stopped_server_is_reported_at_once(own_server, sig):
+    """A clean shutdown disconnects the service: no server, no need to wait for a timeout."""
+    own_server.start()
+    client = own_server.client(timeout=5.0)
+    client.step(TR400_Q0, TR400_DX)
+    own_server.stop(sig)
+    outcome, elapsed = timed_step(client)
+    assert isinstance(outcome, ikd.NoServerError), outcome
+    assert elapsed < SLACK
+    own_server.start()
+    assert isinstance(timed_step(client)[0], ikd.StepResult)
+    client.close()
+
+
+def test_discovery_forgets_a_killed_server(own_server):
+    """Listing creates a node, and node creation cleans up dead nodes: a killed server drops
+    out of discovery at once, while another live server keeps answering."""
+    other = Server(own_server.namespace, {"other": "irb2000"})
+    try:
+        own_server.start()
+        other.start()
+        assert [d.name for d in ikd.list_instances(own_server.namespace.config)] == [
+            "other",
+            "tr400",
+        ]
+        own_server.stop(signal.SIGKILL)
+        start = time.monotonic()
+        listed = ikd.list_instances(own_server.namespace.config, timeout=TIMEOUT)
+        assert [d.name for d in listed] == ["other"]
+        assert time.monotonic() - start < TIMEOUT
+        other.stop(signal.SIGKILL)
+        with pytest.raises(ikd.NoServerError):
+            ikd.list_instances(own_server.namespace.config, timeout=TIMEOUT)
+    finally:
+        other.stop()
