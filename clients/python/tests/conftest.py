@@ -2,8 +2,9 @@
 
 The namespace is built as the Rust tests build theirs (``ikd_client::Namespace``): a config
 file with a unique ``prefix`` and its own ``root-path``, handed to the server
-(``--iceoryx-config``) and loaded by the Python client (``config=``), so parallel runs and any
-other ikd server on the machine never see each other. Every wait is bounded and every spawned server is killed in teardown.
+(``--iceoryx-config``) and loaded by the Python client (``config=``), so parallel runs and
+any other ikd server on the machine never see each other. Every wait is bounded and every
+spawned server is killed in teardown.
 """
 
 from __future__ import annotations

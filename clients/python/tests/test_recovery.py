@@ -8,6 +8,8 @@ once a server serves the instance again.
 from __future__ import annotations
 
 import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -101,3 +103,43 @@ def test_discovery_forgets_a_killed_server(own_server):
             ikd.list_instances(own_server.namespace.config, timeout=TIMEOUT)
     finally:
         other.stop()
+
+
+CTRL_C_CHILD = """
+import sys, time, ikd
+client = ikd.Client("tr400", timeout=20.0, config=sys.argv[1], wait=sys.argv[2])
+print("connected", flush=True)
+sys.stdin.readline()  # the server is stopped now
+start = time.monotonic()
+try:
+    client.step([0.0, -0.1, 0.1, -0.1, 1.17], [0.0] * 5)
+except KeyboardInterrupt:
+    print(f"interrupted after {time.monotonic() - start:.3f} s", flush=True)
+"""
+
+
+@pytest.mark.parametrize("wait", ["event", "hybrid", "spin"])
+def test_ctrl_c_interrupts_a_waiting_step(own_server, wait):
+    """A stopped (SIGSTOP) server never answers; Ctrl-C must not wait for the 20 s timeout."""
+    own_server.start()
+    child = subprocess.Popen(
+        [sys.executable, "-c", CTRL_C_CHILD, own_server.namespace.config, wait],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert child.stdout.readline().strip() == "connected"
+        own_server.process.send_signal(signal.SIGSTOP)
+        child.stdin.write("go\n")
+        child.stdin.flush()
+        time.sleep(0.3)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=10)
+        assert out.startswith("interrupted after"), err
+        assert float(out.split()[2]) < 5.0
+    finally:
+        child.kill()
+        child.wait(timeout=10)
+        own_server.process.send_signal(signal.SIGCONT)

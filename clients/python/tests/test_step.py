@@ -8,6 +8,7 @@ import math
 import pytest
 
 import ikd
+from ikd import result as result_module
 from ikd import wire
 
 from conftest import INSTANCES, TR400_DX, TR400_Q0, as_list, solve_json
@@ -114,8 +115,6 @@ def test_results_carry_the_bookkeeping(server):
 
 
 def test_numpy_is_optional(server, monkeypatch):
-    from ikd import result as result_module
-
     with server.client() as client:
         with_numpy = client.step(TR400_Q0, TR400_DX)
         monkeypatch.setattr(result_module, "_np", None)

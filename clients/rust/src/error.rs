@@ -5,7 +5,7 @@ use std::time::Duration;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ClientError {
     /// No server answers for this service (not started, shut down, or its services are gone).
-    #[error("no server for '{service}': {why}")]
+    #[error("no server for '{service}' ({why}): is `ikd serve` running with this instance, in the same iceoryx2 namespace?")]
     NoServer { service: String, why: String },
     /// No response within the timeout: the server is dead (iceoryx2 does not notice a killed
     /// process) or overloaded. The next call reconnects.

@@ -22,10 +22,11 @@ class Client:
     dead nodes, and the next call opens the services again, so the same client resumes once a
     server serves the instance again (e.g. after ``ikd serve`` was killed and restarted).
 
-    ``timeout`` (s) bounds the wait for each response. ``config`` is the path of the iceoryx2 config file of
-    the server's namespace (default ``$IKD_ICEORYX_CONFIG``, else iceoryx2's own lookup).
-    ``wait`` is ``"spin"`` (poll: lowest latency, burns a core), ``"event"`` (sleep on the
-    response-ready event at once) or ``"hybrid"`` (poll ``spin`` s, then sleep).
+    ``timeout`` (s) bounds the wait for each response. ``config`` is the path of the
+    iceoryx2 config file of the server's namespace (default ``$IKD_ICEORYX_CONFIG``, else
+    iceoryx2's own lookup). ``wait`` is ``"spin"`` (poll: lowest latency, burns a core),
+    ``"event"`` (sleep on the response-ready event at once) or ``"hybrid"`` (poll ``spin`` s,
+    then sleep).
 
     Not thread-safe: use one client per thread (and one instance per controlled arm).
     """

@@ -18,7 +18,6 @@ _WEIGHTED_MASK_BITS = 32
 #: A mode by name (``"pinv"``, ``"dls"``, ``"wdls"``, ``"default"``) or by wire code.
 ModeArg = Union[str, int, None]
 
-
 _LAMBDA, _LAMBDA_MAX, _EPSILON, _W_MIN, _WEIGHTS, _WEIGHTED = (int(b) for b in wire.Override)
 
 
@@ -34,9 +33,7 @@ def _fill(field, values: Sequence[float], what: str) -> int:
     return n
 
 
-def _mode_code(mode: ModeArg) -> int:
-    if mode is None:
-        return int(wire.Mode.DEFAULT)
+def _mode_code(mode: str | int) -> int:
     if isinstance(mode, str):
         code = _MODES.get(mode.lower())
         if code is None:
@@ -49,14 +46,15 @@ def _weighted_mask(rows: Iterable[int | str], task: Callable[[], Sequence[str]])
     """The mask of the rows whose weight follows the region law, named by index or label."""
     mask = 0
     for row in rows:
+        index = row
         if isinstance(row, str):
             labels = task()
             if row not in labels:
                 raise InputError(f"task label {row!r} is not one of {list(labels)}")
-            row = labels.index(row)
-        if not 0 <= row < _WEIGHTED_MASK_BITS:
-            raise InputError(f"weighted row {row} does not fit the 32-bit weighted_mask")
-        mask |= 1 << row
+            index = labels.index(row)
+        if not 0 <= index < _WEIGHTED_MASK_BITS:
+            raise InputError(f"weighted row {index} does not fit the 32-bit weighted_mask")
+        mask |= 1 << index
     return mask
 
 

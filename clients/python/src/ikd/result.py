@@ -17,9 +17,6 @@ try:
 except ImportError:  # numpy is optional
     _np = None
 
-#: Whether vectors are numpy arrays.
-HAS_NUMPY = _np is not None
-
 _IN_REGION, _SCALED, _CLIPPED = (
     int(f) for f in (wire.Flag.IN_REGION, wire.Flag.SCALED, wire.Flag.CLIPPED)
 )
@@ -53,7 +50,7 @@ def _vectors(r: wire.StepResponse, lengths: tuple[int, ...]) -> list[Any]:
     return [doubles[i : i + n] for (_, i), n in zip(_RESULT_VECTORS, lengths)]
 
 
-@dataclass
+@dataclass(eq=False)  # == on numpy fields would be ambiguous: compare the fields you mean
 class StepResult:
     """One computed step: the solver's full report plus the server's bookkeeping."""
 

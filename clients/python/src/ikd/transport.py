@@ -12,8 +12,10 @@ one forgotten pending response per step would exhaust them within a handful of s
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import itertools
+import math
 import os
 import time
 from typing import Callable, TypeVar
@@ -27,8 +29,9 @@ from .errors import IkdError, InputError, IpcError, NoServerError, UnusableError
 CONFIG_ENV = "IKD_ICEORYX_CONFIG"
 
 #: How long to poll before sleeping on the response-ready event under ``wait="hybrid"``. A
-#: TR400 step is answered in roughly 10-20 µs from Python; catching it by polling saves the
-#: wake-up's latency, while a slow or dead server costs no CPU after this.
+#: TR400 round trip from Python takes about 7 µs (p99 about 11 µs) against a release server;
+#: catching it by polling saves a wake-up (15-60 µs), while a slow or dead server costs no
+#: CPU after this.
 DEFAULT_SPIN = 50e-6
 
 WAIT_STRATEGIES = ("spin", "event", "hybrid")
@@ -48,8 +51,8 @@ def check_wait(wait: str, timeout: float) -> None:
     """Refuses a wait strategy or timeout no wait could honour."""
     if wait not in WAIT_STRATEGIES:
         raise InputError(f"wait {wait!r} is not one of {', '.join(WAIT_STRATEGIES)}")
-    if not timeout > 0:
-        raise InputError(f"timeout must be > 0 s, got {timeout!r}")
+    if not 0 < timeout < math.inf:
+        raise InputError(f"timeout must be a finite number of seconds > 0, got {timeout!r}")
 
 
 def load_config(path: str | None) -> iox.config.Config | None:
@@ -71,8 +74,9 @@ def load_config(path: str | None) -> iox.config.Config | None:
 
 
 def create_node(name: str, config: iox.config.Config | None) -> iox.Node:
-    """A node for this process. iceoryx2's signal capture is disabled so that Ctrl-C keeps
-    raising ``KeyboardInterrupt`` in the caller's Python loop."""
+    """A node for this process. Its termination-signal handling is off: iceoryx2 reports
+    captured signals through ``Node.wait``, which a client never calls, so SIGINT and SIGTERM
+    stay the Python program's own (Ctrl-C raises ``KeyboardInterrupt``, even mid-wait)."""
     builder = (
         iox.NodeBuilder.new()
         .name(iox.NodeName.new(name))
@@ -110,7 +114,6 @@ class Endpoint:
         spin: float,
     ) -> None:
         self.names = names
-        self.wait = wait
         self.spin = spin if wait == "hybrid" else (float("inf") if wait == "spin" else 0.0)
         self.wake_code = wire.WAKE_NONE if wait == "spin" else wire.WAKE_TAGGED
         self._response_size = ctypes.sizeof(response_type)
@@ -179,10 +182,9 @@ class Endpoint:
         if pending.number_of_server_connections == 0:
             pending.delete()
             raise NoServerError(f"no server for '{self.names.rpc}': no server is connected")
-        try:
+        # A lost wake-up only costs latency: the server polls once more before it sleeps.
+        with contextlib.suppress(Exception):
             self._notifier.notify()
-        except Exception:
-            pass  # a lost wake-up only costs latency: the server polls before it sleeps
         return pending
 
     def take(self, response: iox.Response, into: ctypes.Structure) -> None:
