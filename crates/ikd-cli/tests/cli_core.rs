@@ -303,9 +303,24 @@ fn jacobian_in_tip_axes_is_the_rotated_base_jacobian() {
     let base = json(&["jacobian", "tr400", "--q", TR400_Q]);
     let tip = json(&["jacobian", "tr400", "--q", TR400_Q, "--tip-axes"]);
     assert_eq!(tip["axes"], "tip");
-    let r: Vec<Vec<f64>> = base["rotation"].as_array().unwrap().iter().map(floats).collect();
-    let jb: Vec<Vec<f64>> = base["jacobian"].as_array().unwrap().iter().map(floats).collect();
-    let jt: Vec<Vec<f64>> = tip["jacobian"].as_array().unwrap().iter().map(floats).collect();
+    let r: Vec<Vec<f64>> = base["rotation"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(floats)
+        .collect();
+    let jb: Vec<Vec<f64>> = base["jacobian"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(floats)
+        .collect();
+    let jt: Vec<Vec<f64>> = tip["jacobian"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(floats)
+        .collect();
     for block in [0, 3] {
         for i in 0..3 {
             for c in 0..5 {
@@ -315,4 +330,27 @@ fn jacobian_in_tip_axes_is_the_rotated_base_jacobian() {
             }
         }
     }
+}
+
+#[test]
+fn weighted_components_follow_the_region_law() {
+    let q = "0,-0.1,0.1,-0.1,1.5608";
+    let base = ["solve", "tr400", "--q", q, "--dx", TR400_DX];
+    let by_label = json(&[&base[..], &["--weighted", "lin y base", "--w-min", "0.1"]].concat());
+    let by_row = json(&[&base[..], &["--weighted", "1", "--w-min", "0.1"]].concat());
+    assert_eq!(by_label["weights"], by_row["weights"]);
+    let w = floats(&by_label["weights"]);
+    assert!(w[1] < 0.2 && w[1] >= 0.1, "{w:?}");
+    assert!(
+        w.iter().enumerate().all(|(i, x)| i == 1 || *x == 1.0),
+        "{w:?}"
+    );
+    fails_with(
+        &[&base[..], &["--weighted", "ang x tool"]].concat(),
+        "not a task component",
+    );
+    fails_with(
+        &[&base[..], &["--weighted", "7"]].concat(),
+        "beyond the task's 5 rows",
+    );
 }

@@ -91,11 +91,16 @@ pub struct StepArgs {
     /// w_min of the variable weighting inside the singular region (implies wdls).
     #[arg(long, allow_negative_numbers = true)]
     pub w_min: Option<f64>,
+    /// Task components whose weight follows the region law, comma-separated labels or row
+    /// numbers, e.g. `--weighted "ang y tool"` or `--weighted 1` (implies wdls).
+    #[arg(long, value_delimiter = ',', conflicts_with = "weights")]
+    pub weighted: Option<Vec<String>>,
 }
 
 impl StepArgs {
-    /// The overrides these flags ask for, checked against the task size.
-    pub fn overrides(&self, task_rows: usize) -> anyhow::Result<Overrides> {
+    /// The overrides these flags ask for, checked against the task (its component labels).
+    pub fn overrides(&self, task: &[String]) -> anyhow::Result<Overrides> {
+        let task_rows = task.len();
         let mode = self
             .mode
             .as_deref()
@@ -123,7 +128,34 @@ impl StepArgs {
             epsilon: self.epsilon,
             w_min: self.w_min,
             weights,
-            weighted: None,
+            weighted: self
+                .weighted
+                .as_deref()
+                .map(|w| weighted_rows(w, task))
+                .transpose()?,
         })
     }
+}
+
+/// The task rows `labels` name (a component label such as `ang y tool`, or a row number).
+fn weighted_rows(labels: &[String], task: &[String]) -> anyhow::Result<[bool; MAX_TASK_ROWS]> {
+    let mut rows = [false; MAX_TASK_ROWS];
+    for label in labels {
+        let label = label.trim();
+        let row = match label.parse::<usize>() {
+            Ok(row) if row < task.len() => row,
+            Ok(row) => bail!(
+                "--weighted row {row} is beyond the task's {} rows",
+                task.len()
+            ),
+            Err(_) => task.iter().position(|t| t == label).with_context(|| {
+                format!(
+                    "--weighted '{label}' is not a task component ({})",
+                    task.join(", ")
+                )
+            })?,
+        };
+        rows[row] = true;
+    }
+    Ok(rows)
 }

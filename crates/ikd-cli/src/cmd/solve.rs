@@ -14,10 +14,13 @@ pub struct Args {
 pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let robot = args.robot.load(global)?;
     let solver = robot.solver();
-    let settings = args
-        .step
-        .overrides(solver.rows())?
-        .apply(robot.defaults())?;
+    let labels: Vec<String> = solver
+        .task()
+        .components()
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let settings = args.step.overrides(&labels)?.apply(robot.defaults())?;
     let mut workspace = solver.workspace();
     let input = StepInput {
         q: &args.step.joints.q.0,
@@ -25,12 +28,6 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         dt: args.step.dt.unwrap_or(robot.dt()),
     };
     let report = solver.step(&mut workspace, &input, &settings)?;
-    let labels: Vec<String> = solver
-        .task()
-        .components()
-        .iter()
-        .map(|c| c.to_string())
-        .collect();
     output::print_step(report, &labels, global.json);
     Ok(())
 }
