@@ -197,93 +197,10 @@ fn bad_arguments_exit_non_zero_with_one_line() {
         "q is not finite",
     );
     fails_with(
-        &["solve", "tr400", "--q", TR400_Q, "--dx", "0,0,inf,0,0"],
-        "dx is not finite",
-    );
-    fails_with(
-        &["solve", "tr400", "--q", TR400_Q, "--dx", "0,0"],
-        "dx has 2 entries, the task has 5",
-    );
-    fails_with(
         &["solve", "tr400", "--q", "0,2,0,0,1", "--dx", TR400_DX],
         "outside its range",
     );
-    fails_with(
-        &[
-            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--mode", "magic",
-        ],
-        "unknown mode 'magic'",
-    );
-    fails_with(
-        &[
-            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--lambda", "-1",
-        ],
-        "lambda must be >= 0",
-    );
-    fails_with(
-        &[
-            "solve",
-            "tr400",
-            "--q",
-            TR400_Q,
-            "--dx",
-            TR400_DX,
-            "--epsilon",
-            "0",
-        ],
-        "epsilon must be > 0",
-    );
-    fails_with(
-        &[
-            "solve",
-            "tr400",
-            "--q",
-            TR400_Q,
-            "--dx",
-            TR400_DX,
-            "--epsilon",
-            "-0.2",
-        ],
-        "epsilon must be > 0",
-    );
-    fails_with(
-        &[
-            "solve",
-            "tr400",
-            "--q",
-            TR400_Q,
-            "--dx",
-            TR400_DX,
-            "--weights",
-            "1,1",
-        ],
-        "--weights has 2 values",
-    );
-    fails_with(
-        &[
-            "solve",
-            "tr400",
-            "--q",
-            TR400_Q,
-            "--dx",
-            TR400_DX,
-            "--weights",
-            "1,0,1,1,1",
-        ],
-        "weights must be > 0",
-    );
-    fails_with(
-        &[
-            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--w-min", "0",
-        ],
-        "w_min must be in (0, 1]",
-    );
-    fails_with(
-        &[
-            "solve", "tr400", "--q", TR400_Q, "--dx", TR400_DX, "--dt", "0",
-        ],
-        "dt must be > 0",
-    );
+    fails_with(&["solve", "tr400", "--q", TR400_Q], "--dx");
     fails_with(
         &["describe", "tr400", "--tip", "link_3"],
         "--base/--tip apply to a URDF file",
@@ -295,7 +212,42 @@ fn bad_arguments_exit_non_zero_with_one_line() {
         &["describe", tree.to_str().unwrap(), "--tip", "nolink"],
         "link 'nolink' is not in the URDF",
     );
-    fails_with(&["solve", "tr400", "--q", TR400_Q], "--dx");
+    // A good TR400 step with one bad flag.
+    let solve = ["solve", "tr400", "--q", TR400_Q];
+    let cases: [(&[&str], &str); 11] = [
+        (&["--dx", "0,0,inf,0,0"], "dx is not finite"),
+        (&["--dx", "0,0"], "dx has 2 entries, the task has 5"),
+        (
+            &["--dx", TR400_DX, "--mode", "magic"],
+            "unknown mode 'magic'",
+        ),
+        (&["--dx", TR400_DX, "--lambda", "-1"], "lambda must be >= 0"),
+        (&["--dx", TR400_DX, "--epsilon", "0"], "epsilon must be > 0"),
+        (
+            &["--dx", TR400_DX, "--epsilon", "-0.2"],
+            "epsilon must be > 0",
+        ),
+        (
+            &["--dx", TR400_DX, "--weights", "1,1"],
+            "--weights has 2 values",
+        ),
+        (
+            &["--dx", TR400_DX, "--weights", "1,0,1,1,1"],
+            "weights must be > 0",
+        ),
+        (
+            &["--dx", TR400_DX, "--w-min", "0"],
+            "w_min must be in (0, 1]",
+        ),
+        (&["--dx", TR400_DX, "--dt", "0"], "dt must be > 0"),
+        (
+            &["--dx", TR400_DX, "--lambda", "0.1", "--lambda-max", "0.1"],
+            "cannot be used with",
+        ),
+    ];
+    for (flags, needle) in cases {
+        fails_with(&[&solve[..], flags].concat(), needle);
+    }
 }
 
 #[test]
