@@ -4,6 +4,7 @@
 //! the transport (round trip − solve): the transport is what IPC costs.
 
 use crate::client_role::{Outcome, Wait};
+use crate::placement::Placement;
 use crate::progress;
 use crate::served::{ClientPlan, Launcher, Served};
 use crate::stats::{curve, Summary};
@@ -64,6 +65,8 @@ pub struct IpcResult {
     pub wait: String,
     /// `back-to-back` or `<rate> Hz`.
     pub pacing: String,
+    /// Where the server and the client ran (see `placement`).
+    pub placement: String,
     pub server_spin_us: u64,
     /// Round trip, client side.
     pub p50_ns: u64,
@@ -82,10 +85,10 @@ pub struct IpcResult {
 
 impl IpcResult {
     /// Summarises the outcomes of one run (several clients' samples pooled).
-    pub fn from_outcomes(
-        wait: String,
+    fn from_outcomes(
+        mode: &Mode,
+        placement: Placement,
         pacing: String,
-        server_spin_us: u64,
         outcomes: &[Outcome],
     ) -> Self {
         let mut rtt: Vec<u64> = outcomes
@@ -103,13 +106,15 @@ impl IpcResult {
             .collect();
         let summary = Summary::of(&mut rtt);
         Self {
-            wait,
+            wait: mode.wait.label(),
             pacing,
-            server_spin_us,
+            placement: placement.label().into(),
+            server_spin_us: mode.server_spin_us,
             p50_ns: summary.p50_ns,
             p99_ns: summary.p99_ns,
             p999_ns: summary.p999_ns,
             max_ns: summary.max_ns,
+            // `rtt` is sorted by `Summary::of`, as `curve` needs.
             curve: curve(&rtt),
             rtt: summary,
             solve: Summary::of(&mut solve),
@@ -119,54 +124,53 @@ impl IpcResult {
     }
 }
 
-/// Every wait mode, back to back and paced, against one instance of `robot`.
-pub fn run(launcher: &Launcher, robot: &Robot, options: Options) -> anyhow::Result<Vec<IpcResult>> {
+/// Every wait mode, back to back and paced, against one instance of `robot`, in each
+/// placement.
+pub fn run(
+    launcher: &Launcher,
+    robot: &Robot,
+    options: Options,
+    placements: &[Placement],
+) -> anyhow::Result<Vec<IpcResult>> {
     let mut results = Vec::new();
-    for (index, mode) in MODES.iter().enumerate() {
-        let label = mode.wait.label();
-        progress(format!(
-            "ipc: {label}, server spin {} µs",
-            mode.server_spin_us
-        ));
-        let served = Served::start(
-            launcher,
-            &format!("ipc-{index}"),
-            robot,
-            1,
-            mode.server_spin_us,
-        )?;
-        let groups = vec![served.instances().to_vec()];
-        let plans = [
-            // Bounded by 1 ms a step, far above any round trip measured here.
-            (
-                "back-to-back".to_string(),
-                None,
-                STEP_BOUND * options.steps as u32,
-                Some(options.steps),
-            ),
-            (
-                format!("{} Hz", options.rate_hz),
-                Some(options.rate_hz),
-                options.paced,
-                None,
-            ),
-        ];
-        for (pacing, rate_hz, duration, max_steps) in plans {
-            let plan = ClientPlan {
-                wait: mode.wait,
-                rate_hz,
-                warmup_steps: options.warmup_steps,
-                duration,
-                max_steps,
-                start_in: options.start_in,
-            };
-            let outcomes = served.run_clients(&groups, &plan, || Ok(()))?;
-            results.push(IpcResult::from_outcomes(
-                label.clone(),
-                pacing,
+    for (p, &placement) in placements.iter().enumerate() {
+        for (index, mode) in MODES.iter().enumerate() {
+            progress(format!(
+                "ipc: {}, server spin {} µs, {}",
+                mode.wait.label(),
                 mode.server_spin_us,
-                &outcomes,
+                placement.label()
             ));
+            let label = format!("ipc-{p}-{index}");
+            let served = Served::start(launcher, &label, robot, 1, mode.server_spin_us, placement)?;
+            let groups = vec![served.instances().to_vec()];
+            let plans = [
+                // Bounded by 1 ms a step, far above any round trip measured here.
+                (
+                    "back-to-back".to_string(),
+                    None,
+                    STEP_BOUND * options.steps as u32,
+                    Some(options.steps),
+                ),
+                (
+                    format!("{} Hz", options.rate_hz),
+                    Some(options.rate_hz),
+                    options.paced,
+                    None,
+                ),
+            ];
+            for (pacing, rate_hz, duration, max_steps) in plans {
+                let plan = ClientPlan {
+                    wait: mode.wait,
+                    rate_hz,
+                    warmup_steps: options.warmup_steps,
+                    duration,
+                    max_steps,
+                    start_in: options.start_in,
+                };
+                let outcomes = served.run_clients(&groups, &plan, || Ok(()))?;
+                results.push(IpcResult::from_outcomes(mode, placement, pacing, &outcomes));
+            }
         }
     }
     Ok(results)

@@ -13,6 +13,7 @@ pub mod ipc;
 pub mod machine;
 pub mod multi;
 mod peer;
+mod placement;
 mod plots;
 mod policy;
 mod process;

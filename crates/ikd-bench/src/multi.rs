@@ -4,6 +4,7 @@
 //! what the server costs in CPU and memory.
 
 use crate::client_role::{Outcome, Wait};
+use crate::placement::Placement;
 use crate::procfs::{rss_bytes, CpuWindow};
 use crate::progress;
 use crate::served::{split, ClientPlan, Launcher, Served};
@@ -39,6 +40,8 @@ pub const METHOD: &str = "one `ikd serve` with N instances of the served robot, 
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MultiResult {
+    /// Where the server and the clients ran (see `placement`).
+    pub placement: String,
     pub instances: usize,
     pub clients: usize,
     pub rate_hz: f64,
@@ -80,23 +83,32 @@ fn steps_per_s(outcomes: &[Outcome]) -> f64 {
         .sum()
 }
 
+/// One level: `instances` served, stepped by `clients` processes, placed as `placement` says.
 fn level(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
-    instances: usize,
-    clients: usize,
+    placement: Placement,
+    (instances, clients): (usize, usize),
 ) -> anyhow::Result<MultiResult> {
     progress(format!(
-        "multi: {instances} instances, {clients} clients, {} Hz for {:?}, then flat out for {:?}",
-        options.rate_hz, options.duration, options.flat_out
+        "multi: {instances} instances, {clients} clients, {} Hz for {:?}, then flat out for {:?}, {}",
+        options.rate_hz,
+        options.duration,
+        options.flat_out,
+        placement.label()
     ));
+    let label = format!(
+        "multi-{instances}-{}",
+        u8::from(placement != Placement::Shared)
+    );
     let served = Served::start(
         launcher,
-        &format!("multi-{instances}"),
+        &label,
         robot,
         instances,
         SERVER_SPIN_US,
+        placement,
     )?;
     let groups = split(served.instances(), clients);
     let plan = ClientPlan {
@@ -129,6 +141,7 @@ fn level(
     let steps: u64 = paced.iter().map(|o| o.rtt_ns.len() as u64).sum();
     let elapsed = paced.iter().map(|o| o.elapsed_s).fold(0.0, f64::max);
     Ok(MultiResult {
+        placement: placement.label().into(),
         instances,
         clients: groups.len(),
         rate_hz: options.rate_hz,
@@ -150,15 +163,16 @@ fn level(
     })
 }
 
-/// Every level, smallest first.
+/// Every level, smallest first, in each placement.
 pub fn run(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
+    placements: &[Placement],
 ) -> anyhow::Result<Vec<MultiResult>> {
-    options
-        .levels
+    placements
         .iter()
-        .map(|&(instances, clients)| level(launcher, robot, options, instances, clients))
+        .flat_map(|&p| options.levels.iter().map(move |&l| (p, l)))
+        .map(|(placement, l)| level(launcher, robot, options, placement, l))
         .collect()
 }

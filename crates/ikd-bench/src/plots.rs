@@ -34,6 +34,8 @@ struct Chart {
     x_format: fn(&f64) -> String,
     /// A logarithmic y axis, for latencies (they span decades); linear otherwise.
     log_y: bool,
+    /// Where the legend covers the least of the lines.
+    legend: SeriesLabelPosition,
     lines: Vec<Line>,
 }
 
@@ -53,33 +55,61 @@ fn instances_label(x: &f64) -> String {
     format!("{}", 2f64.powf(*x).round())
 }
 
-fn latency_chart(ipc: &[IpcResult]) -> Chart {
-    let lines = ipc
-        .iter()
-        .map(|r| Line {
-            name: format!("{}, {}", r.wait, r.pacing),
-            points: r
-                .curve
-                .iter()
-                .map(|[p, ns]| (percentile_x(*p), ns / 1e3))
-                .collect(),
-        })
-        .collect();
-    Chart {
-        title: "IPC round trip (client process → ikd serve → client)".into(),
-        x_label: "percentile".into(),
-        y_label: "round trip (µs)".into(),
-        x_range: (0.0, 5.0),
-        x_format: percentile_label,
-        log_y: true,
-        lines,
+/// The distinct placements of `labels`, in order of appearance.
+fn placements<'a>(labels: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut out: Vec<&str> = Vec::new();
+    for l in labels {
+        if !out.contains(&l) {
+            out.push(l);
+        }
     }
+    out
 }
 
+/// One panel per placement: the round-trip percentile curve of every wait mode and pacing.
+fn latency_charts(ipc: &[IpcResult]) -> Vec<Chart> {
+    placements(ipc.iter().map(|r| r.placement.as_str()))
+        .into_iter()
+        .map(|placement| Chart {
+            title: format!("IPC round trip, client process → ikd serve → client ({placement})"),
+            x_label: "percentile".into(),
+            y_label: "round trip (µs)".into(),
+            x_range: (0.0, 5.0),
+            x_format: percentile_label,
+            log_y: true,
+            // Percentile curves rise to the right: the lower right is empty.
+            legend: SeriesLabelPosition::LowerRight,
+            lines: ipc
+                .iter()
+                .filter(|r| r.placement == placement)
+                .map(|r| Line {
+                    name: format!("{}, {}", r.wait, r.pacing),
+                    points: r
+                        .curve
+                        .iter()
+                        .map(|[p, ns]| (percentile_x(*p), ns / 1e3))
+                        .collect(),
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+/// Round-trip p50/p99 at the control rate, and flat-out throughput, against the instance
+/// count, one line per placement.
 fn scaling_charts(multi: &[MultiResult]) -> [Chart; 2] {
     let x = |m: &MultiResult| (m.instances as f64).log2();
     let x_range = (0.0, multi.iter().map(x).fold(1.0, f64::max));
     let rate = multi.first().map_or(0.0, |m| m.rate_hz);
+    let groups = placements(multi.iter().map(|m| m.placement.as_str()));
+    let line = |placement: &str, name: &str, y: fn(&MultiResult) -> f64| Line {
+        name: format!("{name}, {placement}"),
+        points: multi
+            .iter()
+            .filter(|m| m.placement == placement)
+            .map(|m| (x(m), y(m)))
+            .collect(),
+    };
     let latency = Chart {
         title: format!("Round trip with every instance at {rate} Hz"),
         x_label: "instances (one server)".into(),
@@ -87,22 +117,16 @@ fn scaling_charts(multi: &[MultiResult]) -> [Chart; 2] {
         x_range,
         x_format: instances_label,
         log_y: true,
-        lines: vec![
-            Line {
-                name: "p50".into(),
-                points: multi
-                    .iter()
-                    .map(|m| (x(m), m.p50_ns as f64 / 1e3))
-                    .collect(),
-            },
-            Line {
-                name: "p99".into(),
-                points: multi
-                    .iter()
-                    .map(|m| (x(m), m.p99_ns as f64 / 1e3))
-                    .collect(),
-            },
-        ],
+        legend: SeriesLabelPosition::UpperLeft,
+        lines: groups
+            .iter()
+            .flat_map(|p| {
+                [
+                    line(p, "p50", |m| m.p50_ns as f64 / 1e3),
+                    line(p, "p99", |m| m.p99_ns as f64 / 1e3),
+                ]
+            })
+            .collect(),
     };
     let throughput = Chart {
         title: "Flat-out throughput (all instances, back to back)".into(),
@@ -111,13 +135,11 @@ fn scaling_charts(multi: &[MultiResult]) -> [Chart; 2] {
         x_range,
         x_format: instances_label,
         log_y: false,
-        lines: vec![Line {
-            name: "steps/s".into(),
-            points: multi
-                .iter()
-                .map(|m| (x(m), m.flat_out_steps_per_s))
-                .collect(),
-        }],
+        legend: SeriesLabelPosition::UpperRight,
+        lines: groups
+            .iter()
+            .map(|p| line(p, "steps/s", |m| m.flat_out_steps_per_s))
+            .collect(),
     };
     [latency, throughput]
 }
@@ -178,6 +200,7 @@ where
         .y_desc(&chart.y_label)
         .x_labels((x1 - x0).round() as usize + 1)
         .x_label_formatter(&chart.x_format)
+        .y_labels(12)
         .y_label_formatter(&|v: &f64| format!("{v:.0}"))
         // The minor grid of a log axis crowds into a grey band near each power of ten.
         .light_line_style(TRANSPARENT)
@@ -198,7 +221,7 @@ where
         .map_err(fail)?;
     }
     ctx.configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(chart.legend.clone())
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -228,7 +251,7 @@ pub fn write(
     let mut files = Vec::new();
     if !ipc.is_empty() {
         let path = dir.join("latency.svg");
-        draw(&path, &[latency_chart(ipc)])?;
+        draw(&path, &latency_charts(ipc))?;
         files.push(path);
     }
     if !multi.is_empty() {

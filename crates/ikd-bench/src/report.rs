@@ -34,6 +34,14 @@ pub fn markdown(r: &Results) -> String {
     if !r.step.is_empty() {
         out.push_str(&step_table(r));
     }
+    let served = !r.ipc.is_empty() || !r.multi.is_empty();
+    if let Some(placements) = r.methods["placement"].as_object().filter(|_| served) {
+        for (label, meaning) in placements {
+            let meaning = meaning.as_str().unwrap_or_default();
+            let _ = writeln!(out, "Placement *{label}*: {meaning}.");
+        }
+        out.push('\n');
+    }
     if !r.ipc.is_empty() {
         out.push_str(&ipc_table(r));
     }
@@ -47,13 +55,14 @@ pub fn markdown(r: &Results) -> String {
 fn ipc_table(r: &Results) -> String {
     let mut out = String::from(
         "### IPC round trip, one client process (µs)\n\n\
-         | wait | pacing | p50 | p99 | p99.9 | max | solve p50 | transport p50 | transport p99 | errors |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         | placement | wait | pacing | p50 | p99 | p99.9 | max | solve p50 | transport p50 | transport p99 | errors |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for i in &r.ipc {
         let _ = writeln!(
             out,
-            "| {} | {} | **{}** | **{}** | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | **{}** | **{}** | {} | {} | {} | {} | {} | {} |",
+            i.placement,
             i.wait,
             i.pacing,
             us(i.p50_ns),
@@ -73,13 +82,14 @@ fn ipc_table(r: &Results) -> String {
 fn multi_table(r: &Results) -> String {
     let mut out = String::from(
         "### Many robots, one server (round trips in µs)\n\n\
-         | instances | clients | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | placement | instances | clients | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in &r.multi {
         let _ = writeln!(
             out,
-            "| {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            "| {} | {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            m.placement,
             m.instances,
             m.clients,
             m.rate_hz,
@@ -167,13 +177,15 @@ fn step_table(r: &Results) -> String {
     out
 }
 
-/// Writes `results.json` and `results.md` into `dir` (created if needed); returns the paths.
-pub fn write(results: &Results, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let json = dir.join("results.json");
-    let md = dir.join("results.md");
+/// The JSON and markdown files of a run in `dir`.
+pub fn paths(dir: &Path) -> [PathBuf; 2] {
+    [dir.join("results.json"), dir.join("results.md")]
+}
+
+/// Writes the files of [`paths`] into the existing folder `dir`.
+pub fn write(results: &Results, dir: &Path) -> anyhow::Result<()> {
+    let [json, md] = paths(dir);
     let text = serde_json::to_string_pretty(results).context("serialising the results")?;
     std::fs::write(&json, text).with_context(|| format!("writing {}", json.display()))?;
-    std::fs::write(&md, markdown(results)).with_context(|| format!("writing {}", md.display()))?;
-    Ok(vec![json, md])
+    std::fs::write(&md, markdown(results)).with_context(|| format!("writing {}", md.display()))
 }

@@ -4,12 +4,12 @@
 
 use crate::client_role::{Job, Outcome, Wait};
 use crate::interrupt;
+use crate::placement::Placement;
 use crate::process::Guarded;
 use anyhow::Context;
 use ikd_client::{Client, ClientOptions, Namespace};
 use ikd_profile::{Robot, RobotSource};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// Longest wait for a server to serve all its instances.
@@ -43,6 +43,7 @@ pub struct Served {
     robot: PathBuf,
     launcher: Launcher,
     label: String,
+    placement: Placement,
 }
 
 fn unix_ns() -> u128 {
@@ -53,18 +54,20 @@ fn unix_ns() -> u128 {
 
 impl Served {
     /// Starts `ikd serve` with `count` instances of `robot` (named r0, r1, …) that poll for
-    /// `spin_us` after each request before sleeping, and waits until every one answers.
+    /// `spin_us` after each request before sleeping, placed (with its future clients) as
+    /// `placement` says, and waits until every instance answers.
     pub fn start(
         launcher: &Launcher,
         label: &str,
         robot: &Robot,
         count: usize,
         spin_us: u64,
+        placement: Placement,
     ) -> anyhow::Result<Self> {
         let namespace = Namespace::unique("ikdbench").context("creating an iceoryx2 namespace")?;
         let instances: Vec<String> = (0..count).map(|i| format!("r{i}")).collect();
         let file = robot_file(robot);
-        let mut command = Command::new(&launcher.exe);
+        let mut command = placement.server(&launcher.exe);
         command
             .arg("serve")
             .arg("--spin-us")
@@ -85,6 +88,7 @@ impl Served {
             robot: file,
             launcher: launcher.clone(),
             label: label.to_string(),
+            placement,
         };
         served.wait_ready()?;
         Ok(served)
@@ -155,7 +159,7 @@ impl Served {
                 timeout_ms: 1_000,
                 output: output.clone(),
             };
-            let mut command = Command::new(&self.launcher.exe);
+            let mut command = self.placement.client(&self.launcher.exe);
             command
                 .arg("bench")
                 .arg("--client-role")

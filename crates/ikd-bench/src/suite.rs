@@ -5,10 +5,11 @@ use crate::inproc::{self, StepResult};
 use crate::ipc::{self, IpcResult};
 use crate::machine::{self, Machine};
 use crate::multi::{self, MultiResult};
+use crate::placement::Placement;
 use crate::served::{self, Launcher};
 use crate::targets::{self, Target};
 use crate::{plots, progress, report, robots};
-use anyhow::bail;
+use anyhow::{bail, Context};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -80,7 +81,7 @@ pub struct Results {
     pub multi: Vec<MultiResult>,
     /// The targets, each met or not by this run.
     pub targets: Vec<Target>,
-    /// Files written besides the JSON (markdown, plots).
+    /// Files the run wrote (plots, JSON, markdown).
     pub files: Vec<PathBuf>,
 }
 
@@ -108,7 +109,7 @@ const RATE_HZ: f64 = 1_000.0;
 impl Plan {
     fn new(quick: bool, duration: Option<Duration>) -> Self {
         let (steps, passes, rtts, paced, level, flat, start_in) = if quick {
-            (1_000, 1, 5_000, 0.5, 0.5, 0.25, 0.5)
+            (1_000, 1, 3_000, 0.5, 0.5, 0.25, 0.3)
         } else {
             (20_000, 3, 100_000, 10.0, 10.0, 3.0, 2.0)
         };
@@ -147,6 +148,9 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
     let started_unix_s = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
+    // Before minutes of measuring: an unwritable output folder fails now.
+    std::fs::create_dir_all(&options.out_dir)
+        .with_context(|| format!("creating {}", options.out_dir.display()))?;
     let plan = Plan::new(options.quick, options.duration);
     let mut step = Vec::new();
     if options.sections.inproc {
@@ -156,6 +160,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         }
     }
     let (mut ipc, mut multi) = (Vec::new(), Vec::new());
+    let placements = Placement::available();
     if options.sections.ipc || options.sections.multi {
         let robot = robots::load(&options.served_robot, &options.robots_dir)?;
         let launcher = Launcher {
@@ -164,10 +169,10 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             work_dir: served::work_dir(&options.out_dir)?,
         };
         if options.sections.ipc {
-            ipc = ipc::run(&launcher, &robot, plan.ipc)?;
+            ipc = ipc::run(&launcher, &robot, plan.ipc, &placements)?;
         }
         if options.sections.multi {
-            multi = multi::run(&launcher, &robot, &plan.multi)?;
+            multi = multi::run(&launcher, &robot, &plan.multi, &placements)?;
         }
     }
     let mut results = Results {
@@ -179,6 +184,10 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             "step": inproc::methods(),
             "ipc": ipc::METHOD,
             "multi": multi::METHOD,
+            "placement": placements
+                .iter()
+                .map(|p| (p.label(), p.describe()))
+                .collect::<std::collections::BTreeMap<_, _>>(),
         }),
         targets: targets::evaluate(&step, &ipc, &multi),
         step,
@@ -187,9 +196,8 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         files: Vec::new(),
     };
     results.files = plots::write(&options.out_dir, &results.ipc, &results.multi)?;
-    results
-        .files
-        .extend(report::write(&results, &options.out_dir)?);
+    results.files.extend(report::paths(&options.out_dir));
+    report::write(&results, &options.out_dir)?;
     progress(format!("results in {}", options.out_dir.display()));
     Ok(results)
 }

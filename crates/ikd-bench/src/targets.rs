@@ -37,13 +37,10 @@ fn irb_path(step: &[StepResult]) -> Option<&StepResult> {
         .find(|s| s.robot == "irb2000" && s.scenario == Scenario::Path)
 }
 
+/// Every target, the IPC and many-robot ones once per placement measured.
 pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -> Vec<Target> {
     let irb = irb_path(step);
-    let hybrid = ipc
-        .iter()
-        .find(|r| r.wait.starts_with("hybrid") && r.pacing == "back-to-back");
-    let many = multi.iter().find(|m| m.instances == 64);
-    vec![
+    let mut targets = vec![
         target(
             "IRB 2000 in-process step, median",
             "≤ 1.0 µs",
@@ -60,38 +57,58 @@ pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -
             irb.and_then(|s| s.speedup_vs_peer)
                 .map(|r| (format!("{r:.1}×"), r >= 5.0)),
         ),
-        target(
-            "IPC hybrid round trip, p50",
+    ];
+    let hybrid = ipc
+        .iter()
+        .filter(|r| r.wait.starts_with("hybrid") && r.pacing == "back-to-back");
+    for r in hybrid {
+        targets.push(target(
+            &format!("IPC hybrid round trip, p50 ({})", r.placement),
             "≤ 4 µs",
-            hybrid.map(|r| (us(r.p50_ns), r.p50_ns <= 4_000)),
-        ),
-        target(
-            "IPC hybrid round trip, p99",
+            Some((us(r.p50_ns), r.p50_ns <= 4_000)),
+        ));
+        targets.push(target(
+            &format!("IPC hybrid round trip, p99 ({})", r.placement),
             "≤ 25 µs",
-            hybrid.map(|r| (us(r.p99_ns), r.p99_ns <= 25_000)),
-        ),
-        target(
-            "64 instances at 1 kHz: deadline misses",
-            "0",
-            many.map(|m| {
-                (
+            Some((us(r.p99_ns), r.p99_ns <= 25_000)),
+        ));
+    }
+    for m in multi.iter().filter(|m| m.instances == 64) {
+        let mb = m.server_rss_peak_bytes as f64 / 1e6;
+        targets.extend([
+            target(
+                &format!("64 instances at 1 kHz: deadline misses ({})", m.placement),
+                "0",
+                Some((
                     m.deadline_misses.to_string(),
                     m.deadline_misses == 0 && m.errors == 0,
-                )
-            }),
-        ),
-        target(
-            "64 instances at 1 kHz: round trip p99",
-            "≤ 100 µs",
-            many.map(|m| (us(m.p99_ns), m.p99_ns <= 100_000)),
-        ),
-        target(
-            "64 instances: server RSS",
-            "≤ 30 MB",
-            many.map(|m| {
-                let mb = m.server_rss_peak_bytes as f64 / 1e6;
-                (format!("{mb:.1} MB (peak)"), mb <= 30.0)
-            }),
-        ),
-    ]
+                )),
+            ),
+            target(
+                &format!("64 instances at 1 kHz: round trip p99 ({})", m.placement),
+                "≤ 100 µs",
+                Some((us(m.p99_ns), m.p99_ns <= 100_000)),
+            ),
+            target(
+                &format!("64 instances: server RSS ({})", m.placement),
+                "≤ 30 MB",
+                Some((format!("{mb:.1} MB (peak)"), mb <= 30.0)),
+            ),
+        ]);
+    }
+    if ipc.is_empty() {
+        targets.push(target(
+            "IPC hybrid round trip",
+            "p50 ≤ 4 µs, p99 ≤ 25 µs",
+            None,
+        ));
+    }
+    if multi.is_empty() {
+        targets.push(target(
+            "64 instances at 1 kHz",
+            "no misses, p99 ≤ 100 µs, RSS ≤ 30 MB",
+            None,
+        ));
+    }
+    targets
 }

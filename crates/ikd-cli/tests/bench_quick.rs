@@ -98,11 +98,20 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
     }
 
     let multi = list(&results, "multi");
-    let levels: Vec<u64> = multi
+    let mut placements: Vec<&str> = multi
         .iter()
-        .map(|m| m["instances"].as_u64().unwrap())
+        .map(|m| m["placement"].as_str().unwrap())
         .collect();
-    assert_eq!(levels, [1, 4, 16, 64]);
+    placements.dedup();
+    assert!(placements.contains(&"shared"), "{placements:?}");
+    for placement in &placements {
+        let levels: Vec<u64> = multi
+            .iter()
+            .filter(|m| m["placement"] == *placement)
+            .map(|m| m["instances"].as_u64().unwrap())
+            .collect();
+        assert_eq!(levels, [1, 4, 16, 64], "{placement}");
+    }
     for m in multi {
         positive(m, "clients");
         positive(m, "rate_hz");
