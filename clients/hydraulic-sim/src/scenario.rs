@@ -7,7 +7,9 @@ use crate::servo::{ServoParams, ServoSection};
 use crate::SimError;
 use ikd_model::Component;
 use ikd_profile::Robot;
-use ikd_solver::{LambdaRule, Mode, Overrides, StepSettings, WeightRule, MAX_TASK_ROWS};
+use ikd_solver::{
+    LambdaRule, Mode, Overrides, SolveError, StepSettings, WeightRule, MAX_TASK_ROWS,
+};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -314,9 +316,15 @@ impl Checker<'_> {
             ));
         }
         let limits = self.robot.solver().limits();
-        limits
-            .check_position(q, chain)
-            .map_err(|e| self.bad(key, e.to_string()))
+        limits.check_position(q).map_err(|e| {
+            let message = match &e {
+                SolveError::OutOfRange { joint, .. } => {
+                    format!("joint '{}': {e}", chain.variables()[*joint].name)
+                }
+                _ => e.to_string(),
+            };
+            self.bad(key, message)
+        })
     }
 
     fn servo(&self, section: &ServoSection, n: usize) -> Result<ServoParams, SimError> {

@@ -58,14 +58,15 @@ impl InProcess {
 
 impl StepSource for InProcess {
     fn step(&mut self, call: &StepCall<'_>) -> Result<StepOutcome, SourceError> {
-        let settings = match call.overrides.apply(&self.defaults) {
-            Ok(s) => s,
-            Err(e) => return Ok(StepOutcome::Refused(e.to_string())),
-        };
         let input = StepInput {
             q: call.q,
             dx: call.dx,
             dt: call.dt,
+        };
+        // The service's order of checks: the solver's, overrides included.
+        let settings = match self.solver.resolve(&input, &self.defaults, call.overrides) {
+            Ok(s) => s,
+            Err(e) => return Ok(StepOutcome::Refused(e.to_string())),
         };
         Ok(
             match self.solver.step(&mut self.workspace, &input, &settings) {

@@ -16,7 +16,8 @@ from conftest import TR400_DX, TR400_Q0, Namespace
 NAN, INF = math.nan, math.inf
 
 # (step() arguments, expected exception): every status but BAD_VERSION, which step() cannot
-# produce (it always sends version 1), and several causes of INVALID_SETTING.
+# produce (it always sends version 1), and INTERNAL, which no known request produces; several
+# causes of INVALID_SETTING.
 REFUSED_STEPS = [
     ({"q": TR400_Q0[:4]}, ikd.WrongJointCountError),
     ({"dx": TR400_DX + [0.0]}, ikd.WrongTaskSizeError),
@@ -38,8 +39,8 @@ REFUSED_STEPS = [
     ({"dt": -0.01}, ikd.InvalidSettingError),
     ({"q": [0.0, 1.5, 0.1, -0.1, 1.17]}, ikd.OutOfRangeError),  # joint 2 range ±1.2
     ({"mode": 9}, ikd.UnknownModeError),
-    # Weights this large overflow W·J, and the SVD of a non-finite matrix does not converge.
-    ({"weights": [1e308] * 5}, ikd.InternalError),
+    # Weights this large overflow W·J's squared norm (and so the SVD): refused as a setting.
+    ({"weights": [1e308] * 5}, ikd.InvalidSettingError),
 ]
 
 

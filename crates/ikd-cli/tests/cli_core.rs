@@ -196,9 +196,10 @@ fn bad_arguments_exit_non_zero_with_one_line() {
         &["solve", "tr400", "--q", "0,nan,0,0,0", "--dx", TR400_DX],
         "q is not finite",
     );
+    // The solver gives the joint's index; the CLI adds its name.
     fails_with(
         &["solve", "tr400", "--q", "0,2,0,0,1", "--dx", TR400_DX],
-        "outside its range",
+        "joint 'joint_2': q[1]=2 is outside its range [-1.2, 1.2]",
     );
     fails_with(&["solve", "tr400", "--q", TR400_Q], "--dx");
     fails_with(

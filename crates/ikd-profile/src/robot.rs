@@ -2,7 +2,8 @@ use crate::file::{ProfileFile, SolverSection};
 use crate::ProfileError;
 use ikd_model::{load_chain, Chain, ChainSpec, Component, Task};
 use ikd_solver::{
-    JointLimits, LambdaRule, Mode, SigmaHat, Solver, StepSettings, WeightRule, MAX_TASK_ROWS,
+    JointLimits, LambdaRule, Mode, SigmaHat, SolveError, Solver, StepSettings, WeightRule,
+    MAX_TASK_ROWS,
 };
 use std::path::{Path, PathBuf};
 
@@ -337,8 +338,15 @@ impl Builder<'_> {
         if let Some(t) = section.rank_tolerance {
             s.rank_tolerance = t;
         }
-        s.validate(task.rows(), chain.dof())
-            .map_err(|e| self.bad("solver", e.to_string()))?;
+        s.validate(task.rows(), chain.dof()).map_err(|e| {
+            // The solver names the setting as the profile's key does.
+            let at = match &e {
+                SolveError::NonFinite { what, .. } => key(what),
+                SolveError::InvalidSetting { setting, .. } => key(setting),
+                _ => "solver".to_string(),
+            };
+            self.bad(&at, e.to_string())
+        })?;
         Ok(s)
     }
 

@@ -57,7 +57,8 @@ impl Instance {
 
     /// Computes the response to `req` into `resp`: no IPC, no allocation, no panic on any
     /// request content. An OK step is exactly `Solver::step` with the request's overrides
-    /// applied to the profile defaults, so it equals an in-process step bit for bit.
+    /// applied to the profile defaults, so it equals an in-process step bit for bit; a
+    /// refusal's detail is the error's `Display`, written into the fixed detail field.
     pub fn handle(&mut self, req: &StepRequest, resp: &mut StepResponse) {
         let start = Instant::now();
         *resp = StepResponse::zeroed();
@@ -77,18 +78,15 @@ impl Instance {
     fn solve(&mut self, req: &StepRequest, resp: &mut StepResponse) -> Result<(), Refusal> {
         let solver = self.robot.solver();
         let checked = check(req, solver, self.robot.dt())?;
-        let settings = checked
-            .overrides
-            .apply(self.robot.defaults())
-            .map_err(Refusal::Solver)?;
         let input = StepInput {
             q: &req.q[..solver.joints()],
             dx: &req.dx[..solver.rows()],
             dt: checked.dt,
         };
-        let report = solver
-            .step(&mut self.workspace, &input, &settings)
-            .map_err(Refusal::Solver)?;
+        // Every number is checked here, in the solver's order; the settings are exactly the
+        // overrides applied to the profile defaults.
+        let settings = solver.resolve(&input, self.robot.defaults(), &checked.overrides)?;
+        let report = solver.step(&mut self.workspace, &input, &settings)?;
         fill_response(report, resp);
         Ok(())
     }

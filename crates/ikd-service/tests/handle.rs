@@ -129,12 +129,43 @@ fn every_refusal_has_its_status_and_a_detail() {
             "weights[2] is -inf",
         ),
         (
+            with(|r| r.dt = f64::NAN),
+            status::NON_FINITE,
+            "dt is not finite (NaN)",
+        ),
+        (
             with(|r| {
                 r.overrides = overrides::EPSILON;
                 r.epsilon = -0.2
             }),
             status::INVALID_SETTING,
-            "epsilon=-0.2",
+            "epsilon must be > 0, not -0.2",
+        ),
+        (
+            with(|r| r.dt = -0.01),
+            status::INVALID_SETTING,
+            "dt must be > 0 seconds, not -0.01",
+        ),
+        (
+            with(|r| r.overrides = 1 << 20),
+            status::INVALID_SETTING,
+            "override bits 0x100000 are not defined",
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::WEIGHTED;
+                r.weighted_mask = 1 << 5
+            }),
+            status::INVALID_SETTING,
+            "weighted_mask 0x20 names rows beyond the task's 5",
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::WEIGHTS;
+                r.weights = [1e308; 6]
+            }),
+            status::INVALID_SETTING,
+            "weights must be small enough",
         ),
         (
             with(|r| {
@@ -142,14 +173,15 @@ fn every_refusal_has_its_status_and_a_detail() {
                 r.w_min = 0.5
             }),
             status::INVALID_SETTING,
-            "exclude",
+            "weights and w_min exclude each other",
         ),
         (
             with(|r| r.q[1] = -2.0),
             status::OUT_OF_RANGE,
-            "q[1]=-2 outside",
+            "q[1]=-2 is outside its range [-1.2, 1.2]",
         ),
     ];
+    let count = cases.len() as u64;
     let mut resp = StepResponse::zeroed();
     for (req, code, detail) in cases {
         instance.handle(&req, &mut resp);
@@ -161,9 +193,80 @@ fn every_refusal_has_its_status_and_a_detail() {
         );
         assert_eq!(resp.dq, [0.0; 16], "a refusal carries no result");
     }
-    assert_eq!(instance.stats().requests(), 9);
+    assert_eq!(instance.stats().requests(), count);
     assert_eq!(instance.stats().ok(), 0);
-    assert_eq!(instance.stats().with_status(status::NON_FINITE), 2);
+    assert_eq!(instance.stats().with_status(status::NON_FINITE), 3);
+}
+
+/// A request with several faults gets the status of the first in protocol order
+/// (docs/protocol.md): the wire checks, then the solver's counts, finiteness, settings
+/// (conflicts, then domains), joint ranges.
+#[test]
+fn the_first_fault_in_protocol_order_decides_the_status() {
+    let mut instance = Instance::new("left", tr400());
+    let good = request(&Q);
+    let with = |f: fn(&mut StepRequest)| {
+        let mut r = good;
+        f(&mut r);
+        r
+    };
+    let cases = [
+        (
+            with(|r| {
+                r.mode = 9;
+                r.n_joints = 4;
+            }),
+            status::UNKNOWN_MODE,
+        ),
+        (
+            with(|r| {
+                r.n_joints = 4;
+                r.overrides = 1 << 20;
+            }),
+            status::WRONG_JOINT_COUNT,
+        ),
+        (
+            with(|r| {
+                r.overrides = 1 << 20;
+                r.q[0] = f64::NAN;
+            }),
+            status::INVALID_SETTING,
+        ),
+        (
+            with(|r| {
+                r.q[0] = f64::NAN;
+                r.overrides = overrides::LAMBDA | overrides::LAMBDA_MAX;
+            }),
+            status::NON_FINITE,
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::LAMBDA | overrides::LAMBDA_MAX | overrides::EPSILON;
+                r.epsilon = f64::INFINITY;
+            }),
+            status::NON_FINITE,
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::LAMBDA | overrides::LAMBDA_MAX;
+                r.q[1] = -2.0;
+            }),
+            status::INVALID_SETTING,
+        ),
+        (
+            with(|r| {
+                r.overrides = overrides::LAMBDA;
+                r.lambda = -1.0;
+                r.q[1] = -2.0;
+            }),
+            status::INVALID_SETTING,
+        ),
+    ];
+    let mut resp = StepResponse::zeroed();
+    for (i, (req, code)) in cases.into_iter().enumerate() {
+        instance.handle(&req, &mut resp);
+        assert_eq!(resp.status, code, "case {i}: {}", resp.detail_str());
+    }
 }
 
 #[test]
@@ -175,15 +278,23 @@ fn handling_allocates_nothing() {
     bad.q[4] = 9.0;
     let mut nan = good;
     nan.dx[0] = f64::NAN;
+    let mut conflict = good;
+    conflict.overrides = overrides::WEIGHTS | overrides::WEIGHTED;
+    let mut huge = good;
+    huge.overrides = overrides::WEIGHTS;
+    huge.weights = [1e308; 6];
     instance.handle(&good, &mut resp); // the first step may size lazily-built state
     let before = allocations();
     for i in 0..10_000u64 {
-        let req = match i % 4 {
+        let req = match i % 8 {
             0 => &bad,
             1 => &nan,
+            2 => &conflict,
+            3 => &huge,
             _ => &good,
         };
         instance.handle(req, &mut resp);
+        assert_ne!(resp.detail[0] == 0, i % 8 < 4, "a refusal has a detail");
     }
     assert_eq!(allocations() - before, 0);
     assert_eq!(instance.stats().ok(), 1 + 5_000);

@@ -46,14 +46,14 @@ impl JointLimits {
         &mut self.joints
     }
 
-    /// Refuses a q outside a joint's range.
-    pub fn check_position(&self, q: &[f64], chain: &Chain) -> Result<(), SolveError> {
+    /// Refuses a q outside a joint's range (by more than a 1e-9 slack). The error gives the
+    /// joint's index; a caller that wants its name looks it up in the chain's variables.
+    pub fn check_position(&self, q: &[f64]) -> Result<(), SolveError> {
         for (j, (&value, limit)) in q.iter().zip(&self.joints).enumerate() {
             if let Some((lower, upper)) = limit.position {
                 if value < lower - RANGE_SLACK || value > upper + RANGE_SLACK {
                     return Err(SolveError::OutOfRange {
                         joint: j,
-                        name: chain.variables()[j].name.clone(),
                         value,
                         lower,
                         upper,

@@ -18,9 +18,7 @@ impl Mode {
             "pinv" => Ok(Mode::Pinv),
             "dls" => Ok(Mode::Dls),
             "wdls" => Ok(Mode::Wdls),
-            other => Err(SolveError::InvalidSetting(format!(
-                "unknown mode '{other}' (pinv, dls or wdls)"
-            ))),
+            other => Err(SolveError::UnknownMode(other.to_string())),
         }
     }
 
@@ -86,48 +84,71 @@ impl StepSettings {
     pub const DEFAULT_RANK_TOLERANCE: f64 = 1e-9;
 
     /// Checks every number, so that a step never runs on a setting that would make it
-    /// meaningless (negative λ, zero weight, …).
+    /// meaningless (negative λ, zero weight, …): first that each is finite
+    /// ([`SolveError::NonFinite`]), then that each is in its domain
+    /// ([`SolveError::InvalidSetting`]). Checks the values the settings hold, whether or not
+    /// the mode uses them.
     pub fn validate(&self, task_rows: usize, joints: usize) -> Result<(), SolveError> {
-        let bad = |msg: String| Err(SolveError::InvalidSetting(msg));
-        if !(self.epsilon.is_finite() && self.epsilon > 0.0) {
-            return bad(format!("epsilon must be > 0, not {}", self.epsilon));
-        }
-        if !(self.rank_tolerance.is_finite() && self.rank_tolerance >= 0.0) {
-            return bad(format!(
-                "rank tolerance must be >= 0, not {}",
-                self.rank_tolerance
-            ));
-        }
+        self.check_finite(task_rows)?;
+        self.check_domains(task_rows, joints)
+    }
+
+    /// The first non-finite number these settings hold (weights: the first `task_rows`).
+    pub fn check_finite(&self, task_rows: usize) -> Result<(), SolveError> {
+        finite("epsilon", None, self.epsilon)?;
+        finite("rank_tolerance", None, self.rank_tolerance)?;
         match self.lambda {
-            LambdaRule::Fixed(l) if !(l.is_finite() && l >= 0.0) => {
-                return bad(format!("lambda must be >= 0, not {l}"));
+            LambdaRule::Fixed(l) => finite("lambda", None, l)?,
+            LambdaRule::Region { lambda_max } => finite("lambda_max", None, lambda_max)?,
+        }
+        match self.weights {
+            WeightRule::Fixed(w) => all_finite("weights", &w[..task_rows.min(MAX_TASK_ROWS)]),
+            WeightRule::Region { w_min, .. } => finite("w_min", None, w_min),
+        }
+    }
+
+    /// The first number outside its domain (NaN counts as outside: call
+    /// [`StepSettings::check_finite`] first for the finiteness error).
+    pub fn check_domains(&self, task_rows: usize, joints: usize) -> Result<(), SolveError> {
+        domain(self.epsilon > 0.0, "epsilon", None, self.epsilon, "> 0")?;
+        domain(
+            self.rank_tolerance >= 0.0,
+            "rank_tolerance",
+            None,
+            self.rank_tolerance,
+            ">= 0",
+        )?;
+        match self.lambda {
+            LambdaRule::Fixed(l) => domain(l >= 0.0, "lambda", None, l, ">= 0")?,
+            LambdaRule::Region { lambda_max } => {
+                domain(lambda_max >= 0.0, "lambda_max", None, lambda_max, ">= 0")?
             }
-            LambdaRule::Region { lambda_max } if !(lambda_max.is_finite() && lambda_max >= 0.0) => {
-                return bad(format!("lambda_max must be >= 0, not {lambda_max}"));
-            }
-            _ => {}
         }
         match self.weights {
             WeightRule::Fixed(w) => {
-                if let Some(x) = w[..task_rows]
-                    .iter()
-                    .find(|x| !(x.is_finite() && **x > 0.0))
-                {
-                    return bad(format!("weights must be > 0, not {x}"));
+                for (i, &x) in w[..task_rows.min(MAX_TASK_ROWS)].iter().enumerate() {
+                    domain(x > 0.0, "weights", Some(i), x, "> 0")?;
                 }
             }
             WeightRule::Region { w_min, .. } => {
-                if !(w_min.is_finite() && w_min > 0.0 && w_min <= 1.0) {
-                    return bad(format!("w_min must be in (0, 1], not {w_min}"));
-                }
+                domain(
+                    w_min > 0.0 && w_min <= 1.0,
+                    "w_min",
+                    None,
+                    w_min,
+                    "in (0, 1]",
+                )?;
             }
         }
         if let SigmaHat::AbsCosJoint(j) = self.sigma_hat {
-            if j >= joints.min(MAX_JOINTS) {
-                return bad(format!(
-                    "sigma_hat joint index {j} is not a joint of this {joints}-joint chain"
-                ));
-            }
+            let ok = j < joints.min(MAX_JOINTS);
+            domain(
+                ok,
+                "sigma_hat",
+                None,
+                j as f64,
+                "the index of a joint of the chain",
+            )?;
         }
         Ok(())
     }
@@ -164,21 +185,54 @@ pub struct Overrides {
 }
 
 impl Overrides {
-    /// The settings `defaults` with these overrides applied. Asking for weights (fixed or
-    /// variable) without naming a mode selects WDLS, since only WDLS uses them; fixed and
-    /// region variants of the same quantity exclude each other.
-    pub fn apply(&self, defaults: &StepSettings) -> Result<StepSettings, SolveError> {
-        let conflict = |a: &str, b: &str| {
-            Err(SolveError::InvalidSetting(format!(
-                "{a} and {b} exclude each other (fixed vs. singular-region value)"
-            )))
-        };
+    /// The first non-finite value these overrides give (every given value, used by the mode
+    /// or not; weights: the first `task_rows`).
+    pub fn check_finite(&self, task_rows: usize) -> Result<(), SolveError> {
+        let scalars = [
+            ("lambda", self.lambda),
+            ("lambda_max", self.lambda_max),
+            ("epsilon", self.epsilon),
+            ("w_min", self.w_min),
+        ];
+        for (what, value) in scalars {
+            if let Some(v) = value {
+                finite(what, None, v)?;
+            }
+        }
+        match &self.weights {
+            Some(w) => all_finite("weights", &w[..task_rows.min(MAX_TASK_ROWS)]),
+            None => Ok(()),
+        }
+    }
+
+    /// Refuses overrides that exclude each other: a fixed and a singular-region value of the
+    /// same quantity.
+    pub fn check_conflicts(&self) -> Result<(), SolveError> {
+        let conflict = |a, b| Err(SolveError::Conflict { a, b });
         if self.lambda.is_some() && self.lambda_max.is_some() {
             return conflict("lambda", "lambda_max");
         }
-        if self.weights.is_some() && (self.w_min.is_some() || self.weighted.is_some()) {
-            return conflict("weights", "w_min/weighted");
+        if self.weights.is_some() && self.w_min.is_some() {
+            return conflict("weights", "w_min");
         }
+        if self.weights.is_some() && self.weighted.is_some() {
+            return conflict("weights", "weighted");
+        }
+        Ok(())
+    }
+
+    /// The settings `defaults` with these overrides applied. Asking for weights (fixed or
+    /// variable) without naming a mode selects WDLS, since only WDLS uses them; fixed and
+    /// region variants of the same quantity exclude each other ([`SolveError::Conflict`]).
+    /// Numbers are not checked here: [`crate::Solver::step`] (or
+    /// [`crate::Solver::resolve`], which checks everything in order) does that.
+    pub fn apply(&self, defaults: &StepSettings) -> Result<StepSettings, SolveError> {
+        self.check_conflicts()?;
+        Ok(self.merge(defaults))
+    }
+
+    /// [`Overrides::apply`] without the conflict check (a later override wins).
+    pub(crate) fn merge(&self, defaults: &StepSettings) -> StepSettings {
         let mut s = *defaults;
         let wants_weights =
             self.weights.is_some() || self.w_min.is_some() || self.weighted.is_some();
@@ -209,6 +263,41 @@ impl Overrides {
                 variable: self.weighted.unwrap_or(default_mask),
             };
         }
-        Ok(s)
+        s
+    }
+}
+
+fn finite(what: &'static str, index: Option<usize>, value: f64) -> Result<(), SolveError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(SolveError::NonFinite { what, index, value })
+    }
+}
+
+/// The first non-finite entry of `values`, named `what[i]`.
+pub(crate) fn all_finite(what: &'static str, values: &[f64]) -> Result<(), SolveError> {
+    values
+        .iter()
+        .enumerate()
+        .try_for_each(|(i, &v)| finite(what, Some(i), v))
+}
+
+pub(crate) fn domain(
+    ok: bool,
+    setting: &'static str,
+    index: Option<usize>,
+    value: f64,
+    rule: &'static str,
+) -> Result<(), SolveError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(SolveError::InvalidSetting {
+            setting,
+            index,
+            value,
+            rule,
+        })
     }
 }

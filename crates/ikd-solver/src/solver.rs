@@ -1,7 +1,8 @@
+use crate::settings::{all_finite, domain};
 use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
-    region, JointLimits, LambdaRule, Mode, SigmaHat, SolveError, StepReport, StepSettings,
-    WeightRule, MAX_JOINTS, MAX_TASK_ROWS,
+    region, JointLimits, LambdaRule, Mode, Overrides, SigmaHat, SolveError, StepReport,
+    StepSettings, WeightRule, MAX_JOINTS, MAX_TASK_ROWS,
 };
 use faer::Mat;
 use ikd_model::{Chain, ChainData, Task};
@@ -78,25 +79,16 @@ impl Workspace {
     }
 }
 
-fn require_finite(values: &[f64], what: &'static str) -> Result<(), SolveError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(SolveError::NonFinite { what })
-    }
-}
-
 impl Solver {
     pub fn new(chain: Chain, task: Task, limits: JointLimits) -> Result<Self, SolveError> {
         if chain.dof() > MAX_JOINTS {
             return Err(SolveError::TooManyJoints(chain.dof()));
         }
         if limits.joints().len() != chain.dof() {
-            return Err(SolveError::InvalidSetting(format!(
-                "{} joint limits for a {}-joint chain",
-                limits.joints().len(),
-                chain.dof()
-            )));
+            return Err(SolveError::LimitCount {
+                limits: limits.joints().len(),
+                joints: chain.dof(),
+            });
         }
         Ok(Self {
             chain,
@@ -138,11 +130,51 @@ impl Solver {
         }
     }
 
+    /// Checks a step's input and the settings `overrides` make of `defaults`, and returns
+    /// those settings (exactly `overrides.apply(defaults)`). This is all of a step's
+    /// validation, in this order, the first fault reported:
+    ///
+    /// 1. counts: q has n entries, dx has m ([`SolveError::WrongJointCount`],
+    ///    [`SolveError::WrongTaskSize`]);
+    /// 2. finiteness ([`SolveError::NonFinite`]): q, dx, dt, every value `overrides` gives,
+    ///    then every value of the resulting settings;
+    /// 3. conflicting overrides ([`SolveError::Conflict`]);
+    /// 4. domains ([`SolveError::InvalidSetting`]): dt > 0, then the settings'
+    ///    ([`StepSettings::check_domains`]);
+    /// 5. joint ranges ([`SolveError::OutOfRange`]).
+    ///
+    /// [`Solver::step`] with the returned settings checks the same again (without the
+    /// override steps) and may still refuse weights that make W·J non-finite.
+    pub fn resolve(
+        &self,
+        input: &StepInput<'_>,
+        defaults: &StepSettings,
+        overrides: &Overrides,
+    ) -> Result<StepSettings, SolveError> {
+        self.check_counts(input)?;
+        check_finite_input(input)?;
+        overrides.check_finite(self.rows())?;
+        let settings = overrides.merge(defaults);
+        settings.check_finite(self.rows())?;
+        overrides.check_conflicts()?;
+        self.check_domains_and_ranges(input, &settings)?;
+        Ok(settings)
+    }
+
+    /// [`Solver::resolve`]'s order without the overrides: counts, finiteness (q, dx, dt,
+    /// settings), domains (dt, settings), joint ranges.
     fn check_input(
         &self,
         input: &StepInput<'_>,
         settings: &StepSettings,
     ) -> Result<(), SolveError> {
+        self.check_counts(input)?;
+        check_finite_input(input)?;
+        settings.check_finite(self.rows())?;
+        self.check_domains_and_ranges(input, settings)
+    }
+
+    fn check_counts(&self, input: &StepInput<'_>) -> Result<(), SolveError> {
         if input.q.len() != self.joints() {
             return Err(SolveError::WrongJointCount {
                 expected: self.joints(),
@@ -155,16 +187,17 @@ impl Solver {
                 got: input.dx.len(),
             });
         }
-        require_finite(input.q, "q")?;
-        require_finite(input.dx, "dx")?;
-        if !(input.dt.is_finite() && input.dt > 0.0) {
-            return Err(SolveError::InvalidSetting(format!(
-                "dt must be > 0 seconds, not {}",
-                input.dt
-            )));
-        }
-        settings.validate(self.rows(), self.joints())?;
-        self.limits.check_position(input.q, &self.chain)
+        Ok(())
+    }
+
+    fn check_domains_and_ranges(
+        &self,
+        input: &StepInput<'_>,
+        settings: &StepSettings,
+    ) -> Result<(), SolveError> {
+        domain(input.dt > 0.0, "dt", None, input.dt, "> 0 seconds")?;
+        settings.check_domains(self.rows(), self.joints())?;
+        self.limits.check_position(input.q)
     }
 
     /// One weighted DLS step: δq for the task increment `input.dx` at `input.q`, with λ and W
@@ -296,16 +329,54 @@ impl Solver {
     }
 }
 
+/// q, dx and dt are finite.
+fn check_finite_input(input: &StepInput<'_>) -> Result<(), SolveError> {
+    all_finite("q", input.q)?;
+    all_finite("dx", input.dx)?;
+    if input.dt.is_finite() {
+        Ok(())
+    } else {
+        Err(SolveError::NonFinite {
+            what: "dt",
+            index: None,
+            value: input.dt,
+        })
+    }
+}
+
 /// SVD of `diag(weights) · task_jacobian` (formed in `weighted`) into `svd`.
+///
+/// Refuses weights so large that W·J's squared norm overflows (1e308 on a unit-scale
+/// Jacobian), as an [`SolveError::InvalidSetting`] naming the largest weight: then some σ²
+/// (in the SVD and in the step's gains) is not finite and the step is meaningless. A finite
+/// ‖W·J‖² bounds every σ². If no weight exceeds 1, the Jacobian itself is to blame and the
+/// SVD reports it.
 fn decompose(
     svd: &mut Svd,
     weighted: &mut Mat<f64>,
     task_jacobian: &Mat<f64>,
     weights: &[f64; MAX_TASK_ROWS],
 ) -> Result<(), SolveError> {
+    let mut squared_norm = 0.0;
     for r in 0..weighted.nrows() {
         for j in 0..weighted.ncols() {
-            weighted[(r, j)] = weights[r] * task_jacobian[(r, j)];
+            let x = weights[r] * task_jacobian[(r, j)];
+            squared_norm += x * x;
+            weighted[(r, j)] = x;
+        }
+    }
+    if !squared_norm.is_finite() {
+        let largest = weights[..weighted.nrows()]
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+        if let Some((r, &w)) = largest.filter(|(_, w)| w.abs() > 1.0) {
+            return Err(SolveError::InvalidSetting {
+                setting: "weights",
+                index: Some(r),
+                value: w,
+                rule: "small enough that |W·J|² is finite",
+            });
         }
     }
     svd.compute(weighted.as_ref())

@@ -196,8 +196,10 @@ fn achieved_increment_and_error_add_up_to_the_request() {
         )
         .unwrap();
     assert!(report.in_singular_region);
-    for r in 0..5 {
-        assert!((report.achieved_dx[r] + report.task_error[r] - dx[r]).abs() < 1e-15);
+    for ((achieved, error), requested) in
+        report.achieved_dx().iter().zip(report.task_error()).zip(dx)
+    {
+        assert!((achieved + error - requested).abs() < 1e-15);
     }
     // W₂ gives up ω_y, not y₀.
     assert!(report.task_error[3].abs() > 10.0 * report.task_error[1].abs());

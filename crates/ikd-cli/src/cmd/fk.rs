@@ -56,8 +56,13 @@ fn load(args: &Args, global: &Global) -> anyhow::Result<(Robot, Vec<f64>)> {
         }
         .into());
     }
-    if q.iter().any(|v| !v.is_finite()) {
-        return Err(SolveError::NonFinite { what: "q" }.into());
+    if let Some((index, &value)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(SolveError::NonFinite {
+            what: "q",
+            index: Some(index),
+            value,
+        }
+        .into());
     }
     Ok((robot, q))
 }

@@ -1,7 +1,7 @@
 //! `ikd solve`: one weighted DLS step in-process.
 use super::args::{RobotArgs, StepArgs};
 use crate::{output, Global};
-use ikd_solver::StepInput;
+use ikd_solver::{SolveError, Solver, StepInput};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,14 +20,31 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         .iter()
         .map(|c| c.to_string())
         .collect();
-    let settings = args.step.overrides(&labels)?.apply(robot.defaults())?;
+    let overrides = args.step.overrides(&labels)?;
     let mut workspace = solver.workspace();
     let input = StepInput {
         q: &args.step.joints.q.0,
         dx: &args.step.dx.0,
         dt: args.step.dt.unwrap_or(robot.dt()),
     };
-    let report = solver.step(&mut workspace, &input, &settings)?;
+    let named = |e| joint_named(e, solver);
+    let settings = solver
+        .resolve(&input, robot.defaults(), &overrides)
+        .map_err(named)?;
+    let report = solver
+        .step(&mut workspace, &input, &settings)
+        .map_err(named)?;
     output::print_step(report, &labels, global.json);
     Ok(())
+}
+
+/// `e`, naming the joint (the solver gives only its index) when it is about one.
+fn joint_named(e: SolveError, solver: &Solver) -> anyhow::Error {
+    match e {
+        SolveError::OutOfRange { joint, .. } => {
+            let name = &solver.chain().variables()[joint].name;
+            anyhow::Error::new(e).context(format!("joint '{name}'"))
+        }
+        e => e.into(),
+    }
 }
