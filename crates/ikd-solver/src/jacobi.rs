@@ -4,8 +4,8 @@
 //! Write the m×n matrix A as a tall L×k matrix G (G = Aᵀ when m ≤ n, G = A otherwise;
 //! k = min(m, n), L = max(m, n)). For any orthogonal k×k Q, B = G Q has the singular values of
 //! G; one-sided Jacobi rotates pairs of columns of B (and of Q) until every pair is orthogonal,
-//! and then B = P Σ with P's columns orthonormal, so G = P Σ Qᵀ. From scratch that takes
-//! 6–10 sweeps; but the Q of the previous control step already nearly orthogonalises the
+//! and then B = P Σ with P's columns orthonormal, so G = P Σ Qᵀ. From an unrelated start that
+//! takes 5–7 sweeps at these sizes; but the Q of the previous control step already nearly orthogonalises the
 //! columns of the current G (the singular vectors move by O(h) per step of length h), and
 //! extrapolating it by the last step's rotation leaves O(h²): the warm start then converges
 //! quadratically in one or two sweeps, plus the sweep that confirms convergence.
@@ -31,19 +31,29 @@ const MAX_PAIRS: usize = MAX_SHORT * (MAX_SHORT - 1) / 2;
 /// to ~1e-15 while no sweep is spent chasing rounding noise.
 const TOLERANCE: f64 = f64::EPSILON;
 
-/// G is scaled by a power of two (exactly) so that its largest entry is in [½, 1): then no
-/// square below overflows, and only a column of norm < `NEGLIGIBLE_NORM` (relative to the
-/// largest entry) can underflow. Such a column is zero to any precision (the rounding noise of
-/// an exactly rank-deficient matrix is ~1e-17, not 1e-150): it has no meaningful direction, and
+/// A column bⱼ = G qⱼ with ‖bⱼ‖ ≤ `NEGLIGIBLE · √L · ‖G‖_F` is zero to working precision:
+/// forming G qⱼ alone rounds by that much, so qⱼ is a null vector of G as far as the arithmetic
+/// can tell and its σⱼ = ‖bⱼ‖ (≤ √(Lk)·ε·σ₁) is within what any backward-stable SVD gets wrong.
+/// Such a column is not rotated (it is rounding noise with no direction: in an exactly
+/// rank-deficient matrix, as the Jacobian at a wrist singularity can be to the last bit, each
+/// rotation would leave a new noise column ε times smaller, never orthogonal to the others), and
 /// its column of P is completed to an orthonormal basis instead of being normalised.
-const NEGLIGIBLE_NORM: f64 = 1e-150;
+const NEGLIGIBLE: f64 = f64::EPSILON;
 
-/// Largest entry |aᵢⱼ| the kernel takes on: σ₁ ≤ √(mn) max |aᵢⱼ| must not overflow.
-const LARGEST_ENTRY: f64 = 1e300;
+/// G is used as it is when ‖G‖²_F is in this range: then no product of squares below (at most
+/// ‖G‖⁴_F) overflows, and none of columns above the negligible threshold (at least
+/// (ε²L‖G‖²_F)², ~1e-264) underflows. Outside it (never for a robot's Jacobian), G is first
+/// scaled by the power of two that brings its largest entry into [½, 1), exactly.
+const UNSCALED: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
 
-/// Below this, the last step's rotation R = Q_{k−1}ᵀ Q_k has a diagonal entry far from 1: the
-/// vectors did not just turn a little (two singular values crossed and the sort swapped their
-/// vectors, or the matrix jumped), so repeating R would not predict the next step.
+/// The last step's rotation R = Q_{k−1}ᵀ Q_k is repeated only if it came from a smooth step: the
+/// solve that produced Q_k took at most this many sweeps (quadratic convergence from a start
+/// off by ≲ 1e-2; a jump to a new configuration takes 5–7, and its R says nothing about the
+/// next step)...
+const SMOOTH_SWEEPS: u32 = 4;
+
+/// ... and R has no diagonal entry below this (two singular values crossed and the sort
+/// swapped their vectors: that permutation does not repeat either).
 const SMOOTH_STEP: f64 = 0.5;
 
 /// How a [`Jacobi::solve`] ended.
@@ -52,7 +62,7 @@ pub(crate) enum Outcome {
     /// Converged after this many sweeps (the last one rotated nothing).
     Converged(u32),
     /// Not orthogonal after the sweep bound (the warm start was too far off), or an entry that
-    /// is not finite or near overflow.
+    /// is not finite or whose square overflows.
     Unconverged,
 }
 
@@ -105,8 +115,15 @@ impl Jacobi {
         self.seed(u, v);
     }
 
-    pub(crate) fn solve(&mut self, a: MatRef<'_, f64>, max_sweeps: u32) -> Outcome {
-        on_kernel!(self, kernel => kernel.solve(a, max_sweeps))
+    /// Copies `a` in for [`Jacobi::solve`]; whether it equals the matrix loaded before (bit for
+    /// bit, and not scaled since).
+    pub(crate) fn load(&mut self, a: MatRef<'_, f64>) -> bool {
+        on_kernel!(self, kernel => kernel.load(a))
+    }
+
+    /// The SVD of the loaded matrix from the current warm start.
+    pub(crate) fn solve(&mut self, max_sweeps: u32) -> Outcome {
+        on_kernel!(self, kernel => kernel.solve(max_sweeps))
     }
 
     /// Writes the factors of the last converged solve: A = U diag(s) Vᵀ.
@@ -116,7 +133,7 @@ impl Jacobi {
 }
 
 /// The Jacobi SVD with the long side padded to `L` (even; rows beyond the real L are zero,
-/// and rotations keep them zero). Column j of B is `b[j]`, of Q `q[j]`.
+/// and rotations keep them zero). Column j of B is `b[j]`, of Q `qs[current][j]`.
 #[derive(Debug, Clone)]
 pub(crate) struct Kernel<const L: usize> {
     /// m ≤ n: G = Aᵀ, so that U = Q and V = P; otherwise G = A, U = P and V = Q.
@@ -128,8 +145,17 @@ pub(crate) struct Kernel<const L: usize> {
     g: [[f64; L]; MAX_SHORT],
     /// B = G Q, rotated to orthogonal columns, normalised to P at the end.
     b: [[f64; L]; MAX_SHORT],
-    /// The orthogonal accumulator: the warm start on entry, the new vectors on exit.
-    q: [[f64; MAX_SHORT]; MAX_SHORT],
+    /// Q, the orthogonal accumulator (the warm start on entry, the new vectors on exit), is
+    /// `qs[current]`; `qs[1 − current]` holds the Q of the solve before when `has_previous`.
+    /// Two buffers, so that the extrapolation writes its result over the older one and flips
+    /// `current` instead of copying matrices around.
+    qs: [Columns; 2],
+    current: usize,
+    has_previous: bool,
+    /// Sweeps of the last solve.
+    last_sweeps: u32,
+    /// Whether `g` holds the last input as it was (not scaled), to compare the next one with.
+    loaded: bool,
     /// ‖bⱼ‖² during the sweeps, σⱼ after a solve.
     norms: [f64; MAX_SHORT],
     /// The pairs (i < j) of a sweep in round-robin order: consecutive pairs share no column, so
@@ -137,13 +163,14 @@ pub(crate) struct Kernel<const L: usize> {
     /// waiting on each other (row-cyclic order would chain them all).
     pairs: [(usize, usize); MAX_PAIRS],
     pair_count: usize,
-    /// The Q before the last solve's, when the last solve was a warm solve of this sequence.
-    previous: Option<[[f64; MAX_SHORT]; MAX_SHORT]>,
 }
+
+/// k ≤ 6 columns of k ≤ 6 (zero-padded) entries.
+type Columns = [[f64; MAX_SHORT]; MAX_SHORT];
 
 impl<const L: usize> Kernel<L> {
     fn new(rows: usize, cols: usize) -> Self {
-        const { assert!(L % 2 == 0, "the kernel's loops run on whole pairs") };
+        const { assert!(L.is_multiple_of(2), "the kernel's loops run on whole pairs") };
         let k = rows.min(cols);
         let mut q = [[0.0; MAX_SHORT]; MAX_SHORT];
         for (j, column) in q.iter_mut().enumerate().take(k) {
@@ -156,22 +183,34 @@ impl<const L: usize> Kernel<L> {
             k,
             g: [[0.0; L]; MAX_SHORT],
             b: [[0.0; L]; MAX_SHORT],
-            q,
+            qs: [q, q],
+            current: 0,
+            has_previous: false,
+            last_sweeps: 0,
+            loaded: false,
             norms: [0.0; MAX_SHORT],
             pairs,
             pair_count,
-            previous: None,
         }
+    }
+
+    fn q(&self) -> &Columns {
+        &self.qs[self.current]
+    }
+
+    fn q_mut(&mut self) -> &mut Columns {
+        &mut self.qs[self.current]
     }
 
     fn seed(&mut self, u: MatRef<'_, f64>, v: MatRef<'_, f64>) {
         let small = if self.transposed { u } else { v };
-        for (j, column) in self.q.iter_mut().enumerate().take(self.k) {
-            for (i, x) in column.iter_mut().enumerate().take(self.k) {
+        let k = self.k;
+        for (j, column) in self.q_mut().iter_mut().enumerate().take(k) {
+            for (i, x) in column.iter_mut().enumerate().take(k) {
                 *x = small[(i, j)];
             }
         }
-        self.previous = None;
+        self.has_previous = false;
     }
 
     /// (U, V) of the last solve, as views of P and Q.
@@ -183,7 +222,7 @@ impl<const L: usize> Kernel<L> {
             L,
         );
         let q = MatRef::from_column_major_slice_with_stride(
-            self.q.as_flattened(),
+            self.q().as_flattened(),
             self.k,
             self.k,
             MAX_SHORT,
@@ -202,7 +241,7 @@ impl<const L: usize> Kernel<L> {
         for (j, b) in self.b.iter().enumerate().take(self.k) {
             p.col_as_slice_mut(j).copy_from_slice(&b[..self.rows]);
         }
-        for (j, column) in self.q.iter().enumerate().take(self.k) {
+        for (j, column) in self.q().iter().enumerate().take(self.k) {
             q.col_as_slice_mut(j).copy_from_slice(&column[..self.k]);
         }
         for (j, sigma) in self.norms.iter().enumerate().take(self.k) {
@@ -210,51 +249,75 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
-    /// The SVD of `a` from the current warm start in at most `max_sweeps` sweeps. On
-    /// `Unconverged` the state is garbage and must be re-seeded.
-    fn solve(&mut self, a: MatRef<'_, f64>, max_sweeps: u32) -> Outcome {
-        let k = self.k;
-        let mut largest = 0.0f64;
-        for (i, column) in self.g.iter_mut().enumerate().take(k) {
+    /// Copies `a` in as G; whether it is the same matrix as the one loaded before.
+    fn load(&mut self, a: MatRef<'_, f64>) -> bool {
+        let mut unchanged = self.loaded;
+        for (i, column) in self.g.iter_mut().enumerate().take(self.k) {
             let source = if self.transposed {
                 a.transpose().col(i)
             } else {
                 a.col(i)
             };
             for (x, y) in column.iter_mut().zip(source.iter()) {
+                unchanged &= *x == *y;
                 *x = *y;
-                largest = largest.max(y.abs());
             }
         }
-        // Beyond this σ₁ may overflow (and NaN or ∞ fail it too): faer scales for itself.
-        if largest.is_nan() || largest > LARGEST_ENTRY {
+        self.loaded = true;
+        unchanged
+    }
+
+    /// The SVD of the loaded G from the current warm start in at most `max_sweeps` sweeps. On
+    /// `Unconverged` the state is garbage and must be re-seeded.
+    fn solve(&mut self, max_sweeps: u32) -> Outcome {
+        let k = self.k;
+        // ‖G‖²_F, also the test for NaN, ∞ and entries beyond ~1e154 (their squares overflow;
+        // faer scales for itself), with independent dot products instead of a chain of max.
+        let mut frobenius = self.frobenius();
+        if !frobenius.is_finite() {
             return Outcome::Unconverged;
         }
-        let (scale, unscale) = power_of_two_scale(largest);
-        for column in &mut self.g[..k] {
-            column.iter_mut().for_each(|x| *x *= scale);
+        let mut unscale = 1.0;
+        if !UNSCALED.contains(&frobenius) {
+            let largest = self.g[..k]
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, x| m.max(x.abs()));
+            let scale;
+            (scale, unscale) = power_of_two_scale(largest);
+            self.loaded = false;
+            for column in &mut self.g[..k] {
+                column.iter_mut().for_each(|x| *x *= scale);
+            }
+            frobenius = self.frobenius();
         }
+        // Squared: compared with ‖bⱼ‖², identically in the sweeps and below.
+        let negligible = NEGLIGIBLE * NEGLIGIBLE * self.rows as f64 * frobenius;
         self.extrapolate();
         // Rotations and the extrapolation round: a Q carried over thousands of steps would
         // drift away from orthogonal (and B = G Q away from G's singular values) without this.
         self.reorthogonalize_q();
-        for (b, q) in self.b.iter_mut().zip(&self.q).take(k) {
+        for (b, q) in self.b.iter_mut().zip(&self.qs[self.current]).take(k) {
             *b = [0.0; L];
             for (g, qij) in self.g.iter().zip(q).take(k) {
                 axpy(*qij, g, b);
             }
         }
-        let Some(sweeps) = self.sweep_until_orthogonal(max_sweeps) else {
-            self.previous = None;
+        let Some(sweeps) = self.sweep_until_orthogonal(max_sweeps, negligible) else {
+            self.has_previous = false;
             return Outcome::Unconverged;
         };
+        self.last_sweeps = sweeps;
+        // The same squared norms as the last sweep saw, so a column it skipped as negligible
+        // is completed here, and every other column passed its orthogonality test.
         for (norm, b) in self.norms.iter_mut().zip(&self.b).take(k) {
-            *norm = dot(b, b).sqrt();
+            *norm = dot(b, b);
         }
         self.sort_descending();
         for j in 0..k {
-            let sigma = self.norms[j];
-            if sigma < NEGLIGIBLE_NORM {
+            let square = self.norms[j];
+            let sigma = square.sqrt();
+            if square <= negligible {
                 self.complete(j);
             } else {
                 let inverse = 1.0 / sigma;
@@ -268,38 +331,49 @@ impl<const L: usize> Kernel<L> {
     /// Replaces the warm start Q_k by Q_k R with R = Q_{k−1}ᵀ Q_k, the rotation of the last
     /// step applied once more: along a smooth path the singular vectors turn at a nearly
     /// constant rate, so this start is off by O(h²) instead of O(h) and saves a sweep. Not
-    /// after a cold start (no Q_{k−1}) nor when R is far from the identity ([`SMOOTH_STEP`]).
+    /// after a cold start (no Q_{k−1}), nor after a jump ([`SMOOTH_SWEEPS`]) or a swap
+    /// ([`SMOOTH_STEP`]).
     fn extrapolate(&mut self) {
         let k = self.k;
-        let current = self.q;
-        let Some(previous) = self.previous.replace(current) else {
-            return;
+        let (first, second) = self.qs.split_at_mut(1);
+        let (current, older) = if self.current == 0 {
+            (&first[0], &mut second[0])
+        } else {
+            (&second[0], &mut first[0])
         };
-        let mut rotation = [[0.0; MAX_SHORT]; MAX_SHORT];
-        for (r, q) in rotation.iter_mut().zip(&current).take(k) {
-            for (rij, p) in r.iter_mut().zip(&previous).take(k) {
-                *rij = dot(p, q);
+        if self.has_previous && self.last_sweeps <= SMOOTH_SWEEPS {
+            let mut rotation: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
+            for (r, q) in rotation.iter_mut().zip(current).take(k) {
+                for (rij, p) in r.iter_mut().zip(older.iter()).take(k) {
+                    *rij = dot(p, q);
+                }
+            }
+            if (0..k).all(|j| rotation[j][j] >= SMOOTH_STEP) {
+                // Q_k R over Q_{k−1}, which becomes the warm start; Q_k the previous.
+                for (q, r) in older.iter_mut().zip(&rotation).take(k) {
+                    *q = [0.0; MAX_SHORT];
+                    for (c, rij) in current.iter().zip(r).take(k) {
+                        axpy(*rij, c, q);
+                    }
+                }
+                self.current = 1 - self.current;
+                return;
             }
         }
-        if (0..k).any(|j| rotation[j][j] < SMOOTH_STEP) {
-            return;
-        }
-        for (q, r) in self.q.iter_mut().zip(&rotation).take(k) {
-            *q = [0.0; MAX_SHORT];
-            for (c, rij) in current.iter().zip(r).take(k) {
-                axpy(*rij, c, q);
-            }
-        }
+        // No extrapolation: Q_k stays the warm start and becomes the previous too.
+        *older = *current;
+        self.has_previous = true;
     }
 
     /// One Björck (Newton–Schulz) step on Q: with QᵀQ = I + E, Q ← Q (I − E/2) has
     /// QᵀQ = I + O(E²). Q is orthogonal to rounding (E ~ 1e-15), so one step leaves it
     /// orthonormal to ~ε; unlike Gram–Schmidt its dot products are independent of each other,
-    /// with no chain of square roots and divisions.
+    /// with no chain of square roots and divisions. In place: a column updated before it is
+    /// used differs by O(E), which changes the result by O(E²).
     fn reorthogonalize_q(&mut self) {
         let k = self.k;
-        let q = self.q;
-        let mut e = [[0.0; MAX_SHORT]; MAX_SHORT];
+        let q = &mut self.qs[self.current];
+        let mut e: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
         for j in 0..k {
             for i in 0..=j {
                 let eij = dot(&q[i], &q[j]) - if i == j { 1.0 } else { 0.0 };
@@ -307,19 +381,25 @@ impl<const L: usize> Kernel<L> {
                 e[i][j] = eij;
             }
         }
-        for (qj, ej) in self.q.iter_mut().zip(&e).take(k) {
-            for (qi, eij) in q.iter().zip(ej).take(k) {
-                axpy(-0.5 * eij, qi, qj);
+        for (j, ej) in e.iter().enumerate().take(k) {
+            for (i, eij) in ej.iter().enumerate().take(k) {
+                let qi = q[i];
+                axpy(-0.5 * eij, &qi, &mut q[j]);
             }
         }
     }
 
-    /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q. Returns
-    /// the number of sweeps, the last of which rotated nothing, or `None` if `max_sweeps` did
-    /// not suffice.
-    fn sweep_until_orthogonal(&mut self, max_sweeps: u32) -> Option<u32> {
+    /// ‖G‖²_F.
+    fn frobenius(&self) -> f64 {
+        self.g[..self.k].iter().map(|g| dot(g, g)).sum()
+    }
+
+    /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q; columns
+    /// with ‖bⱼ‖² ≤ `negligible` are left alone. Returns the number of sweeps, the last of which
+    /// rotated nothing, or `None` if `max_sweeps` did not suffice.
+    fn sweep_until_orthogonal(&mut self, max_sweeps: u32, negligible: f64) -> Option<u32> {
         let k = self.k;
-        // TOLERANCE² · L, compared with γ²/(αβ): no square roots on the test.
+        // Squared, compared with γ²/(αβ): no square roots on the test.
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
@@ -329,23 +409,18 @@ impl<const L: usize> Kernel<L> {
             let mut rotated = false;
             for &(i, j) in &self.pairs[..self.pair_count] {
                 let (alpha, beta) = (self.norms[i], self.norms[j]);
+                // A negligible column (or a zero one) has nothing to orthogonalise.
+                if alpha <= negligible || beta <= negligible {
+                    continue;
+                }
                 let gamma = dot(&self.b[i], &self.b[j]);
-                // Also skips a pair with a zero column (γ = 0): nothing to orthogonalise.
                 if gamma * gamma <= tolerance * alpha * beta {
                     continue;
                 }
-                // The smaller of the two angles that make the columns orthogonal (|θ| ≤ π/4, so
-                // that columns keep their order from one step to the next): tan 2θ = 2γ/(β − α).
-                // With d = β − α, r = √(d² + 4γ²) and w = |d| + r: cos θ = √(w / 2r) and
-                // tan θ = 2γ sign(d) / w, two square roots and one division on the chain.
-                let d = beta - alpha;
-                let r = (d * d + 4.0 * gamma * gamma).sqrt();
-                let w = d.abs() + r;
-                let t = 2.0 * gamma * 1f64.copysign(d) / w;
-                let c = (w / (2.0 * r)).sqrt();
+                let (t, c) = rotation(beta - alpha, gamma);
                 let (bi, bj) = pair_mut(&mut self.b, i, j);
                 rotate(bi, bj, c, c * t);
-                let (qi, qj) = pair_mut(&mut self.q, i, j);
+                let (qi, qj) = pair_mut(&mut self.qs[self.current], i, j);
                 rotate(qi, qj, c, c * t);
                 self.norms[i] = alpha - t * gamma;
                 self.norms[j] = beta + t * gamma;
@@ -372,7 +447,7 @@ impl<const L: usize> Kernel<L> {
             if best != j {
                 self.norms.swap(j, best);
                 self.b.swap(j, best);
-                self.q.swap(j, best);
+                self.qs[self.current].swap(j, best);
             }
         }
     }
@@ -399,6 +474,29 @@ impl<const L: usize> Kernel<L> {
         }
         let inverse = 1.0 / dot(pj, pj).sqrt();
         pj.iter_mut().for_each(|x| *x *= inverse);
+    }
+}
+
+/// Below this |τ| = |2γ/d| the rotation's series are exact to rounding (next terms ~τ⁴/8).
+const SMALL_ANGLE: f64 = 1e-6;
+
+/// tan θ and cos θ of the rotation that makes two columns with ‖y‖² − ‖x‖² = d and x·y = γ
+/// orthogonal: tan 2θ = τ = 2γ/d, the smaller of the two angles (|θ| ≤ π/4, so that columns keep
+/// their order from one step to the next).
+///
+/// With r = √(d² + 4γ²) and w = |d| + r: tan θ = 2γ sign(d) / w and cos θ = √(w / 2r), two
+/// square roots and a division on the dependency chain. Once the warm start is close (every
+/// rotation after the first sweep), |τ| < 1e-6 and the series tan θ = τ/2 (1 − τ²/4),
+/// cos θ = 1 − tan²θ / 2 need only the division τ = 2γ/d.
+fn rotation(d: f64, gamma: f64) -> (f64, f64) {
+    if 2.0 * gamma.abs() < SMALL_ANGLE * d.abs() {
+        let tau = 2.0 * gamma / d;
+        let t = 0.5 * tau * (1.0 - 0.25 * tau * tau);
+        (t, 1.0 - 0.5 * t * t)
+    } else {
+        let r = (d * d + 4.0 * gamma * gamma).sqrt();
+        let w = d.abs() + r;
+        (2.0 * gamma * 1f64.copysign(d) / w, (w / (2.0 * r)).sqrt())
     }
 }
 

@@ -6,9 +6,11 @@ use dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors, SvdError};
 use faer::{Col, ColRef, Mat, MatRef, Par};
 
-/// Sweep bound of a warm start. Along a control trajectory the warm start converges in 2–4
-/// sweeps (the last one confirms); a start that needs more than this is far from the previous
-/// step (a jump to a new configuration, a new weighting) and faer is cheaper from there.
+/// Sweep bound of a warm start. Along a control trajectory the warm start converges in two
+/// sweeps plus the one that confirms it (up to five on entering the singular region, where the
+/// weighting starts to move); from an unrelated start (a jump to a new configuration) Jacobi
+/// needs 5–7, so most jumps still converge within the bound, to the same accuracy, and faster
+/// than faer. The bound caps what a hopeless start costs before the fallback.
 const MAX_SWEEPS: u32 = 6;
 
 /// How [`Svd::compute`] decomposes.
@@ -33,9 +35,10 @@ pub struct SvdStats {
     pub cold: u64,
     /// Decompositions by the warm-started Jacobi SVD.
     pub warm: u64,
-    /// Warm starts abandoned for faer after [`MAX_SWEEPS`] sweeps.
+    /// Warm starts abandoned for faer: not converged within the sweep bound.
     pub fallbacks: u64,
-    /// Sweeps of the successful warm decompositions (mean = sweeps / warm).
+    /// Sweeps of the successful warm decompositions (mean = sweeps / warm); none for a matrix
+    /// identical to the previous one, whose factors are kept (and counted as warm).
     pub sweeps: u64,
 }
 
@@ -64,6 +67,8 @@ pub struct Svd {
     /// Whether `jacobi` holds the vectors of a previous decomposition of this matrix (always
     /// false without a kernel).
     warm_ready: bool,
+    /// Whether u, s, v are the factors of the last matrix given (the last compute succeeded).
+    factors_valid: bool,
     stats: SvdStats,
     scratch: MemBuffer,
 }
@@ -96,6 +101,7 @@ impl Svd {
             method,
             jacobi: Jacobi::new(rows, cols),
             warm_ready: false,
+            factors_valid: false,
             stats: SvdStats::default(),
             scratch: MemBuffer::new(req),
         }
@@ -109,30 +115,44 @@ impl Svd {
     pub fn set_method(&mut self, method: SvdMethod) {
         self.method = method;
         self.warm_ready = false;
+        self.factors_valid = false;
     }
 
     pub fn stats(&self) -> SvdStats {
         self.stats
     }
 
-    /// Decomposes `a` (m×n as given to [`Svd::new`]).
+    /// Decomposes `a` (m×n as given to [`Svd::new`]). With the warm method, the same matrix as
+    /// last time keeps its factors, bit for bit: a caller that steps one input twice gets one
+    /// answer, as from faer, instead of two that differ by the rounding of the warm start.
     pub fn compute(&mut self, a: MatRef<'_, f64>) -> Result<(), SvdError> {
-        let warm = match self.jacobi.as_mut() {
-            Some(jacobi) if self.method == SvdMethod::Warm && self.warm_ready => Some(jacobi),
-            _ => None,
-        };
-        if let Some(jacobi) = warm {
-            match jacobi.solve(a, MAX_SWEEPS) {
-                Outcome::Converged(sweeps) => {
-                    jacobi.write(&mut self.u, &mut self.s, &mut self.v);
+        let result = self.decompose(a);
+        self.factors_valid = result.is_ok();
+        result
+    }
+
+    fn decompose(&mut self, a: MatRef<'_, f64>) -> Result<(), SvdError> {
+        match self.jacobi.as_mut() {
+            Some(jacobi) if self.method == SvdMethod::Warm => {
+                if jacobi.load(a) && self.factors_valid {
                     self.stats.warm += 1;
-                    self.stats.sweeps += u64::from(sweeps);
                     return Ok(());
                 }
-                Outcome::Unconverged => self.stats.fallbacks += 1,
+                if self.warm_ready {
+                    match jacobi.solve(MAX_SWEEPS) {
+                        Outcome::Converged(sweeps) => {
+                            jacobi.write(&mut self.u, &mut self.s, &mut self.v);
+                            self.stats.warm += 1;
+                            self.stats.sweeps += u64::from(sweeps);
+                            return Ok(());
+                        }
+                        Outcome::Unconverged => self.stats.fallbacks += 1,
+                    }
+                } else {
+                    self.stats.cold += 1;
+                }
             }
-        } else {
-            self.stats.cold += 1;
+            _ => self.stats.cold += 1,
         }
         self.warm_ready = false;
         svd(

@@ -1,95 +1,688 @@
-mod common;
-use common::*;
-use ikd_solver::{StepInput, Svd, SvdMethod, SvdStats};
-use rand::Rng;
+//! The warm-started Jacobi SVD against faer's SVD, the reference: on smooth matrix paths of
+//! every supported shape, on the awkward cases (rank-deficient, exactly singular, zero,
+//! repeated and crossing singular values, sign flips, jumps, extreme scales), and as a property
+//! over long random trajectories of every robot, through singularities, where the whole
+//! `Solver::step` with the warm method must give faer's δq.
+//!
+//! Tolerances. Singular values: `|σᵢ − σᵢ*| ≤ 1e-12 · max(σᵢ*, σ₁*/100)`, i.e. 1e-12 relative
+//! for every σᵢ ≥ σ₁/100 and 1e-14·σ₁ absolute below. A relative bound cannot hold for a
+//! singular value that is zero up to rounding (the TR400 at q5 = π/2 has σ₅ ~ 1e-17): both SVDs
+//! are backward stable, so by Weyl's inequality each is within ~k·ε·σ₁ ≈ 1e-15·σ₁ of the
+//! truth, and that absolute floor is all two correct results can share. Factors: U and V
+//! orthonormal and U Σ Vᵀ = A to 1e-14 (relative to σ₁). δq: 1e-10 relative.
 
-fn irb() -> ikd_profile::Robot {
-    let dir = repo().join("robots/irb2000");
-    if dir.join("profile.toml").is_file() {
-        profile("irb2000")
-    } else {
-        ikd_profile::Robot::from_urdf(&dir.join("irb2000.urdf"), &Default::default()).unwrap()
+mod common;
+
+use common::*;
+use faer::{Mat, MatRef};
+use ikd_model::ChainSpec;
+use ikd_profile::Robot;
+use ikd_solver::{
+    LambdaRule, Mode, Solver, StepInput, StepReport, StepSettings, Svd, SvdMethod, SvdStats,
+    WeightRule,
+};
+use proptest::prelude::*;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Largest |σᵢ − σᵢ*| allowed (see the module comment).
+fn sigma_tolerance(reference: f64, largest: f64) -> f64 {
+    1e-12 * reference.max(largest / 100.0)
+}
+
+/// Orthonormality of U and V, and U Σ Vᵀ = A, relative to σ₁.
+const FACTOR_TOLERANCE: f64 = 1e-14;
+
+/// Checks `svd` as a thin SVD of `a`, and its singular values against `reference`'s.
+fn check_svd(svd: &Svd, reference: &Svd, a: MatRef<'_, f64>, context: &str) {
+    let (m, n) = (a.nrows(), a.ncols());
+    let k = m.min(n);
+    let (u, s, v) = (svd.u(), svd.s(), svd.v());
+    assert_eq!(
+        (u.nrows(), u.ncols(), s.nrows(), v.nrows(), v.ncols()),
+        (m, k, k, n, k)
+    );
+    let largest = reference.s()[0];
+    for i in 0..k {
+        assert!(s[i] >= 0.0, "{context}: σ{i} = {} < 0", s[i]);
+        if i > 0 {
+            assert!(s[i] <= s[i - 1], "{context}: σ not sorted: {s:?}");
+        }
+        let expected = reference.s()[i];
+        assert!(
+            (s[i] - expected).abs() <= sigma_tolerance(expected, largest),
+            "{context}: σ{i} = {:e}, faer {expected:e} (Δ = {:e})",
+            s[i],
+            s[i] - expected
+        );
+    }
+    let scale = largest.max(f64::MIN_POSITIVE);
+    for (name, x) in [("U", u), ("V", v)] {
+        let gram = x.transpose() * x;
+        for i in 0..k {
+            for j in 0..k {
+                let expected = if i == j { 1.0 } else { 0.0 };
+                assert!(
+                    (gram[(i, j)] - expected).abs() <= FACTOR_TOLERANCE,
+                    "{context}: {name}ᵀ{name}[{i},{j}] = {:e}",
+                    gram[(i, j)]
+                );
+            }
+        }
+    }
+    let rebuilt = u * Mat::from_fn(k, k, |i, j| if i == j { s[i] } else { 0.0 }) * v.transpose();
+    for r in 0..m {
+        for c in 0..n {
+            assert!(
+                (rebuilt[(r, c)] - a[(r, c)]).abs() <= FACTOR_TOLERANCE * scale,
+                "{context}: UΣVᵀ[{r},{c}] = {:e}, A = {:e}",
+                rebuilt[(r, c)],
+                a[(r, c)]
+            );
+        }
+    }
+}
+
+/// Decomposes `a` with both methods and checks the warm one.
+fn compare(warm: &mut Svd, faer: &mut Svd, a: MatRef<'_, f64>, context: &str) {
+    warm.compute(a).unwrap();
+    faer.compute(a).unwrap();
+    check_svd(warm, faer, a, context);
+}
+
+fn random_matrix(m: usize, n: usize, rng: &mut ChaCha8Rng) -> Mat<f64> {
+    Mat::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0))
+}
+
+/// Every shape the warm kernel takes: min(m, n) ≤ 6, max(m, n) ≤ 16, wide and tall.
+fn shapes() -> Vec<(usize, usize)> {
+    let mut shapes = Vec::new();
+    for short in 1..=6 {
+        for long in short..=16 {
+            shapes.push((short, long));
+            if long != short {
+                shapes.push((long, short));
+            }
+        }
+    }
+    shapes
+}
+
+#[test]
+fn warm_equals_faer_along_smooth_paths_of_every_shape() {
+    let mut rng = rng(11);
+    for (m, n) in shapes() {
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        // A(t) = A₀ + t A₁ + t² A₂: singular values and vectors move smoothly, and cross.
+        let [a0, a1, a2] = [(); 3].map(|_| random_matrix(m, n, &mut rng));
+        for step in 0..200 {
+            let t = step as f64 * 0.01;
+            let a = &a0 + &a1 * t + &a2 * (t * t);
+            compare(
+                &mut warm,
+                &mut faer,
+                a.as_ref(),
+                &format!("{m}×{n} step {step}"),
+            );
+        }
+        let stats = warm.stats();
+        assert_eq!(stats.cold, 1, "{m}×{n}: {stats:?}");
+        assert_eq!(stats.fallbacks, 0, "{m}×{n}: {stats:?}");
+        assert!(
+            stats.sweeps <= 5 * stats.warm,
+            "{m}×{n}: {:.2} sweeps per step",
+            stats.sweeps as f64 / stats.warm as f64
+        );
+    }
+}
+
+/// `U diag(σ) Vᵀ` with random orthogonal U (m×k), V (n×k).
+fn with_singular_values(m: usize, n: usize, sigma: &[f64], rng: &mut ChaCha8Rng) -> Mat<f64> {
+    let k = m.min(n);
+    let u = random_matrix(m, m, rng).qr().compute_Q();
+    let v = random_matrix(n, n, rng).qr().compute_Q();
+    let s = Mat::from_fn(k, k, |i, j| if i == j { sigma[i] } else { 0.0 });
+    u.subcols(0, k) * s * v.subcols(0, k).transpose()
+}
+
+#[test]
+fn rank_deficient_zero_and_repeated_singular_values() {
+    let mut rng = rng(12);
+    for (m, n) in [
+        (5, 5),
+        (6, 6),
+        (6, 7),
+        (6, 16),
+        (7, 6),
+        (16, 6),
+        (3, 5),
+        (5, 3),
+    ] {
+        let k = m.min(n);
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        let mut cases: Vec<(String, Mat<f64>)> = vec![
+            ("zero".into(), Mat::zeros(m, n)),
+            (
+                "identity-like".into(),
+                Mat::from_fn(m, n, |r, c| f64::from(u8::from(r == c))),
+            ),
+        ];
+        for zeros in 1..k {
+            let mut sigma: Vec<f64> = (0..k).map(|i| 2.0 - i as f64 * 0.1).collect();
+            sigma[k - zeros..].fill(0.0);
+            cases.push((
+                format!("rank {}", k - zeros),
+                with_singular_values(m, n, &sigma, &mut rng),
+            ));
+        }
+        cases.push((
+            "all σ equal".into(),
+            with_singular_values(m, n, &vec![1.5; k], &mut rng),
+        ));
+        let mut pairs: Vec<f64> = (0..k).map(|i| 3.0 - (i / 2) as f64).collect();
+        pairs.sort_by(|a, b| b.total_cmp(a));
+        cases.push((
+            "σ in equal pairs".into(),
+            with_singular_values(m, n, &pairs, &mut rng),
+        ));
+        let mut zero_row = random_matrix(m, n, &mut rng);
+        zero_row.row_mut(0).fill(0.0);
+        cases.push(("zero row".into(), zero_row));
+        let mut zero_col = random_matrix(m, n, &mut rng);
+        zero_col.col_mut(n - 1).fill(0.0);
+        cases.push(("zero column".into(), zero_col));
+        // Each case is reached from the previous one (a jump) and then held and perturbed by
+        // a tiny smooth drift, so that the warm start meets it from a close neighbour.
+        let drift = random_matrix(m, n, &mut rng);
+        for (name, a) in &cases {
+            for step in 0..5 {
+                let moved = a + &drift * (1e-9 * step as f64);
+                let a = if step == 4 { a.clone() } else { moved };
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    a.as_ref(),
+                    &format!("{m}×{n} {name} #{step}"),
+                );
+            }
+        }
+        assert!(warm.stats().warm > 0, "{m}×{n}: {:?}", warm.stats());
     }
 }
 
 #[test]
-#[ignore]
-fn explore() {
-    let mut robots = all_robots();
-    robots.push(irb());
-    for robot in robots {
-        let solver = unlimited(robot.solver());
-        let (m, n) = (solver.rows(), solver.joints());
-        let mut ws = solver.workspace();
-        ws.set_svd_method(SvdMethod::Faer);
+fn crossing_singular_values_swap_their_vectors() {
+    let mut rng = rng(13);
+    for (m, n) in [(5, 5), (6, 6), (6, 7), (7, 6)] {
+        let k = m.min(n);
+        let u = random_matrix(m, m, &mut rng).qr().compute_Q();
+        let v = random_matrix(n, n, &mut rng).qr().compute_Q();
         let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut cold = Svd::new(m, n, SvdMethod::Faer);
-        let mut rng = rng(5);
-        for dt in [0.01, 0.001] {
-            let q0 = random_q(&solver, &mut rng);
-            let amp: Vec<f64> = (0..n).map(|_| rng.random_range(0.2..0.8)).collect();
-            let om: Vec<f64> = (0..n).map(|_| rng.random_range(0.3..2.0)).collect();
-            let mut hist = [0u64; 10];
-            let before = warm.stats();
-            let mut worst = 0.0f64;
-            for step in 0..5000 {
-                let t = step as f64 * dt;
-                let q: Vec<f64> = (0..n).map(|j| q0[j] + amp[j] * (om[j] * t).sin()).collect();
-                let dx = vec![0.0; m];
-                solver
-                    .step(&mut ws, &StepInput { q: &q, dx: &dx, dt }, robot.defaults())
-                    .unwrap();
-                let j = ws.task_jacobian();
-                let s0 = warm.stats();
-                warm.compute(j).unwrap();
-                cold.compute(j).unwrap();
-                let s1 = warm.stats();
-                if s1.warm > s0.warm {
-                    hist[(s1.sweeps - s0.sweeps) as usize] += 1;
-                }
-                for i in 0..m.min(n) {
-                    let e = (warm.s()[i] - cold.s()[i]).abs() / cold.s()[0];
-                    worst = worst.max(e);
-                }
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        // σ₁(t) falls from 3 to 1 while σ₂(t) rises from 1 to 3: they cross at t = 1/2, where
+        // the vectors of the two largest singular values must swap places.
+        let mut first_u = None;
+        for step in 0..=100 {
+            let t = step as f64 / 100.0;
+            let mut sigma: Vec<f64> = (0..k).map(|i| 0.5 - 0.05 * i as f64).collect();
+            sigma[0] = 3.0 - 2.0 * t;
+            sigma[1] = 1.0 + 2.0 * t;
+            let s = Mat::from_fn(k, k, |i, j| if i == j { sigma[i] } else { 0.0 });
+            let a = u.subcols(0, k) * s * v.subcols(0, k).transpose();
+            compare(
+                &mut warm,
+                &mut faer,
+                a.as_ref(),
+                &format!("{m}×{n} t = {t}"),
+            );
+            let u1 = warm.u().col(0).to_owned();
+            if step == 0 {
+                first_u = Some(u1);
+            } else if step == 100 {
+                // The final top vector is the initial second one, not the initial top one.
+                let first = first_u.as_ref().unwrap();
+                assert!(
+                    (first.transpose() * &u1).abs() < 1e-10,
+                    "{m}×{n}: top vector did not swap"
+                );
+                assert!((u.col(1).transpose() * &u1).abs() > 1.0 - 1e-10);
             }
-            let st: SvdStats = warm.stats();
-            println!(
-                "{} {m}x{n} dt={dt}: sweeps hist {:?} fallbacks {} cold {} worst |ds|/s1 {worst:e}",
-                robot.name(),
-                hist,
-                st.fallbacks - before.fallbacks,
-                st.cold - before.cold
+        }
+        assert_eq!(warm.stats().fallbacks, 0, "{m}×{n}: {:?}", warm.stats());
+    }
+}
+
+#[test]
+fn sign_flips_and_permutations_between_steps() {
+    let mut rng = rng(14);
+    for (m, n) in [(5, 5), (6, 6), (6, 7), (7, 6), (3, 12)] {
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        let a = random_matrix(m, n, &mut rng);
+        let drift = random_matrix(m, n, &mut rng);
+        for step in 0..60 {
+            let mut b = &a + &drift * (0.002 * step as f64);
+            match step % 4 {
+                // −A: every singular vector pair changes sign.
+                1 => b = -b,
+                // Rows swapped (U's rows permuted) or columns swapped (V's rows permuted).
+                2 => {
+                    let first = b.row(0).to_owned();
+                    let last = b.row(m - 1).to_owned();
+                    b.row_mut(0).copy_from(&last);
+                    b.row_mut(m - 1).copy_from(&first);
+                }
+                3 => {
+                    let first = b.col(0).to_owned();
+                    let last = b.col(n - 1).to_owned();
+                    b.col_mut(0).copy_from(&last);
+                    b.col_mut(n - 1).copy_from(&first);
+                }
+                _ => {}
+            }
+            compare(
+                &mut warm,
+                &mut faer,
+                b.as_ref(),
+                &format!("{m}×{n} step {step}"),
             );
         }
-        // jumps
-        let mut hist = [0u64; 10];
-        let before = warm.stats();
-        for _ in 0..500 {
-            let q = random_q(&solver, &mut rng);
-            let dx = vec![0.0; m];
-            solver
-                .step(
-                    &mut ws,
-                    &StepInput {
-                        q: &q,
-                        dx: &dx,
-                        dt: 0.01,
-                    },
-                    robot.defaults(),
-                )
-                .unwrap();
-            let s0 = warm.stats();
-            warm.compute(ws.task_jacobian()).unwrap();
-            let s1 = warm.stats();
-            if s1.warm > s0.warm {
-                hist[(s1.sweeps - s0.sweeps) as usize] += 1;
-            }
+    }
+}
+
+#[test]
+fn jumps_are_exact_and_fall_back_when_the_sweep_bound_is_reached() {
+    let mut rng = rng(15);
+    let mut total = SvdStats::default();
+    for (m, n) in [(5, 5), (6, 6), (6, 7), (6, 16), (16, 6)] {
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        for step in 0..300 {
+            // Ill-conditioned random matrices, a new one every step.
+            let scales: Vec<f64> = (0..m)
+                .map(|_| 10f64.powf(rng.random_range(-6.0..0.0)))
+                .collect();
+            let a = Mat::from_fn(m, n, |r, _| scales[r] * rng.random_range(-1.0..1.0));
+            compare(
+                &mut warm,
+                &mut faer,
+                a.as_ref(),
+                &format!("{m}×{n} jump {step}"),
+            );
         }
-        println!(
-            "{} jumps: hist {:?} fallbacks {}",
-            robot.name(),
-            hist,
-            warm.stats().fallbacks - before.fallbacks
+        total = total + warm.stats();
+    }
+    // Each jump either converges within the sweep bound (and was checked above) or falls back.
+    assert_eq!(total.cold, 5);
+    assert_eq!(total.warm + total.fallbacks, 5 * 299);
+    assert!(total.fallbacks > 0, "{total:?}");
+}
+
+#[test]
+fn extreme_scales() {
+    let mut rng = rng(16);
+    for (m, n) in [(6, 6), (6, 7), (7, 6)] {
+        let a = random_matrix(m, n, &mut rng);
+        let drift = random_matrix(m, n, &mut rng);
+        // (Not beyond: at 1e-300 faer's own result loses its accuracy to subnormal numbers.)
+        for scale in [1e-150, 1e-20, 1e20, 1e150] {
+            let mut warm = Svd::new(m, n, SvdMethod::Warm);
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            for step in 0..10 {
+                let b = (&a + &drift * (0.01 * step as f64)) * scale;
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    b.as_ref(),
+                    &format!("{m}×{n} ×{scale:e}"),
+                );
+            }
+            assert_eq!(warm.stats().fallbacks, 0, "×{scale:e}: {:?}", warm.stats());
+        }
+        // Entries near overflow: the kernel declines them and the answer is faer's, here its
+        // NoConvergence error (faer does not take such matrices either).
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        warm.compute(a.as_ref()).unwrap();
+        let huge = &a * 1e305;
+        assert_eq!(warm.compute(huge.as_ref()), faer.compute(huge.as_ref()));
+        assert_eq!((warm.stats().cold, warm.stats().fallbacks), (1, 1));
+    }
+}
+
+#[test]
+fn shapes_beyond_the_kernel_always_use_faer() {
+    let mut rng = rng(17);
+    for (m, n) in [(7, 8), (6, 17), (17, 6)] {
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        for _ in 0..3 {
+            compare(
+                &mut warm,
+                &mut faer,
+                random_matrix(m, n, &mut rng).as_ref(),
+                "large",
+            );
+        }
+        assert_eq!(
+            warm.stats(),
+            SvdStats {
+                cold: 3,
+                ..SvdStats::default()
+            }
         );
+    }
+}
+
+#[test]
+fn the_same_matrix_again_keeps_its_factors_bit_for_bit() {
+    let mut rng = rng(18);
+    for (m, n) in [(5, 5), (6, 7), (7, 6)] {
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let a = random_matrix(m, n, &mut rng);
+        let b = &a + random_matrix(m, n, &mut rng) * 1e-3;
+        // After faer's cold start, and after a warm decomposition.
+        for x in [&a, &b] {
+            warm.compute(x.as_ref()).unwrap();
+            let (u, s, v) = (
+                warm.u().to_owned(),
+                warm.s().to_owned(),
+                warm.v().to_owned(),
+            );
+            let sweeps = warm.stats().sweeps;
+            warm.compute(x.as_ref()).unwrap();
+            assert!(
+                warm.u() == u.as_ref() && warm.s() == s.as_ref() && warm.v() == v.as_ref(),
+                "{m}×{n}"
+            );
+            assert_eq!(warm.stats().sweeps, sweeps, "{m}×{n}: decomposed again");
+        }
+    }
+}
+
+#[test]
+fn workspace_defaults_to_warm_and_switches() {
+    let robot = profile("tr400");
+    let solver = robot.solver();
+    let mut ws = solver.workspace();
+    assert_eq!(ws.svd_method(), SvdMethod::Warm);
+    let dx = [0.001; 5];
+    let mut reports = Vec::new();
+    for q5 in [0.3, 0.31, 0.31] {
+        let q = [0.0, -0.1, 0.1, -0.1, q5];
+        let input = StepInput {
+            q: &q,
+            dx: &dx,
+            dt: 0.01,
+        };
+        reports.push(*solver.step(&mut ws, &input, robot.defaults()).unwrap());
+    }
+    // One cold start, then warm; the repeated configuration gives the same step exactly.
+    let stats = ws.svd_stats();
+    assert_eq!((stats.cold, stats.warm, stats.fallbacks), (1, 2, 0));
+    assert_eq!(reports[1], reports[2]);
+    ws.set_svd_method(SvdMethod::Faer);
+    assert_eq!(ws.svd_method(), SvdMethod::Faer);
+    let q = [0.0, -0.1, 0.1, -0.1, 0.31];
+    let input = StepInput {
+        q: &q,
+        dx: &dx,
+        dt: 0.01,
+    };
+    let faer = *solver.step(&mut ws, &input, robot.defaults()).unwrap();
+    assert_eq!((ws.svd_stats().cold, ws.svd_stats().warm), (2, 2));
+    check_steps(&reports[2], &faer, "tr400 q5 = 0.31");
+}
+
+// --- Robot trajectories -------------------------------------------------------------------
+
+/// Every robot the solver serves: the profiles and fixtures of `all_robots`, and the
+/// IRB 2000 from its bare URDF (full base task) while it has no profile.
+fn robots() -> Vec<Robot> {
+    let mut robots = all_robots();
+    if !robots.iter().any(|r| r.name() == "irb2000") {
+        let urdf = repo().join("robots/irb2000/irb2000.urdf");
+        robots.push(Robot::from_urdf(&urdf, &ChainSpec::default()).unwrap());
+    }
+    robots
+}
+
+/// The joint and the value where a robot's wrist is singular, which trajectories are made to
+/// pass through and sometimes to stop exactly at.
+fn singular_joint(robot: &Robot) -> Option<(usize, f64)> {
+    match robot.name() {
+        "tr400" => Some((4, FRAC_PI_2)),
+        "irb2000" => Some((4, 0.0)),
+        _ => None,
+    }
+}
+
+/// Settings that make every step go through the weighted second decomposition near
+/// singularities: region damping and a region weight on the last task row.
+fn weighted_region(solver: &Solver) -> StepSettings {
+    let mut variable = [false; 6];
+    variable[solver.rows() - 1] = true;
+    StepSettings {
+        mode: Mode::Wdls,
+        lambda: LambdaRule::Region { lambda_max: 0.05 },
+        weights: WeightRule::Region {
+            w_min: 0.05,
+            variable,
+        },
+        epsilon: 0.1,
+        sigma_hat: ikd_solver::SigmaHat::Exact,
+        rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
+    }
+}
+
+/// A smooth joint path: `c_j + a_j sin(ω_j t + φ_j)` within each joint's range; the
+/// singular joint (if any) swings through its singular value and, with a dead zone, dwells
+/// exactly at it for a while on each pass (continuous, as a robot stopping at a singular pose);
+/// `c` is redrawn at random steps: jumps to a new configuration.
+struct Trajectory {
+    centre: Vec<f64>,
+    amplitude: Vec<f64>,
+    omega: Vec<f64>,
+    phase: Vec<f64>,
+    singular: Option<(usize, f64)>,
+    /// Fraction of the singular joint's sine wave spent exactly at the singular value.
+    dwell: f64,
+    jump_probability: f64,
+}
+
+impl Trajectory {
+    fn new(solver: &Solver, singular: Option<(usize, f64)>, rng: &mut ChaCha8Rng) -> Self {
+        let n = solver.joints();
+        let mut t = Trajectory {
+            centre: vec![0.0; n],
+            amplitude: (0..n).map(|_| rng.random_range(0.05..0.6)).collect(),
+            omega: (0..n).map(|_| rng.random_range(0.2..2.5)).collect(),
+            phase: (0..n).map(|_| rng.random_range(0.0..2.0 * PI)).collect(),
+            singular,
+            dwell: if rng.random_bool(0.5) {
+                rng.random_range(0.02..0.3)
+            } else {
+                0.0
+            },
+            jump_probability: if rng.random_bool(0.5) { 0.0 } else { 0.003 },
+        };
+        t.redraw_centre(solver, rng);
+        t
+    }
+
+    fn redraw_centre(&mut self, solver: &Solver, rng: &mut ChaCha8Rng) {
+        for (j, limit) in solver.limits().joints().iter().enumerate() {
+            let (lo, hi) = limit.position.unwrap_or((-PI, PI));
+            self.amplitude[j] = self.amplitude[j].min(0.2 * (hi - lo));
+            let pad = self.amplitude[j] + 0.05 * (hi - lo);
+            self.centre[j] = rng.random_range(lo + pad..hi - pad);
+        }
+        if let Some((joint, value)) = self.singular {
+            self.centre[joint] = value;
+            self.amplitude[joint] = self.amplitude[joint].min(0.4);
+        }
+    }
+
+    fn at(&self, step: usize, dt: f64) -> Vec<f64> {
+        let t = step as f64 * dt;
+        (0..self.centre.len())
+            .map(|j| {
+                let wave = (self.omega[j] * t + self.phase[j]).sin();
+                if self.singular.is_some_and(|(joint, _)| joint == j) {
+                    // Exactly the singular value (centre + 0) while |wave| < dwell.
+                    let outside = (wave.abs() - self.dwell).max(0.0) / (1.0 - self.dwell);
+                    self.centre[j] + self.amplitude[j] * outside.copysign(wave)
+                } else {
+                    self.centre[j] + self.amplitude[j] * wave
+                }
+            })
+            .collect()
+    }
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn max_abs(a: &[f64]) -> f64 {
+    a.iter().map(|x| x.abs()).fold(0.0, f64::max)
+}
+
+/// The same step with both methods: equal δq (1e-10 relative), λ², W and singular values.
+fn check_steps(warm: &StepReport, faer: &StepReport, context: &str) {
+    let scale = max_abs(faer.dq());
+    assert!(
+        max_abs_diff(warm.dq(), faer.dq()) <= 1e-10 * scale,
+        "{context}: δq {:?} vs faer {:?}",
+        warm.dq(),
+        faer.dq()
+    );
+    // λ² (what δq depends on), not λ: λ = λmax √(1 − (σ̂/ε)²) has an infinite slope at the
+    // region's boundary, where an ε-sized difference in σ̂ = σₘ is a large relative one in λ.
+    // λ² = λmax²(1 − (σ̂/ε)²) has slope 2λmax²σ̂/ε² ≤ 0.05 in these settings, so σ̂'s rounding
+    // (~1e-16 here) moves it by less than 1e-15.
+    let (lw, lf) = (warm.lambda.powi(2), faer.lambda.powi(2));
+    assert!(
+        (lw - lf).abs() <= 1e-15,
+        "{context}: λ² {lw:e} vs faer {lf:e}"
+    );
+    assert!(
+        max_abs_diff(warm.weights(), faer.weights()) <= 1e-10,
+        "{context}: W"
+    );
+    let largest = faer.singular_values()[0];
+    for (s, expected) in warm.singular_values().iter().zip(faer.singular_values()) {
+        assert!(
+            (s - expected).abs() <= sigma_tolerance(*expected, largest),
+            "{context}: σ {:?} vs faer {:?}",
+            warm.singular_values(),
+            faer.singular_values()
+        );
+    }
+}
+
+/// One trajectory of one robot: every step with both methods (and the bare SVD of J with both),
+/// compared. Returns the warm side's statistics and how many fallbacks happened at steps that
+/// were neither the first nor a jump (where the warm start has nothing close to start from).
+fn run_trajectory(
+    robot: &Robot,
+    seed: u64,
+    steps: usize,
+    dt: f64,
+    weighted: bool,
+) -> (SvdStats, u64) {
+    let solver = robot.solver();
+    let (m, n) = (solver.rows(), solver.joints());
+    let settings = if weighted {
+        weighted_region(solver)
+    } else {
+        *robot.defaults()
+    };
+    let mut rng = rng(seed);
+    let mut path = Trajectory::new(solver, singular_joint(robot), &mut rng);
+    let mut warm_ws = solver.workspace();
+    let mut faer_ws = solver.workspace();
+    faer_ws.set_svd_method(SvdMethod::Faer);
+    let mut warm_svd = Svd::new(m, n, SvdMethod::Warm);
+    let mut faer_svd = Svd::new(m, n, SvdMethod::Faer);
+    let mut unexpected = 0;
+    for step in 0..steps {
+        let jump = rng.random_bool(path.jump_probability);
+        if jump {
+            path.redraw_centre(solver, &mut rng);
+        }
+        let q = path.at(step, dt);
+        let dx = random_vec(m, 0.01, &mut rng);
+        let input = StepInput { q: &q, dx: &dx, dt };
+        let context = format!("{} seed {seed} step {step} q {q:?}", robot.name());
+        let before = warm_ws.svd_stats().fallbacks + warm_svd.stats().fallbacks;
+        let warm = *solver.step(&mut warm_ws, &input, &settings).unwrap();
+        let faer = *solver.step(&mut faer_ws, &input, &settings).unwrap();
+        check_steps(&warm, &faer, &context);
+        compare(
+            &mut warm_svd,
+            &mut faer_svd,
+            warm_ws.task_jacobian(),
+            &context,
+        );
+        let after = warm_ws.svd_stats().fallbacks + warm_svd.stats().fallbacks;
+        if step > 0 && !jump {
+            unexpected += after - before;
+        }
+    }
+    (warm_ws.svd_stats() + warm_svd.stats(), unexpected)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// The property of issue 5: along long random trajectories of every robot, through its
+    /// singularities, with holds exactly at them and occasional jumps, the warm method gives
+    /// faer's SVD and faer's δq. Except at the first step and at jumps, the warm start never
+    /// needs the fallback: not through singularities, holds, crossings or region entries.
+    #[test]
+    fn robot_trajectories_warm_equals_faer(
+        seed in any::<u64>(),
+        steps in 500usize..2500,
+        fast in any::<bool>(),
+        weighted in any::<bool>(),
+    ) {
+        let dt = if fast { 0.001 } else { 0.01 };
+        for robot in robots() {
+            let (stats, unexpected) = run_trajectory(&robot, seed, steps, dt, weighted);
+            prop_assert!(stats.warm > 0);
+            prop_assert_eq!(unexpected, 0, "{}: {:?}", robot.name(), stats);
+        }
+    }
+}
+
+/// Fallback rates and sweeps on fixed trajectories, printed for the record
+/// (`cargo test --test svd_warm -- --nocapture fallback_rates`).
+#[test]
+fn fallback_rates() {
+    for robot in robots() {
+        for (dt, weighted) in [(0.01, false), (0.001, false), (0.01, true)] {
+            let mut total = SvdStats::default();
+            for seed in 0..4 {
+                total = total + run_trajectory(&robot, 100 + seed, 2000, dt, weighted).0;
+            }
+            let decompositions = total.cold + total.warm + total.fallbacks;
+            println!(
+                "{:<16} dt {dt:<5} {:<8}: {decompositions} SVDs, {:.2} sweeps per warm one, \
+                 {} cold starts, {} fallbacks ({:.3} %)",
+                robot.name(),
+                if weighted { "weighted" } else { "defaults" },
+                total.sweeps as f64 / total.warm as f64,
+                total.cold,
+                total.fallbacks,
+                100.0 * total.fallbacks as f64 / decompositions as f64
+            );
+        }
     }
 }
