@@ -135,8 +135,17 @@ def test_service_names_match_the_doc():
     ]:
         assert documented[names.rpc] == (request.type_name(), response.type_name())
         assert documented[names.request_ready] == documented[names.response_ready] == ("", "")
-        assert names.request_ready == f"{names.rpc}/request-ready"
+        assert names.request_ready == "ikd/request-ready"
         assert names.response_ready == f"{names.rpc}/response-ready"
+
+
+def test_request_ids_match_the_doc_example():
+    example = re.search(r"request id of `(ikd/[^`]+/step)` is (\d+)", DOC.text)
+    assert wire.EndpointNames.step(example.group(1).split("/")[1]).request_id == int(
+        example.group(2)
+    )
+    assert wire.EndpointNames.discovery().request_id == 0
+    assert wire.fnv1a32(b"foobar") == 0xBF9CF968
 
 
 def test_listener_name_matches_the_doc_example():

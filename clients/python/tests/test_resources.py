@@ -1,6 +1,6 @@
 """No shared-memory slot, port or node outlives its use.
 
-The server's QoS limits are small (``docs/protocol.md``: 4 requests in flight per client, 64
+The server's QoS limits are small (``docs/protocol.md``: 2 requests in flight per client, 16
 client ports, 96 nodes per service) and exceeding one is an error, not a wait. So a client
 leaking one pending response per step, or one port or node per client, fails within a few
 calls; these tests run far more calls than the limits, and first show that the limits are

@@ -1,6 +1,7 @@
-//! The client side of one endpoint: the request-response client port, the request-ready
-//! notifier that wakes the server, and (unless spinning) the client's own response-ready
-//! listener, named after its reply tag so the server wakes only this client.
+//! The client side of one endpoint: the request-response client port, the notifier of the
+//! shared request-ready service that wakes the server (with the endpoint's request id as the
+//! event id, so the server polls only this endpoint), and (unless spinning) the client's own
+//! response-ready listener, named after its reply tag so the server wakes only this client.
 
 use crate::{ClientError, ClientOptions, WaitStrategy};
 use iceoryx2::pending_response::PendingResponse;
@@ -23,6 +24,7 @@ pub(crate) struct Connection<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySe
     port: ClientPort<ipc::Service, Req, (), Resp, ()>,
     _request_ready: event::PortFactory<ipc::Service>,
     notifier: Notifier<ipc::Service>,
+    request_id: EventId,
     _response_ready: Option<event::PortFactory<ipc::Service>>,
     listener: Option<Listener<ipc::Service>>,
 }
@@ -132,6 +134,7 @@ where
             port,
             _request_ready: request_ready,
             notifier,
+            request_id: EventId::new(names.request_id),
             _response_ready: response_ready,
             listener,
         })
@@ -146,13 +149,18 @@ where
             .map_err(|e| ClientError::ipc("sending the request", e))?;
         let servers = pending.number_of_server_connections();
         if servers > 0 {
-            // A lost wake-up only costs latency if the server sleeps; it still polls.
-            let _ = self.notifier.notify();
+            // A lost wake-up only costs latency: the server sweeps every endpoint regularly.
+            let _ = self.notifier.notify_with_custom_event_id(self.request_id);
         }
         Ok((pending, servers))
     }
 
     /// Polls `poll` until it yields or `deadline` passes (`None`), waiting as `wait` says.
+    ///
+    /// Spinning yields the CPU between polls (`sched_yield`): on a machine with few cores the
+    /// server that must answer may be runnable on this very CPU (the scheduler puts a woken
+    /// client next to the server that woke it), and a client spinning without yielding would
+    /// keep it from running until the spin ends.
     pub fn wait_for<T>(
         &self,
         wait: WaitStrategy,
@@ -185,7 +193,7 @@ where
                         Err(e) => return Err(ClientError::ipc("waiting for the response", e)),
                     }
                 }
-                _ => std::hint::spin_loop(),
+                _ => std::thread::yield_now(),
             }
         }
     }

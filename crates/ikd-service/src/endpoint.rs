@@ -1,8 +1,8 @@
-//! The server side of one endpoint (step or discovery): the request-response server port, the
-//! request-ready listener it sleeps on, and the response-ready notifier that wakes clients.
+//! The server side of one endpoint (step or discovery): the request-response server port and
+//! the response-ready notifier that wakes clients. Requests announce themselves on the one
+//! request-ready event service every endpoint shares (`crate::wakeup`).
 
 use crate::{Limits, ServeError};
-use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
@@ -44,13 +44,15 @@ pub struct ServedEndpoint<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySend 
     span: tracing::Span,
     _rpc: request_response::PortFactory<ipc::Service, Req, (), Resp, ()>,
     server: Server<ipc::Service, Req, (), Resp, ()>,
-    _request_ready: event::PortFactory<ipc::Service>,
-    listener: Listener<ipc::Service>,
     _response_ready: event::PortFactory<ipc::Service>,
     notifier: Notifier<ipc::Service>,
 }
 
-fn ipc_error(what: &'static str, service: &str, error: impl std::fmt::Display) -> ServeError {
+pub(crate) fn ipc_error(
+    what: &'static str,
+    service: &str,
+    error: impl std::fmt::Display,
+) -> ServeError {
     ServeError::Ipc {
         what,
         service: service.to_string(),
@@ -58,20 +60,22 @@ fn ipc_error(what: &'static str, service: &str, error: impl std::fmt::Display) -
     }
 }
 
-fn service_name(name: &str) -> Result<ServiceName, ServeError> {
+pub(crate) fn service_name(name: &str) -> Result<ServiceName, ServeError> {
     ServiceName::new(name).map_err(|e| ipc_error("naming", name, format!("{e:?}")))
 }
 
-fn open_event(
+/// An endpoint's response-ready service: one listener per client port, a notifier per server
+/// (plus one, so a restarted server is not refused while a dead one is still registered).
+fn open_response_ready(
     node: &Node<ipc::Service>,
     name: &str,
     limits: &Limits,
+    max_servers: usize,
 ) -> Result<event::PortFactory<ipc::Service>, ServeError> {
-    let ports = limits.max_clients + limits.max_discovery_servers;
     node.service_builder(&service_name(name)?)
         .event()
-        .max_notifiers(ports)
-        .max_listeners(ports)
+        .max_notifiers(max_servers + 1)
+        .max_listeners(limits.max_clients)
         .max_nodes(limits.max_nodes)
         .open_or_create()
         .map_err(|e| ipc_error("opening the event service", name, e))
@@ -99,8 +103,8 @@ where
             .max_clients(limits.max_clients)
             .max_nodes(limits.max_nodes)
             .max_active_requests_per_client(max_active_requests)
-            .max_response_buffer_size(2)
-            .max_loaned_requests(2)
+            .max_response_buffer_size(1)
+            .max_loaned_requests(1)
             .open_or_create()
             .map_err(|e| ipc_error("opening the request-response service", &names.rpc, e))?;
         let server = rpc
@@ -115,12 +119,7 @@ where
                 }
                 (e, _) => ipc_error("creating the server port", &names.rpc, e),
             })?;
-        let request_ready = open_event(node, &names.request_ready, limits)?;
-        let listener = request_ready
-            .listener_builder()
-            .create()
-            .map_err(|e| ipc_error("creating the listener", &names.request_ready, e))?;
-        let response_ready = open_event(node, &names.response_ready, limits)?;
+        let response_ready = open_response_ready(node, &names.response_ready, limits, max_servers)?;
         let notifier = response_ready
             .notifier_builder()
             .create()
@@ -130,8 +129,6 @@ where
             names,
             _rpc: rpc,
             server,
-            _request_ready: request_ready,
-            listener,
             _response_ready: response_ready,
             notifier,
         })
@@ -139,20 +136,6 @@ where
 
     pub fn names(&self) -> &Endpoint {
         &self.names
-    }
-
-    /// The listener clients notify after sending a request (for the server's WaitSet).
-    pub fn listener(&self) -> &Listener<ipc::Service> {
-        &self.listener
-    }
-
-    /// Consumes pending request-ready notifications (they merge, so one wake-up may stand for
-    /// many requests: the caller polls every server port after draining).
-    pub fn drain_wakeups(&self) {
-        if let Err(e) = self.listener.try_wait(|_| {}) {
-            let _span = self.span.enter();
-            tracing::warn!(error = ?e, "draining request-ready notifications failed");
-        }
     }
 
     /// Answers every request waiting at the server port with `answer`, writing the response

@@ -14,6 +14,7 @@ mod fixed_text;
 mod instance;
 mod server;
 mod stats;
+mod wakeup;
 
 pub use check::Refusal;
 pub use error::ServeError;

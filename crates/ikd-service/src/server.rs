@@ -1,18 +1,22 @@
 //! The serving loop: every instance's endpoint plus discovery on one node and one thread.
 //!
-//! Idle waiting is hybrid: after the last request the loop keeps polling for `spin` (a
-//! request arriving then is answered without a wake-up's latency), then sleeps on a WaitSet
-//! of the request-ready listeners. Housekeeping (dead-node cleanup, the latency summary, the
-//! signal check under load) runs on its own clock, never per request.
+//! Clients announce each request on the one shared request-ready event service with their
+//! endpoint's request id (`crate::wakeup`): the loop drains that single listener and polls only
+//! the endpoints the drained ids name, so a request costs the same however many instances
+//! are served. Idle waiting is hybrid: after the last request the loop keeps draining the
+//! listener without blocking for `spin` (a request arriving then is answered without a
+//! wake-up's latency), then sleeps on it. A sweep of every endpoint every `sweep_interval`
+//! answers a request whose notification never came. Housekeeping (dead-node cleanup, the
+//! latency summary, the signal check under load) runs on its own clock, never per request.
 
 use crate::convert::instance_info;
 use crate::endpoint::{Owner, ServedEndpoint};
 use crate::instance::Instance;
 use crate::stats::Stats;
+use crate::wakeup::{Ready, RequestReady, Woken};
 use crate::ServeError;
 use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use ikd_profile::Robot;
 use ikd_wire::codes::status;
 use ikd_wire::{
@@ -29,6 +33,9 @@ const _: () = assert!(ikd_solver::MAX_TASK_ROWS == ikd_wire::MAX_TASK_ROWS);
 /// Longest sleep between checks of the shutdown flag and of termination signals.
 const TICK: Duration = Duration::from_millis(100);
 
+/// Client ports of the discovery service (fixed: every server opens it alike).
+const DISCOVERY_CLIENTS: usize = 64;
+
 /// The QoS limits the server creates its services with. Clients must stay within them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
@@ -40,15 +47,21 @@ pub struct Limits {
     pub max_active_requests_per_client: usize,
     /// Server processes that may answer discovery at once.
     pub max_discovery_servers: usize,
+    /// Connections of departed clients a server port keeps until their requests are drained
+    /// (iceoryx2's `server_expired_connection_buffer`, 128 by default: its slots, ~3.6 kB
+    /// each, were most of a server's memory). A departed client cannot take a response, so
+    /// overflowing this only drops requests nobody waits for.
+    pub expired_connections: usize,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         Self {
-            max_clients: 64,
+            max_clients: 16,
             max_nodes: 96,
-            max_active_requests_per_client: 4,
+            max_active_requests_per_client: 2,
             max_discovery_servers: 16,
+            expired_connections: 4,
         }
     }
 }
@@ -71,6 +84,8 @@ pub struct ServeConfig {
     pub spin: Duration,
     /// Period of dead-node cleanup.
     pub cleanup_interval: Duration,
+    /// Period of the sweep that polls every endpoint, whatever the notifications said.
+    pub sweep_interval: Duration,
     /// Period of the per-instance latency summary log line.
     pub summary_interval: Duration,
     pub limits: Limits,
@@ -85,6 +100,7 @@ impl ServeConfig {
             iceoryx: None,
             spin: Duration::from_micros(50),
             cleanup_interval: Duration::from_secs(1),
+            sweep_interval: Duration::from_millis(10),
             summary_interval: Duration::from_secs(10),
             limits: Limits::default(),
         }
@@ -98,21 +114,25 @@ pub struct InstanceReport {
     pub stats: Stats,
 }
 
-/// The IPC side of a server, borrowed by the WaitSet while the instances change.
+/// The IPC side of a server.
 struct Ports {
     /// One per instance, in the same order.
     steps: Vec<ServedEndpoint<StepRequest, StepResponse>>,
     discovery: ServedEndpoint<DiscoveryRequest, DiscoveryResponse>,
+    /// The step endpoints (indices into `steps`) of each request id.
+    by_id: Vec<Vec<usize>>,
 }
 
 /// A started server: services created, ports open, not yet serving.
 pub struct Server {
     node: Node<ipc::Service>,
     ports: Ports,
+    request_ready: RequestReady,
     instances: Vec<Instance>,
     directory: Box<DiscoveryResponse>,
     spin: Duration,
     cleanup_interval: Duration,
+    sweep_interval: Duration,
     summary_interval: Duration,
 }
 
@@ -148,20 +168,26 @@ impl Server {
     /// instance is already served elsewhere, naming it; nothing is served then.
     pub fn start(config: ServeConfig) -> Result<Self, ServeError> {
         let endpoints = check_names(&config.instances)?;
-        let mut builder =
-            NodeBuilder::new().name(&"ikd-serve".try_into().expect("a valid node name"));
-        if let Some(iceoryx) = &config.iceoryx {
-            builder = builder.config(iceoryx);
-        }
-        let node = builder
+        let limits = config.limits;
+        let mut iceoryx = config
+            .iceoryx
+            .clone()
+            .unwrap_or_else(|| Config::global_config().clone());
+        iceoryx
+            .defaults
+            .request_response
+            .server_expired_connection_buffer = limits.expired_connections;
+        let node = NodeBuilder::new()
+            .name(&"ikd-serve".try_into().expect("a valid node name"))
+            .config(&iceoryx)
             .create::<ipc::Service>()
             .map_err(|e| node_error("creating the node", e))?;
-        let limits = config.limits;
         let mut directory = Box::new(DiscoveryResponse::zeroed());
         directory.version = PROTOCOL_VERSION;
         directory.server_pid = std::process::id();
         directory.n_instances = config.instances.len() as u32;
         let mut steps = Vec::with_capacity(config.instances.len());
+        let mut by_id = vec![Vec::new(); ikd_wire::MAX_REQUEST_ID + 1];
         let mut instances = Vec::with_capacity(config.instances.len());
         for ((spec, names), info) in config
             .instances
@@ -169,6 +195,7 @@ impl Server {
             .zip(endpoints)
             .zip(&mut directory.instances)
         {
+            by_id[names.request_id].push(steps.len());
             steps.push(ServedEndpoint::open(
                 &node,
                 names,
@@ -180,14 +207,22 @@ impl Server {
             *info = instance_info(&spec.name, &spec.robot);
             instances.push(Instance::new(spec.name.clone(), Arc::clone(&spec.robot)));
         }
+        // Every server opens the shared discovery service with the same limits, whatever its
+        // own options (an opener asking for more than the creator allowed would fail).
+        let discovery_limits = Limits {
+            max_clients: DISCOVERY_CLIENTS,
+            ..Limits::default()
+        };
         let discovery = ServedEndpoint::open(
             &node,
             Endpoint::discovery(),
             Owner::Discovery,
-            &limits,
-            limits.max_discovery_servers,
+            &discovery_limits,
+            discovery_limits.max_discovery_servers,
             1,
         )?;
+        // Opened last: a client's notification then always finds every endpoint it may name.
+        let request_ready = RequestReady::open(&node)?;
         // Installs iceoryx2's capture now (if no port did yet): from here on SIGINT/SIGTERM
         // mean a clean shutdown.
         termination_requested();
@@ -201,11 +236,17 @@ impl Server {
         }
         Ok(Self {
             node,
-            ports: Ports { steps, discovery },
+            ports: Ports {
+                steps,
+                discovery,
+                by_id,
+            },
+            request_ready,
             instances,
             directory,
             spin: config.spin,
             cleanup_interval: config.cleanup_interval,
+            sweep_interval: config.sweep_interval,
             summary_interval: config.summary_interval,
         })
     }
@@ -213,29 +254,42 @@ impl Server {
     /// Serves until `shutdown` is set or SIGINT/SIGTERM arrives, then returns each instance's
     /// totals. Nothing a client sends ends this loop.
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
-        let waitset = WaitSetBuilder::new()
-            .create::<ipc::Service>()
-            .map_err(|e| node_error("creating the WaitSet", e))?;
-        let ports = &self.ports;
-        let mut guards = Vec::with_capacity(ports.steps.len() + 1);
-        for endpoint in &ports.steps {
-            guards.push(waitset.attach_notification(endpoint.listener()));
-        }
-        guards.push(waitset.attach_notification(ports.discovery.listener()));
-        let guards = guards
-            .into_iter()
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| node_error("attaching a listener", e))?;
-
         let start = Instant::now();
-        let mut last_request = start;
+        // Not spinning at first: nothing has been asked yet.
+        let mut last_request: Option<Instant> = None;
+        let mut spinning = false;
         let mut next_tick = start + TICK;
+        let mut next_sweep = start + self.sweep_interval;
         let mut next_cleanup = start + self.cleanup_interval;
         let mut next_summary = start + self.summary_interval;
         while !shutdown.load(Ordering::Relaxed) {
+            if spinning {
+                self.request_ready.poll();
+            } else {
+                let timeout = next_tick
+                    .min(next_sweep)
+                    .saturating_duration_since(Instant::now());
+                if let Woken::Interrupted = self.request_ready.wait(timeout)? {
+                    if termination_requested() {
+                        break;
+                    }
+                }
+            }
+            let ready = self.request_ready.ready();
+            let mut answered = self
+                .ports
+                .answer_ready(ready, &mut self.instances, &self.directory);
             let mut now = Instant::now();
-            if ports.answer_all(&mut self.instances, &self.directory) > 0 {
-                last_request = now;
+            if now >= next_sweep {
+                next_sweep = now + self.sweep_interval;
+                let swept = self.ports.answer_all(&mut self.instances, &self.directory);
+                if swept > 0 {
+                    tracing::debug!(swept, "answered requests no notification announced");
+                }
+                answered += swept;
+            }
+            if answered > 0 {
+                last_request = Some(now);
             }
             if now >= next_tick {
                 next_tick = now + TICK;
@@ -252,28 +306,11 @@ impl Server {
                 }
                 now = Instant::now();
             }
-            if now.duration_since(last_request) < self.spin {
+            spinning = last_request.is_some_and(|t| now.duration_since(t) < self.spin);
+            if spinning {
                 std::hint::spin_loop();
-                continue;
-            }
-            // Drain, then poll once more: a request sent before the drain is seen by the
-            // poll, one sent after it has left a notification that ends the wait at once.
-            ports.drain_wakeups();
-            if ports.answer_all(&mut self.instances, &self.directory) > 0 {
-                last_request = Instant::now();
-                continue;
-            }
-            let timeout = next_tick.saturating_duration_since(Instant::now());
-            match waitset
-                .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout)
-            {
-                Ok(WaitSetRunResult::TerminationRequest) => break,
-                Ok(WaitSetRunResult::Interrupt) if termination_requested() => break,
-                Ok(_) => {}
-                Err(e) => return Err(node_error("waiting", e)),
             }
         }
-        drop(guards);
         log_summaries(&mut self.instances);
         tracing::info!("shutting down");
         Ok(self
@@ -297,32 +334,54 @@ fn node_error(what: &'static str, e: impl std::fmt::Display) -> ServeError {
 }
 
 impl Ports {
-    fn drain_wakeups(&self) {
-        for endpoint in &self.steps {
-            endpoint.drain_wakeups();
-        }
-        self.discovery.drain_wakeups();
+    /// Answers every waiting request of the endpoints `ready` names (and clears it); returns
+    /// how many. Allocation-free: it runs for every batch of requests.
+    fn answer_ready(
+        &self,
+        ready: &mut Ready,
+        instances: &mut [Instance],
+        directory: &DiscoveryResponse,
+    ) -> usize {
+        let mut answered = 0;
+        ready.take(|id| {
+            if id == ikd_wire::DISCOVERY_REQUEST_ID {
+                answered += self.answer_discovery(directory);
+            }
+            for &i in &self.by_id[id] {
+                answered += answer_step(&self.steps[i], &mut instances[i]);
+            }
+        });
+        answered
     }
 
     /// Answers every waiting request of every endpoint; returns how many.
     fn answer_all(&self, instances: &mut [Instance], directory: &DiscoveryResponse) -> usize {
         let mut answered = 0;
         for (endpoint, instance) in self.steps.iter().zip(instances) {
-            answered += endpoint.answer_pending(|req, resp| {
-                instance.handle(req, resp);
-                tracing::debug!(
-                    seq = req.seq,
-                    status = status::name(resp.status),
-                    solve_ns = resp.solve_ns,
-                    "step"
-                );
-            });
+            answered += answer_step(endpoint, instance);
         }
-        answered
-            + self
-                .discovery
-                .answer_pending(|req, resp| answer_discovery(directory, req, resp))
+        answered + self.answer_discovery(directory)
     }
+
+    fn answer_discovery(&self, directory: &DiscoveryResponse) -> usize {
+        self.discovery
+            .answer_pending(|req, resp| answer_discovery(directory, req, resp))
+    }
+}
+
+fn answer_step(
+    endpoint: &ServedEndpoint<StepRequest, StepResponse>,
+    instance: &mut Instance,
+) -> usize {
+    endpoint.answer_pending(|req, resp| {
+        instance.handle(req, resp);
+        tracing::debug!(
+            seq = req.seq,
+            status = status::name(resp.status),
+            solve_ns = resp.solve_ns,
+            "step"
+        );
+    })
 }
 
 /// One line per instance that handled requests since the last summary.

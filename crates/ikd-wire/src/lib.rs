@@ -14,7 +14,9 @@ mod text;
 
 pub use discovery::{DiscoveryRequest, DiscoveryResponse, InstanceInfo, MAX_INSTANCES, NAME_LEN};
 pub use names::{
-    listener_name, Endpoint, NameError, DISCOVERY_NAME, LISTENER_NAME_PREFIX, MAX_INSTANCE_NAME,
+    fnv1a32, listener_name, step_request_id, Endpoint, NameError, DISCOVERY_NAME,
+    DISCOVERY_REQUEST_ID, LISTENER_NAME_PREFIX, MAX_INSTANCE_NAME, MAX_REQUEST_ID,
+    REQUEST_READY_NAME, STEP_REQUEST_IDS,
 };
 pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 

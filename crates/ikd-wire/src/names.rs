@@ -5,6 +5,17 @@
 pub const MAX_INSTANCE_NAME: usize = crate::NAME_LEN;
 /// Base name of the discovery endpoint.
 pub const DISCOVERY_NAME: &str = "ikd/discovery";
+/// The one event service every client notifies after sending a request (step or discovery),
+/// with its endpoint's [`Endpoint::request_id`] as the event id: a server sleeps on a single
+/// listener whatever the number of instances, and polls only the endpoints named in the
+/// events it drained.
+pub const REQUEST_READY_NAME: &str = "ikd/request-ready";
+/// The request id of the discovery endpoint.
+pub const DISCOVERY_REQUEST_ID: usize = 0;
+/// Step endpoints' request ids are `1 + fnv1a32(rpc name) % STEP_REQUEST_IDS`: 1 to 127.
+pub const STEP_REQUEST_IDS: u32 = 127;
+/// The largest request id (the event service's `event_id_max_value`).
+pub const MAX_REQUEST_ID: usize = STEP_REQUEST_IDS as usize;
 /// Response-ready listeners are named this prefix plus the reply tag in 16 lowercase hex digits.
 pub const LISTENER_NAME_PREFIX: &str = "ikd-client-";
 const LISTENER_NAME_LEN: usize = LISTENER_NAME_PREFIX.len() + 16;
@@ -15,8 +26,12 @@ const LISTENER_NAME_LEN: usize = LISTENER_NAME_PREFIX.len() + 16;
 pub struct Endpoint {
     /// Request-response service (`<base>`).
     pub rpc: String,
-    /// Event service a client notifies after sending a request (`<base>/request-ready`).
+    /// Event service a client notifies after sending a request ([`REQUEST_READY_NAME`], shared
+    /// by every endpoint), with [`Endpoint::request_id`] as the event id.
     pub request_ready: String,
+    /// The event id of this endpoint's request-ready notifications (several step endpoints
+    /// may share one: the server then polls each of them).
+    pub request_id: usize,
     /// Event service a server notifies after sending a response (`<base>/response-ready`).
     pub response_ready: String,
 }
@@ -37,9 +52,10 @@ impl std::fmt::Display for NameError {
 impl std::error::Error for NameError {}
 
 impl Endpoint {
-    fn with_base(base: String) -> Self {
+    fn with_base(base: String, request_id: usize) -> Self {
         Self {
-            request_ready: format!("{base}/request-ready"),
+            request_ready: REQUEST_READY_NAME.to_string(),
+            request_id,
             response_ready: format!("{base}/response-ready"),
             rpc: base,
         }
@@ -48,13 +64,27 @@ impl Endpoint {
     /// The step endpoint of an instance: `ikd/<instance>/step`.
     pub fn step(instance: &str) -> Result<Self, NameError> {
         validate_instance_name(instance)?;
-        Ok(Self::with_base(format!("ikd/{instance}/step")))
+        let rpc = format!("ikd/{instance}/step");
+        let id = step_request_id(&rpc);
+        Ok(Self::with_base(rpc, id))
     }
 
     /// The discovery endpoint: `ikd/discovery`.
     pub fn discovery() -> Self {
-        Self::with_base(DISCOVERY_NAME.to_string())
+        Self::with_base(DISCOVERY_NAME.to_string(), DISCOVERY_REQUEST_ID)
     }
+}
+
+/// 32-bit FNV-1a of `bytes` (offset basis 2166136261, prime 16777619).
+pub fn fnv1a32(bytes: &[u8]) -> u32 {
+    bytes.iter().fold(0x811c_9dc5_u32, |hash, &b| {
+        (hash ^ u32::from(b)).wrapping_mul(0x0100_0193)
+    })
+}
+
+/// The request id of a step endpoint: `1 + fnv1a32(rpc) % 127`.
+pub fn step_request_id(rpc: &str) -> usize {
+    1 + (fnv1a32(rpc.as_bytes()) % STEP_REQUEST_IDS) as usize
 }
 
 /// 1 to [`MAX_INSTANCE_NAME`] bytes of ASCII letters, digits, `_`, `-` or `.`: one path
@@ -103,7 +133,10 @@ mod tests {
     fn step_endpoint_names_derive_from_the_instance() {
         let e = Endpoint::step("left").unwrap();
         assert_eq!(e.rpc, "ikd/left/step");
-        assert_eq!(e.request_ready, "ikd/left/step/request-ready");
+        assert_eq!(e.request_ready, "ikd/request-ready");
+        assert_eq!(Endpoint::discovery().request_ready, "ikd/request-ready");
+        assert_eq!(Endpoint::discovery().request_id, 0);
+        assert!((1..=MAX_REQUEST_ID).contains(&e.request_id));
         assert_eq!(e.response_ready, "ikd/left/step/response-ready");
         assert_eq!(
             Endpoint::discovery().response_ready,
@@ -117,6 +150,13 @@ mod tests {
             assert!(Endpoint::step(bad).is_err(), "{bad:?}");
         }
         assert!(Endpoint::step(&"x".repeat(32)).is_ok());
+    }
+
+    #[test]
+    fn fnv1a32_matches_the_reference_vectors() {
+        assert_eq!(fnv1a32(b""), 0x811c_9dc5);
+        assert_eq!(fnv1a32(b"a"), 0xe40c_292c);
+        assert_eq!(fnv1a32(b"foobar"), 0xbf9c_f968);
     }
 
     #[test]

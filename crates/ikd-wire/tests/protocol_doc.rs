@@ -372,6 +372,19 @@ fn the_service_names_are_the_documented_ones() {
             "{documented} is not documented"
         );
     }
+    let left = format!("the request id of `{}` is {}.", step.rpc, step.request_id);
+    assert!(doc.contains(&left), "{left}");
+    assert!(doc.contains(&format!(
+        "request id of `ikd/discovery` is {DISCOVERY_REQUEST_ID}"
+    )));
+    assert!(doc.contains(&format!(
+        "`fnv1a32(\"foobar\")` = {:#x}",
+        fnv1a32(b"foobar")
+    )));
+    assert!(doc.contains(&format!("% {STEP_REQUEST_IDS}`")));
+    assert!(doc.contains(&format!(
+        "| largest event id of `{REQUEST_READY_NAME}` | {MAX_REQUEST_ID} |"
+    )));
     let listener = String::from_utf8(listener_name(0x3a2f_0000_0001).to_vec()).unwrap();
     assert!(doc.contains(&format!("`{listener}`")), "{listener}");
     assert!(

@@ -1,9 +1,10 @@
 """The iceoryx2 side of a client: the namespace, the node, and one open endpoint.
 
 An ikd endpoint is three iceoryx2 services (see ``docs/protocol.md``): the request-response
-service, a *request-ready* event the client notifies so a sleeping server wakes up, and a
-*response-ready* event the server notifies so a sleeping client wakes up. A client port cannot
-be waited on directly, hence the events.
+service, the *request-ready* event (one service shared by every endpoint, notified with the
+endpoint's request id as the event id) the client notifies so a sleeping server wakes up, and
+a *response-ready* event the server notifies so a sleeping client wakes up. A client port
+cannot be waited on directly, hence the events.
 
 Everything here releases shared-memory slots explicitly (``.delete()``) instead of leaving it
 to the garbage collector: the server's QoS allows only a few requests in flight per client, so
@@ -131,6 +132,7 @@ class Endpoint:
                 node.service_builder(iox.ServiceName.new(names.request_ready)).event(),
             )
             self._notifier = self._keep(request_ready.notifier_builder().create())
+            self._request_id = iox.EventId.new(names.request_id)
             self._listener = None
             if wait != "spin":
                 response_ready = self._open(
@@ -182,9 +184,9 @@ class Endpoint:
         if pending.number_of_server_connections == 0:
             pending.delete()
             raise NoServerError(f"no server for '{self.names.rpc}': no server is connected")
-        # A lost wake-up only costs latency: the server polls once more before it sleeps.
+        # A lost wake-up only costs latency: the server sweeps every endpoint regularly.
         with contextlib.suppress(Exception):
-            self._notifier.notify()
+            self._notifier.notify_with_custom_event_id(self._request_id)
         return pending
 
     def take(self, response: iox.Response, into: ctypes.Structure) -> None:

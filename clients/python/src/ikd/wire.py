@@ -31,6 +31,13 @@ MAX_INSTANCES = 64
 #: Response-ready listeners are named this plus the reply tag in 16 lowercase hex digits.
 LISTENER_NAME_PREFIX = "ikd-client-"
 DISCOVERY_SERVICE = "ikd/discovery"
+#: The event service every client notifies after sending a request, with its endpoint's
+#: request id (``EndpointNames.request_id``) as the event id.
+REQUEST_READY_SERVICE = "ikd/request-ready"
+#: The request id of the discovery endpoint.
+DISCOVERY_REQUEST_ID = 0
+#: Step endpoints' request ids are ``1 + fnv1a32(rpc name) % STEP_REQUEST_IDS``.
+STEP_REQUEST_IDS = 127
 
 _u8, _u32, _u64, _f64 = ctypes.c_uint8, ctypes.c_uint32, ctypes.c_uint64, ctypes.c_double
 
@@ -205,8 +212,16 @@ def text(field: ctypes.Array) -> str:
     return raw[: end if end >= 0 else len(raw)].decode("utf-8", errors="replace")
 
 
+def fnv1a32(data: bytes) -> int:
+    """32-bit FNV-1a (offset basis 2166136261, prime 16777619)."""
+    h = 0x811C9DC5
+    for byte in data:
+        h = ((h ^ byte) * 0x01000193) & 0xFFFFFFFF
+    return h
+
+
 class EndpointNames(NamedTuple):
-    """The three services of one endpoint."""
+    """The three services of one endpoint (the request-ready one is shared by all)."""
 
     rpc: str
     request_ready: str
@@ -214,7 +229,14 @@ class EndpointNames(NamedTuple):
 
     @classmethod
     def of(cls, base: str) -> EndpointNames:
-        return cls(base, f"{base}/request-ready", f"{base}/response-ready")
+        return cls(base, REQUEST_READY_SERVICE, f"{base}/response-ready")
+
+    @property
+    def request_id(self) -> int:
+        """The event id to notify ``request_ready`` with after sending a request."""
+        if self.rpc == DISCOVERY_SERVICE:
+            return DISCOVERY_REQUEST_ID
+        return 1 + fnv1a32(self.rpc.encode()) % STEP_REQUEST_IDS
 
     @classmethod
     def step(cls, instance: str) -> EndpointNames:

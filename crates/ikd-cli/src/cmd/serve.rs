@@ -26,6 +26,10 @@ pub struct Args {
     /// Period (ms) of the cleanup of dead clients' resources.
     #[arg(long, default_value_t = 1000)]
     cleanup_ms: u64,
+    /// Period (ms) of the sweep that polls every instance whatever the notifications said (it
+    /// answers a request whose wake-up was lost, or a client that never notifies).
+    #[arg(long, default_value_t = 10)]
+    sweep_ms: u64,
     /// Client ports each instance accepts.
     #[arg(long, default_value_t = Limits::default().max_clients)]
     max_clients: usize,
@@ -100,6 +104,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     config.spin = Duration::from_micros(args.spin_us);
     config.summary_interval = Duration::from_secs_f64(args.summary_secs);
     config.cleanup_interval = Duration::from_millis(args.cleanup_ms.max(1));
+    config.sweep_interval = Duration::from_millis(args.sweep_ms.max(1));
     config.limits.max_clients = args.max_clients;
     // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
     let never = AtomicBool::new(false);
