@@ -60,7 +60,10 @@ fn tr400_profile_carries_the_papers_settings() {
     assert_eq!(s.lambda, LambdaRule::Region { lambda_max: 0.15 });
     assert_eq!(
         s.weights,
-        WeightRule::Region { w_min: 0.01, variable: [false, false, false, true, false, false] }
+        WeightRule::Region {
+            w_min: 0.01,
+            variable: [false, false, false, true, false, false]
+        }
     );
     assert_eq!(s.sigma_hat, SigmaHat::AbsCosJoint(4));
     assert_eq!(robot.solver().rows(), 5);
@@ -77,7 +80,10 @@ fn assert_bad(text: &str, key: &str) {
     match load(text) {
         Err(e) => {
             let message = e.to_string();
-            assert!(message.contains(key), "error for `{key}` does not name it: {message}");
+            assert!(
+                message.contains(key),
+                "error for `{key}` does not name it: {message}"
+            );
         }
         Ok(_) => panic!("profile with a bad `{key}` loaded"),
     }
@@ -87,33 +93,72 @@ fn assert_bad(text: &str, key: &str) {
 fn unknown_keys_are_errors_naming_the_key() {
     assert_bad(&format!("{GOOD}\nspeed = 3\n"), "speed");
     assert_bad(&GOOD.replace("epsilon", "epsilom"), "epsilom");
-    assert_bad(&format!("{GOOD}\n[limits.joint_1]\nvelosity = 1\n"), "velosity");
+    assert_bad(
+        &format!("{GOOD}\n[limits.joint_1]\nvelosity = 1\n"),
+        "velosity",
+    );
 }
 
 #[test]
 fn bad_values_are_errors_naming_the_key() {
     assert_bad(&GOOD.replace("rate_hz = 100.0", "rate_hz = -1"), "rate_hz");
-    assert_bad(&GOOD.replace("rate_hz = 100.0", "rate_hz = \"fast\""), "rate_hz");
-    assert_bad(&GOOD.replace("mode = \"wdls\"", "mode = \"magic\""), "solver.mode");
+    assert_bad(
+        &GOOD.replace("rate_hz = 100.0", "rate_hz = \"fast\""),
+        "rate_hz",
+    );
+    assert_bad(
+        &GOOD.replace("mode = \"wdls\"", "mode = \"magic\""),
+        "solver.mode",
+    );
     assert_bad(&GOOD.replace("epsilon = 0.2", "epsilon = -0.2"), "epsilon");
     assert_bad(&GOOD.replace("w_min = 0.01", "w_min = 2.0"), "w_min");
-    assert_bad(&GOOD.replace("lambda_max = 0.15", "lambda_max = -1"), "lambda_max");
-    assert_bad(&GOOD.replace("lambda_max = 0.15", "lambda_max = 0.15\nlambda = 0.1"), "solver.lambda");
-    assert_bad(&GOOD.replace("\"ang y tool\"]\nw_min", "\"ang x tool\"]\nw_min"), "solver.weighted");
-    assert_bad(&GOOD.replace("abs_cos joint_5", "abs_cos joint_9"), "solver.sigma_hat");
-    assert_bad(&GOOD.replace("abs_cos joint_5", "guess"), "solver.sigma_hat");
+    assert_bad(
+        &GOOD.replace("lambda_max = 0.15", "lambda_max = -1"),
+        "lambda_max",
+    );
+    assert_bad(
+        &GOOD.replace("lambda_max = 0.15", "lambda_max = 0.15\nlambda = 0.1"),
+        "solver.lambda",
+    );
+    assert_bad(
+        &GOOD.replace("\"ang y tool\"]\nw_min", "\"ang x tool\"]\nw_min"),
+        "solver.weighted",
+    );
+    assert_bad(
+        &GOOD.replace("abs_cos joint_5", "abs_cos joint_9"),
+        "solver.sigma_hat",
+    );
+    assert_bad(
+        &GOOD.replace("abs_cos joint_5", "guess"),
+        "solver.sigma_hat",
+    );
     assert_bad(&GOOD.replace("\"lin x base\",", "\"lin w base\","), "task");
     assert_bad(&GOOD.replace("\"lin y base\",", "\"lin x base\","), "task");
-    assert_bad(&format!("{GOOD}\n[limits.joint_9]\nvelocity = 1\n"), "limits.joint_9");
-    assert_bad(&format!("{GOOD}\n[limits.joint_1]\nvelocity = 0\n"), "limits.joint_1.velocity");
-    assert_bad(&format!("{GOOD}\n[limits.joint_1]\nlower = 1\nupper = -1\n"), "limits.joint_1");
-    let weights = GOOD.replace("weighted = [\"ang y tool\"]\nw_min = 0.01", "weights = [1, 1, 1]");
+    assert_bad(
+        &format!("{GOOD}\n[limits.joint_9]\nvelocity = 1\n"),
+        "limits.joint_9",
+    );
+    assert_bad(
+        &format!("{GOOD}\n[limits.joint_1]\nvelocity = 0\n"),
+        "limits.joint_1.velocity",
+    );
+    assert_bad(
+        &format!("{GOOD}\n[limits.joint_1]\nlower = 1\nupper = -1\n"),
+        "limits.joint_1",
+    );
+    let weights = GOOD.replace(
+        "weighted = [\"ang y tool\"]\nw_min = 0.01",
+        "weights = [1, 1, 1]",
+    );
     assert_bad(&weights, "solver.weights");
 }
 
 #[test]
 fn limit_overrides_replace_the_urdf_values() {
-    let robot = load(&format!("{GOOD}\n[limits.joint_2]\nvelocity = 0.5\nlower = -0.3\n")).unwrap();
+    let robot = load(&format!(
+        "{GOOD}\n[limits.joint_2]\nvelocity = 0.5\nlower = -0.3\n"
+    ))
+    .unwrap();
     let limit = robot.solver().limits().joints()[1];
     assert_eq!(limit.velocity, Some(0.5));
     assert_eq!(limit.position, Some((-0.3, 1.2)));
@@ -125,7 +170,10 @@ fn missing_files_and_unknown_robots_are_clear() {
     assert!(matches!(err, ProfileError::Model { .. }), "{err}");
     let err = Robot::resolve("nobot", &repo().join("robots"), &ChainSpec::default()).unwrap_err();
     assert!(matches!(err, ProfileError::UnknownRobot { .. }));
-    assert!(err.to_string().contains("tr400"), "lists the known robots: {err}");
+    assert!(
+        err.to_string().contains("tr400"),
+        "lists the known robots: {err}"
+    );
     let err = Robot::from_profile(Path::new("/nonexistent/profile.toml")).unwrap_err();
     assert!(matches!(err, ProfileError::Io { .. }));
 }
@@ -133,7 +181,10 @@ fn missing_files_and_unknown_robots_are_clear() {
 #[test]
 fn a_bare_urdf_gets_the_full_twist_task() {
     let robot = Robot::resolve(
-        repo().join("tests/urdf/arm7_continuous.urdf").to_str().unwrap(),
+        repo()
+            .join("tests/urdf/arm7_continuous.urdf")
+            .to_str()
+            .unwrap(),
         &repo().join("robots"),
         &ChainSpec::default(),
     )
