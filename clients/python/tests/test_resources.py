@@ -56,8 +56,10 @@ def test_many_steps_release_every_slot(server, wait):
         files = shm_files(server.namespace)
         for _ in range(STEPS - 1):
             last = client.step(TR400_Q0, TR400_DX)
-        # Segments and connections are set up once: stepping creates no shared memory.
-        assert shm_files(server.namespace) == files
+        # Segments and connections are set up once: stepping creates no shared memory. (Files
+        # may vanish meanwhile: the server reclaims connections of clients closed before.)
+        created = shm_files(server.namespace) - files
+        assert not created, f"stepping created shared memory: {sorted(created)}"
     assert last.seq == first.seq + STEPS - 1
     assert last.instance_seq >= first.instance_seq + STEPS - 1
 
