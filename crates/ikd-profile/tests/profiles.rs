@@ -101,56 +101,47 @@ fn unknown_keys_are_errors_naming_the_key() {
 
 #[test]
 fn bad_values_are_errors_naming_the_key() {
-    assert_bad(&GOOD.replace("rate_hz = 100.0", "rate_hz = -1"), "rate_hz");
-    assert_bad(
-        &GOOD.replace("rate_hz = 100.0", "rate_hz = \"fast\""),
-        "rate_hz",
-    );
-    assert_bad(
-        &GOOD.replace("mode = \"wdls\"", "mode = \"magic\""),
-        "solver.mode",
-    );
-    assert_bad(&GOOD.replace("epsilon = 0.2", "epsilon = -0.2"), "epsilon");
-    assert_bad(&GOOD.replace("w_min = 0.01", "w_min = 2.0"), "w_min");
-    assert_bad(
-        &GOOD.replace("lambda_max = 0.15", "lambda_max = -1"),
-        "lambda_max",
-    );
-    assert_bad(
-        &GOOD.replace("lambda_max = 0.15", "lambda_max = 0.15\nlambda = 0.1"),
-        "solver.lambda",
-    );
-    assert_bad(
-        &GOOD.replace("\"ang y tool\"]\nw_min", "\"ang x tool\"]\nw_min"),
-        "solver.weighted",
-    );
-    assert_bad(
-        &GOOD.replace("abs_cos joint_5", "abs_cos joint_9"),
-        "solver.sigma_hat",
-    );
-    assert_bad(
-        &GOOD.replace("abs_cos joint_5", "guess"),
-        "solver.sigma_hat",
-    );
-    assert_bad(&GOOD.replace("\"lin x base\",", "\"lin w base\","), "task");
-    assert_bad(&GOOD.replace("\"lin y base\",", "\"lin x base\","), "task");
-    assert_bad(
-        &format!("{GOOD}\n[limits.joint_9]\nvelocity = 1\n"),
-        "limits.joint_9",
-    );
-    assert_bad(
-        &format!("{GOOD}\n[limits.joint_1]\nvelocity = 0\n"),
-        "limits.joint_1.velocity",
-    );
-    assert_bad(
-        &format!("{GOOD}\n[limits.joint_1]\nlower = 1\nupper = -1\n"),
-        "limits.joint_1",
-    );
-    let weights = GOOD.replace(
-        "weighted = [\"ang y tool\"]\nw_min = 0.01",
-        "weights = [1, 1, 1]",
-    );
-    assert_bad(&weights, "solver.weights");
+    // (text in the good profile, its bad replacement, the key the error must name)
+    let replaced = [
+        ("rate_hz = 100.0", "rate_hz = -1", "rate_hz"),
+        ("rate_hz = 100.0", "rate_hz = \"fast\"", "rate_hz"),
+        ("mode = \"wdls\"", "mode = \"magic\"", "solver.mode"),
+        ("epsilon = 0.2", "epsilon = -0.2", "epsilon"),
+        ("w_min = 0.01", "w_min = 2.0", "w_min"),
+        ("lambda_max = 0.15", "lambda_max = -1", "lambda_max"),
+        (
+            "lambda_max = 0.15",
+            "lambda_max = 0.15\nlambda = 0.1",
+            "solver.lambda",
+        ),
+        (
+            "\"ang y tool\"]\nw_min",
+            "\"ang x tool\"]\nw_min",
+            "solver.weighted",
+        ),
+        ("abs_cos joint_5", "abs_cos joint_9", "solver.sigma_hat"),
+        ("abs_cos joint_5", "guess", "solver.sigma_hat"),
+        ("\"lin x base\",", "\"lin w base\",", "task"),
+        ("\"lin y base\",", "\"lin x base\",", "task"),
+        (
+            "weighted = [\"ang y tool\"]\nw_min = 0.01",
+            "weights = [1, 1, 1]",
+            "solver.weights",
+        ),
+    ];
+    for (good, bad, key) in replaced {
+        assert!(GOOD.contains(good), "the test's profile lacks {good:?}");
+        assert_bad(&GOOD.replace(good, bad), key);
+    }
+    // (a limits table appended to the good profile, the key the error must name)
+    let appended = [
+        ("[limits.joint_9]\nvelocity = 1", "limits.joint_9"),
+        ("[limits.joint_1]\nvelocity = 0", "limits.joint_1.velocity"),
+        ("[limits.joint_1]\nlower = 1\nupper = -1", "limits.joint_1"),
+    ];
+    for (table, key) in appended {
+        assert_bad(&format!("{GOOD}\n{table}\n"), key);
+    }
 }
 
 #[test]
