@@ -1,3 +1,4 @@
+use crate::kinematics::Layout;
 use nalgebra::{Isometry3, Unit, Vector3};
 
 /// How a chain joint moves.
@@ -61,6 +62,8 @@ pub struct Chain {
     pub(crate) joints: Vec<ChainJoint>,
     pub(crate) variables: Vec<Variable>,
     pub(crate) tip_offset: Isometry3<f64>,
+    /// `joints` and `tip_offset` in the form evaluations read.
+    pub(crate) layout: Layout,
 }
 
 impl Chain {

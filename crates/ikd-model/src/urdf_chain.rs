@@ -2,6 +2,7 @@
 //! between a base and a tip link. Off-chain joints and all geometry are ignored.
 
 use crate::chain::{Chain, ChainJoint, JointKind, Variable};
+use crate::kinematics::Layout;
 use crate::ModelError;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::{HashMap, HashSet};
@@ -326,6 +327,7 @@ fn build_chain(
         robot_name: robot_name.to_string(),
         base: base.to_string(),
         tip: tip.to_string(),
+        layout: Layout::new(&joints, &pending),
         joints,
         variables,
         tip_offset: pending,

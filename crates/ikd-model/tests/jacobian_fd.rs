@@ -11,7 +11,7 @@
 use faer::Mat;
 use ikd_model::{load_chain, load_chain_from_str, Chain, ChainData, ChainSpec, Task};
 use ikd_model::{Component, Frame, JointKind, Motion, Pose};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -579,6 +579,208 @@ fn mimic_joint_moves_with_its_primary() {
             }
             let expected = jf[(r, 3)] - 0.8 * jf[(r, 4)];
             assert!((jm[(r, 3)] - expected).abs() < 1e-12, "row {r}");
+        }
+    }
+}
+
+/// One chain with every kind of joint axis the evaluation treats differently: ±x, ±y, ±z
+/// (one unnormalised), tilted axes (one pointing mostly along −z), prismatic joints along −y
+/// and a tilted axis, a continuous joint, origins with and without rotation, consecutive fixed
+/// joints, a rotated tool offset, and mimic joints before and after their primaries (one on a
+/// negative axis with a negative multiplier). Joint i links `l{i}` to `l{i+1}`:
+/// (name, type, origin xyz, origin rpy, axis, limit "lower upper", mimic "primary multiplier offset").
+const EVERY_AXIS: [(&str, &str, &str, &str, &str, &str, &str); 14] = [
+    (
+        "neg_z", "revolute", "0 0 0.3", "0 0 0", "0 0 -1", "-3 3", "",
+    ),
+    (
+        "y_rotated_origin",
+        "revolute",
+        "0.05 -0.02 0.2",
+        "0.3 -0.2 0.1",
+        "0 1 0",
+        "-2 2",
+        "",
+    ),
+    ("fixed_a", "fixed", "0.1 0 0.05", "0 0.4 0", "", "", ""),
+    ("fixed_b", "fixed", "0 0.03 0.1", "-0.2 0 0.5", "", "", ""),
+    (
+        "slide_neg_y",
+        "prismatic",
+        "0 0 0.1",
+        "0 0 0",
+        "0 -1 0",
+        "-0.2 0.3",
+        "",
+    ),
+    (
+        "neg_x", "revolute", "0.2 0 0", "0 0 0", "-1 0 0", "-2 2", "",
+    ),
+    (
+        "tilted",
+        "revolute",
+        "0.1 0.1 0",
+        "0 0 0",
+        "0.3 -0.5 0.81",
+        "-2 2",
+        "",
+    ),
+    (
+        "slide_tilted",
+        "prismatic",
+        "0 0 0.05",
+        "0.1 0.2 0.3",
+        "1 1 0",
+        "-0.1 0.1",
+        "",
+    ),
+    (
+        "mimic_early",
+        "continuous",
+        "0 0.05 0.05",
+        "0 0 0",
+        "0 0 1",
+        "",
+        "tilted_down -0.5 0.2",
+    ),
+    (
+        "z_unnormalised",
+        "continuous",
+        "0.1 0 0",
+        "0 0 0",
+        "0 0 3",
+        "",
+        "",
+    ),
+    (
+        "tilted_down",
+        "revolute",
+        "0 0 0.1",
+        "0 0 0",
+        "0.01 -0.6 -0.8",
+        "-2 2",
+        "",
+    ),
+    (
+        "mimic_late",
+        "revolute",
+        "0.05 0 0.05",
+        "0 0 0",
+        "0 -1 0",
+        "-2 2",
+        "y_rotated_origin -1.5 -0.1",
+    ),
+    ("x", "revolute", "0 0 0", "0 0 0", "1 0 0", "-2 2", ""),
+    (
+        "tool_joint",
+        "fixed",
+        "0.02 -0.01 0.12",
+        "0.3 -0.4 0.7",
+        "",
+        "",
+        "",
+    ),
+];
+
+fn every_axis_urdf() -> String {
+    let links: String = (0..=EVERY_AXIS.len())
+        .map(|i| format!(r#"<link name="l{i}"/>"#))
+        .collect();
+    let joints: String = EVERY_AXIS
+        .iter()
+        .enumerate()
+        .map(|(i, (name, kind, xyz, rpy, axis, limit, mimic))| {
+            let mut tags = format!(
+                r#"<parent link="l{i}"/><child link="l{}"/><origin xyz="{xyz}" rpy="{rpy}"/>"#,
+                i + 1
+            );
+            if !axis.is_empty() {
+                tags += &format!(r#"<axis xyz="{axis}"/>"#);
+            }
+            if let Some((lower, upper)) = limit.split_once(' ') {
+                tags +=
+                    &format!(r#"<limit lower="{lower}" upper="{upper}" effort="1" velocity="1"/>"#);
+            }
+            if let [primary, multiplier, offset] = mimic.split(' ').collect::<Vec<_>>()[..] {
+                tags += &format!(
+                    r#"<mimic joint="{primary}" multiplier="{multiplier}" offset="{offset}"/>"#
+                );
+            }
+            format!(r#"<joint name="{name}" type="{kind}">{tags}</joint>"#)
+        })
+        .collect();
+    format!(r#"<robot name="every_axis">{links}{joints}</robot>"#)
+}
+
+/// The tip pose and 6×n Jacobian straight from the chain's public description (each joint's
+/// origin isometry, unit URDF axis, multiplier and offset), with quaternion isometries and the
+/// textbook columns zᵢ × (p − pᵢ), zᵢ (revolute) and zᵢ, 0 (prismatic): the general formula,
+/// against which the model's axis-specialised evaluation is checked.
+fn reference_kinematics(chain: &Chain, q: &[f64]) -> (Isometry3<f64>, Mat<f64>) {
+    let mut frame = Isometry3::identity();
+    let mut joints = Vec::new();
+    for joint in chain.joints() {
+        frame *= joint.origin;
+        let z = frame.rotation * joint.axis.into_inner();
+        joints.push((joint, z, frame.translation.vector));
+        let motion =
+            (joint.multiplier * q[joint.variable] + joint.offset) * joint.axis.into_inner();
+        frame *= match joint.kind {
+            JointKind::Prismatic => Isometry3::translation(motion.x, motion.y, motion.z),
+            JointKind::Revolute | JointKind::Continuous => Isometry3::rotation(motion),
+        };
+    }
+    frame *= chain.tip_offset();
+    let mut jacobian = Mat::<f64>::zeros(6, chain.dof());
+    for (joint, z, origin) in joints {
+        let (linear, angular) = match joint.kind {
+            JointKind::Prismatic => (z, Vector3::zeros()),
+            _ => (z.cross(&(frame.translation.vector - origin)), z),
+        };
+        for r in 0..3 {
+            jacobian[(r, joint.variable)] += joint.multiplier * linear[r];
+            jacobian[(r + 3, joint.variable)] += joint.multiplier * angular[r];
+        }
+    }
+    (frame, jacobian)
+}
+
+#[test]
+fn every_axis_kind_matches_the_general_formula_and_finite_differences() {
+    let chain = load_chain_from_str(&every_axis_urdf(), &ChainSpec::default()).unwrap();
+    assert_eq!(chain.joints().len(), 11);
+    assert_eq!(chain.dof(), 9, "two of the moving joints are mimics");
+    check_chain("every_axis", &chain, 3000);
+
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut data = ChainData::new(&chain);
+    let mut jacobian = Mat::<f64>::zeros(6, chain.dof());
+    for _ in 0..SAMPLES {
+        let q = random_q(&chain, &mut rng);
+        let (pose, expected) = reference_kinematics(&chain, &q);
+        chain.jacobian(&q, &mut data, jacobian.as_mut());
+        let got = data.tip_pose();
+        let rotation = pose.rotation.to_rotation_matrix().into_inner();
+        assert!(
+            (got.position - pose.translation.vector).norm() < 1e-12
+                && (got.rotation - rotation).norm() < 1e-12,
+            "tip pose differs from the general formula at {q:?}"
+        );
+        let isometry = data.tip_isometry();
+        assert!(
+            (isometry.translation.vector - pose.translation.vector).norm() < 1e-12
+                && isometry.rotation.angle_to(&pose.rotation) < 1e-12,
+            "tip_isometry() differs from the general formula at {q:?}"
+        );
+        for j in 0..chain.dof() {
+            for r in 0..6 {
+                assert!(
+                    (jacobian[(r, j)] - expected[(r, j)]).abs() < 1e-12,
+                    "J[({r}, {j})] = {} but the general formula gives {} at {q:?}",
+                    jacobian[(r, j)],
+                    expected[(r, j)]
+                );
+            }
         }
     }
 }

@@ -5,10 +5,10 @@
 //! k = min(m, n), L = max(m, n)). For any orthogonal k×k Q, B = G Q has the singular values of
 //! G; one-sided Jacobi rotates pairs of columns of B (and of Q) until every pair is orthogonal,
 //! and then B = P Σ with P's columns orthonormal, so G = P Σ Qᵀ. From an unrelated start that
-//! takes 5–7 sweeps at these sizes; but the Q of the previous control step already nearly orthogonalises the
-//! columns of the current G (the singular vectors move by O(h) per step of length h), and
-//! extrapolating it by the last step's rotation leaves O(h²): the warm start then converges
-//! quadratically in one or two sweeps, plus the sweep that confirms convergence.
+//! takes 5–7 sweeps at these sizes; but the Q of the previous control step already nearly
+//! orthogonalises the columns of the current G (the singular vectors move by O(h) per step of
+//! length h), and extrapolating it by the last step's rotation leaves O(h²): the warm start
+//! then converges quadratically in one or two sweeps, plus the sweep that confirms convergence.
 //!
 //! The rotations keep what makes one-sided Jacobi accurate: every column keeps a small
 //! *relative* rounding error, the convergence test is a relative orthogonality test on
@@ -17,14 +17,17 @@
 //!
 //! The sizes are tiny (k ≤ 6, L ≤ 16), so the kernel works on fixed-size arrays whose lengths
 //! are compile-time constants (L padded with zero rows to 6, 8 or 16): every inner loop unrolls
-//! into straight SSE2 code, which is most of the speed at this size.
+//! into straight vector code (SSE2, or AVX on a CPU that has it, with the same results), which
+//! is most of the speed at this size. What is left is latency: each round of a sweep waits on
+//! the one before (dot products, a division, the rotations), so a sweep handles the independent
+//! pairs of a round together and small angles avoid square roots.
 
 use faer::{Col, Mat, MatRef};
 
 /// Most columns k = min(m, n) the kernel takes: the task's rows.
 const MAX_SHORT: usize = crate::MAX_TASK_ROWS;
-/// Pairs of columns in one sweep.
-const MAX_PAIRS: usize = MAX_SHORT * (MAX_SHORT - 1) / 2;
+/// Most pairs of columns in one round of a sweep (pairs that share no column).
+const MAX_ROUND: usize = MAX_SHORT / 2;
 
 /// Rotations stop when every pair of columns satisfies `|bᵢ·bⱼ| ≤ TOLERANCE · √L · ‖bᵢ‖‖bⱼ‖`:
 /// about the rounding error of a length-L dot product, so that a converged P is orthonormal
@@ -111,7 +114,7 @@ impl Jacobi {
     /// Takes the warm start from another instance of the same shape: the vectors of a matrix
     /// close to the next one.
     pub(crate) fn seed_from(&mut self, other: &Jacobi) {
-        let (u, v) = on_kernel!(other, kernel => kernel.factors());
+        let (u, v) = other.factors();
         self.seed(u, v);
     }
 
@@ -123,12 +126,22 @@ impl Jacobi {
 
     /// The SVD of the loaded matrix from the current warm start.
     pub(crate) fn solve(&mut self, max_sweeps: u32) -> Outcome {
-        on_kernel!(self, kernel => kernel.solve(max_sweeps))
+        on_kernel!(self, kernel => kernel.solve_dispatched(max_sweeps))
     }
 
     /// Writes the factors of the last converged solve: A = U diag(s) Vᵀ.
     pub(crate) fn write(&self, u: &mut Mat<f64>, s: &mut Col<f64>, v: &mut Mat<f64>) {
         on_kernel!(self, kernel => kernel.write(u, s, v))
+    }
+
+    /// U and V of the last converged solve, as views of the kernel's arrays.
+    pub(crate) fn factors(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
+        on_kernel!(self, kernel => kernel.factors())
+    }
+
+    /// The singular values of the last converged solve.
+    pub(crate) fn singular_values(&self) -> &[f64] {
+        on_kernel!(self, kernel => &kernel.norms[..kernel.k])
     }
 }
 
@@ -158,11 +171,16 @@ pub(crate) struct Kernel<const L: usize> {
     loaded: bool,
     /// ‖bⱼ‖² during the sweeps, σⱼ after a solve.
     norms: [f64; MAX_SHORT],
-    /// The pairs (i < j) of a sweep in round-robin order: consecutive pairs share no column, so
-    /// the square-root/division chains of consecutive rotations overlap in the CPU instead of
-    /// waiting on each other (row-cyclic order would chain them all).
-    pairs: [(usize, usize); MAX_PAIRS],
-    pair_count: usize,
+    /// The pairs (i < j) of a sweep as the rounds of a round-robin tournament, `round_len`
+    /// pairs in each of the first `round_count` rounds: the pairs of a round share no column,
+    /// so their rotations are independent and a sweep handles a round at a time (see
+    /// [`Kernel::sweep_until_orthogonal`]).
+    rounds: [[(usize, usize); MAX_ROUND]; MAX_SHORT],
+    round_count: usize,
+    round_len: usize,
+    /// Whether to run the AVX build of the kernel ([`Kernel::solve_dispatched`]).
+    #[cfg(target_arch = "x86_64")]
+    avx: bool,
 }
 
 /// k ≤ 6 columns of k ≤ 6 (zero-padded) entries.
@@ -176,7 +194,7 @@ impl<const L: usize> Kernel<L> {
         for (j, column) in q.iter_mut().enumerate().take(k) {
             column[j] = 1.0;
         }
-        let (pairs, pair_count) = round_robin(k);
+        let (rounds, round_count, round_len) = round_robin(k);
         Self {
             transposed: rows <= cols,
             rows: rows.max(cols),
@@ -189,8 +207,11 @@ impl<const L: usize> Kernel<L> {
             last_sweeps: 0,
             loaded: false,
             norms: [0.0; MAX_SHORT],
-            pairs,
-            pair_count,
+            rounds,
+            round_count,
+            round_len,
+            #[cfg(target_arch = "x86_64")]
+            avx: std::arch::is_x86_feature_detected!("avx"),
         }
     }
 
@@ -267,8 +288,31 @@ impl<const L: usize> Kernel<L> {
         unchanged
     }
 
+    /// [`Kernel::solve`] compiled for AVX where the CPU has it, else for the baseline (SSE2).
+    /// AVX's 4-wide registers take a column of six in two instructions instead of three; the
+    /// arithmetic is the same operations in the same order (no FMA, no reassociation: Rust
+    /// vectorises only what keeps the exact result), so both give the same bits.
+    fn solve_dispatched(&mut self, max_sweeps: u32) -> Outcome {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: `avx` is only true where `is_x86_feature_detected!("avx")` said that the
+            // CPU (and the OS) support AVX, the one requirement of `solve_avx`.
+            return unsafe { self.solve_avx(max_sweeps) };
+        }
+        self.solve(max_sweeps)
+    }
+
+    /// [`Kernel::solve`] with AVX enabled: everything it calls is `#[inline(always)]`, so the
+    /// whole kernel is compiled for AVX here.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn solve_avx(&mut self, max_sweeps: u32) -> Outcome {
+        self.solve(max_sweeps)
+    }
+
     /// The SVD of the loaded G from the current warm start in at most `max_sweeps` sweeps. On
     /// `Unconverged` the state is garbage and must be re-seeded.
+    #[inline(always)]
     fn solve(&mut self, max_sweeps: u32) -> Outcome {
         let k = self.k;
         // ‖G‖²_F, also the test for NaN, ∞ and entries beyond ~1e154 (their squares overflow;
@@ -308,11 +352,9 @@ impl<const L: usize> Kernel<L> {
             return Outcome::Unconverged;
         };
         self.last_sweeps = sweeps;
-        // The same squared norms as the last sweep saw, so a column it skipped as negligible
-        // is completed here, and every other column passed its orthogonality test.
-        for (norm, b) in self.norms.iter_mut().zip(&self.b).take(k) {
-            *norm = dot(b, b);
-        }
+        // `norms` holds the squared norms the last sweep tested with (it rotated nothing), so a
+        // column it skipped as negligible is completed here, and every other column passed its
+        // orthogonality test.
         self.sort_descending();
         for j in 0..k {
             let square = self.norms[j];
@@ -333,6 +375,7 @@ impl<const L: usize> Kernel<L> {
     /// constant rate, so this start is off by O(h²) instead of O(h) and saves a sweep. Not
     /// after a cold start (no Q_{k−1}), nor after a jump ([`SMOOTH_SWEEPS`]) or a swap
     /// ([`SMOOTH_STEP`]).
+    #[inline(always)]
     fn extrapolate(&mut self) {
         let k = self.k;
         let (first, second) = self.qs.split_at_mut(1);
@@ -370,6 +413,7 @@ impl<const L: usize> Kernel<L> {
     /// orthonormal to ~ε; unlike Gram–Schmidt its dot products are independent of each other,
     /// with no chain of square roots and divisions. In place: a column updated before it is
     /// used differs by O(E), which changes the result by O(E²).
+    #[inline(always)]
     fn reorthogonalize_q(&mut self) {
         let k = self.k;
         let q = &mut self.qs[self.current];
@@ -390,41 +434,60 @@ impl<const L: usize> Kernel<L> {
     }
 
     /// ‖G‖²_F.
+    #[inline(always)]
     fn frobenius(&self) -> f64 {
         self.g[..self.k].iter().map(|g| dot(g, g)).sum()
     }
 
     /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q; columns
     /// with ‖bⱼ‖² ≤ `negligible` are left alone. Returns the number of sweeps, the last of which
-    /// rotated nothing, or `None` if `max_sweeps` did not suffice.
+    /// rotated nothing (so `norms` then holds the fresh ‖bⱼ‖² it tested with), or `None` if
+    /// `max_sweeps` did not suffice.
+    ///
+    /// A round at a time, in three passes: its dot products, its rotation angles, then the
+    /// rotations. The pairs of a round share no column, so this is exactly the arithmetic of
+    /// taking the pairs one after the other, but the angle computations (a division, or two
+    /// square roots and two divisions, each waiting on the last) of the round's pairs are
+    /// independent of each other and overlap in the CPU, instead of each waiting for the
+    /// previous pair's rotation: the sweeps are latency-bound, not arithmetic-bound, at k ≤ 6.
+    #[inline(always)]
     fn sweep_until_orthogonal(&mut self, max_sweeps: u32, negligible: f64) -> Option<u32> {
         let k = self.k;
         // Squared, compared with γ²/(αβ): no square roots on the test.
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
+        let len = self.round_len;
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
             for (norm, b) in self.norms.iter_mut().zip(&self.b).take(k) {
                 *norm = dot(b, b);
             }
             let mut rotated = false;
-            for &(i, j) in &self.pairs[..self.pair_count] {
-                let (alpha, beta) = (self.norms[i], self.norms[j]);
-                // A negligible column (or a zero one) has nothing to orthogonalise.
-                if alpha <= negligible || beta <= negligible {
-                    continue;
+            for round in &self.rounds[..self.round_count] {
+                let round = &round[..len];
+                let mut gammas = [0.0; MAX_ROUND];
+                for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
+                    *gamma = dot(&self.b[i], &self.b[j]);
                 }
-                let gamma = dot(&self.b[i], &self.b[j]);
-                if gamma * gamma <= tolerance * alpha * beta {
-                    continue;
+                // (tan θ, cos θ) of each pair, None for a pair left alone.
+                let mut angles = [None; MAX_ROUND];
+                for ((angle, &gamma), &(i, j)) in angles.iter_mut().zip(&gammas).zip(round) {
+                    let (alpha, beta) = (self.norms[i], self.norms[j]);
+                    // A negligible column (or a zero one) has nothing to orthogonalise.
+                    let orthogonal = gamma * gamma <= tolerance * alpha * beta;
+                    if alpha > negligible && beta > negligible && !orthogonal {
+                        *angle = Some(rotation(beta - alpha, gamma));
+                    }
                 }
-                let (t, c) = rotation(beta - alpha, gamma);
-                let (bi, bj) = pair_mut(&mut self.b, i, j);
-                rotate(bi, bj, c, c * t);
-                let (qi, qj) = pair_mut(&mut self.qs[self.current], i, j);
-                rotate(qi, qj, c, c * t);
-                self.norms[i] = alpha - t * gamma;
-                self.norms[j] = beta + t * gamma;
-                rotated = true;
+                for ((angle, &gamma), &(i, j)) in angles.iter().zip(&gammas).zip(round) {
+                    let Some((t, c)) = *angle else { continue };
+                    let (bi, bj) = pair_mut(&mut self.b, i, j);
+                    rotate(bi, bj, c, c * t);
+                    let (qi, qj) = pair_mut(&mut self.qs[self.current], i, j);
+                    rotate(qi, qj, c, c * t);
+                    self.norms[i] -= t * gamma;
+                    self.norms[j] += t * gamma;
+                    rotated = true;
+                }
             }
             if !rotated {
                 return Some(sweep);
@@ -435,6 +498,7 @@ impl<const L: usize> Kernel<L> {
 
     /// Orders σ nonincreasing, moving the columns of B and Q along. Selection sort: k ≤ 6 and,
     /// along a trajectory, the order is already right except when two singular values cross.
+    #[inline(always)]
     fn sort_descending(&mut self) {
         let k = self.k;
         for j in 0..k {
@@ -455,6 +519,7 @@ impl<const L: usize> Kernel<L> {
     /// Replaces column `j` of P by a unit vector orthogonal to columns `0..j`, which are
     /// orthonormal: the basis vector with the largest component outside their span, projected
     /// out twice (classical Gram–Schmidt twice is orthogonal to rounding).
+    #[inline(always)]
     fn complete(&mut self, j: usize) {
         let (done, rest) = self.b.split_at_mut(j);
         let pj = &mut rest[0];
@@ -477,22 +542,30 @@ impl<const L: usize> Kernel<L> {
     }
 }
 
-/// Below this |τ| = |2γ/d| the rotation's series are exact to rounding (next terms ~τ⁴/8).
-const SMALL_ANGLE: f64 = 1e-6;
+/// Below this |τ| = |2γ/d| the rotation's series below are exact to rounding: their first
+/// omitted terms are 5τ⁶/64 (relative, in tan θ) and 69τ⁶/1024 (in cos θ), below 5·10⁻¹⁸ here.
+/// Along a trajectory every rotation but a few in a thousand is below it, the first sweep's
+/// included (|τ| ~ 10⁻⁴ from a warm start).
+const SMALL_ANGLE: f64 = 2e-3;
 
 /// tan θ and cos θ of the rotation that makes two columns with ‖y‖² − ‖x‖² = d and x·y = γ
 /// orthogonal: tan 2θ = τ = 2γ/d, the smaller of the two angles (|θ| ≤ π/4, so that columns keep
 /// their order from one step to the next).
 ///
 /// With r = √(d² + 4γ²) and w = |d| + r: tan θ = 2γ sign(d) / w and cos θ = √(w / 2r), two
-/// square roots and a division on the dependency chain. Once the warm start is close (every
-/// rotation after the first sweep), |τ| < 1e-6 and the series tan θ = τ/2 (1 − τ²/4),
-/// cos θ = 1 − tan²θ / 2 need only the division τ = 2γ/d.
+/// square roots and two divisions, each waiting on the one before. For a small angle the series
+/// in x = τ², tan θ = τ/2 (1 − x/4 + x²/8) and cos θ = 1 − x/8 + 11x²/128, need only the
+/// division τ = 2γ/d; cos θ is computed from τ, not from tan θ, so that both polynomials
+/// start together. Both are accurate to rounding, so the rotation stays orthogonal to rounding
+/// (cos²θ (1 + tan²θ) = 1), which is what keeps B's columns and Q orthonormal.
+#[inline(always)]
 fn rotation(d: f64, gamma: f64) -> (f64, f64) {
     if 2.0 * gamma.abs() < SMALL_ANGLE * d.abs() {
         let tau = 2.0 * gamma / d;
-        let t = 0.5 * tau * (1.0 - 0.25 * tau * tau);
-        (t, 1.0 - 0.5 * t * t)
+        let x = tau * tau;
+        let t = 0.5 * tau * (1.0 - 0.25 * x + 0.125 * (x * x));
+        let c = 1.0 - 0.125 * x + (11.0 / 128.0) * (x * x);
+        (t, c)
     } else {
         let r = (d * d + 4.0 * gamma * gamma).sqrt();
         let w = d.abs() + r;
@@ -502,6 +575,7 @@ fn rotation(d: f64, gamma: f64) -> (f64, f64) {
 
 /// The exact power of two 2⁻ᵉ with `largest · 2⁻ᵉ` in [½, 1), and 2ᵉ. A zero or subnormal
 /// `largest` (an all-but-zero matrix) is left unscaled: every column is then negligible.
+#[inline(always)]
 fn power_of_two_scale(largest: f64) -> (f64, f64) {
     if largest < f64::MIN_POSITIVE {
         return (1.0, 1.0);
@@ -510,30 +584,32 @@ fn power_of_two_scale(largest: f64) -> (f64, f64) {
     (2f64.powi(-exponent), 2f64.powi(exponent))
 }
 
-/// All pairs (i < j) of `k` columns, ordered as the rounds of a round-robin tournament (the
-/// circle method; an odd k gets a bye): within a round no two pairs share a column.
-fn round_robin(k: usize) -> ([(usize, usize); MAX_PAIRS], usize) {
+/// All pairs (i < j) of `k` columns as the rounds of a round-robin tournament (the circle
+/// method; an odd k gets a bye each round): within a round no two pairs share a column.
+/// Returns the rounds, their number and the pairs in each (the same for every round: k/2).
+fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize, usize) {
     let players = k.next_multiple_of(2);
     let mut circle = [0; MAX_SHORT];
     for (p, c) in circle.iter_mut().enumerate() {
         *c = p;
     }
-    let mut pairs = [(0, 0); MAX_PAIRS];
-    let mut count = 0;
-    for _ in 1..players {
+    let mut rounds = [[(0, 0); MAX_ROUND]; MAX_SHORT];
+    for round in rounds.iter_mut().take(players.saturating_sub(1)) {
+        let mut count = 0;
         for p in 0..players / 2 {
             let (a, b) = (circle[p], circle[players - 1 - p]);
             if a < k && b < k {
-                pairs[count] = (a.min(b), a.max(b));
+                round[count] = (a.min(b), a.max(b));
                 count += 1;
             }
         }
         circle[1..players].rotate_right(1);
     }
-    (pairs, count)
+    (rounds, players.saturating_sub(1), k / 2)
 }
 
 /// Columns `i < j` of `columns`, both mutable.
+#[inline(always)]
 fn pair_mut<T>(columns: &mut [T], i: usize, j: usize) -> (&mut T, &mut T) {
     let (left, right) = columns.split_at_mut(j);
     (&mut left[i], &mut right[0])
@@ -541,6 +617,7 @@ fn pair_mut<T>(columns: &mut [T], i: usize, j: usize) -> (&mut T, &mut T) {
 
 /// Dot product with two accumulators (N is even), so that the additions do not wait on each
 /// other; N is a constant, so the loop unrolls.
+#[inline(always)]
 fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
     let mut acc = [0.0; 2];
     for (a, b) in x.chunks_exact(2).zip(y.chunks_exact(2)) {
@@ -551,15 +628,84 @@ fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
 }
 
 /// `y ← y + a x`.
+#[inline(always)]
 fn axpy<const N: usize>(a: f64, x: &[f64; N], y: &mut [f64; N]) {
     y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
 }
 
 /// `(x, y) ← (c x − s y, s x + c y)`.
+#[inline(always)]
 fn rotate<const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
     for (xi, yi) in x.iter_mut().zip(y.iter_mut()) {
         let (a, b) = (*xi, *yi);
         *xi = c * a - s * b;
         *yi = s * a + c * b;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The small-angle series against the closed form, up to the threshold: the same angle to
+    /// rounding, and an orthogonal rotation (cos²θ (1 + tan²θ) = 1).
+    #[test]
+    fn small_angle_series_are_exact_to_rounding() {
+        let eps = f64::EPSILON;
+        for i in 0..=1000 {
+            let tau = SMALL_ANGLE * (f64::from(i) / 1000.0) * 0.999_999;
+            for tau in [tau, -tau] {
+                // d = 1, γ = τ/2.
+                let (t, c) = rotation(1.0, 0.5 * tau);
+                let r = (1.0 + tau * tau).sqrt();
+                let (exact_t, exact_c) = (tau / (1.0 + r), ((1.0 + r) / (2.0 * r)).sqrt());
+                assert!(
+                    (t - exact_t).abs() <= 2.0 * eps * exact_t.abs(),
+                    "τ = {tau:e}"
+                );
+                assert!((c - exact_c).abs() <= 2.0 * eps, "τ = {tau:e}");
+                assert!(
+                    (c * c * (1.0 + t * t) - 1.0).abs() <= 4.0 * eps,
+                    "τ = {tau:e}"
+                );
+            }
+        }
+    }
+
+    /// The AVX build of the kernel computes the same bits as the portable one, along a smooth
+    /// path of every kernel size (so the portable build, which this machine would not run
+    /// otherwise, is checked by every test that checks the AVX one).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_and_portable_builds_agree_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        for (m, n) in [(6, 6), (5, 5), (3, 12), (6, 7), (7, 6), (16, 6), (2, 2)] {
+            let mut avx = Jacobi::new(m, n).unwrap();
+            let mut portable = avx.clone();
+            on_kernel!(&mut portable, kernel => kernel.avx = false);
+            let (k, mut factors) = (m.min(n), Vec::new());
+            for jacobi in [&mut avx, &mut portable] {
+                let mut outcomes = Vec::new();
+                for step in 0..100 {
+                    let t = 0.01 * f64::from(step);
+                    let a = Mat::from_fn(m, n, |r, c| {
+                        ((1.3 * r as f64 + 0.7 * c as f64 + t).sin() + 0.1 * (r * c) as f64)
+                            * if r == 0 { 1e-3 } else { 1.0 }
+                    });
+                    jacobi.load(a.as_ref());
+                    let outcome = jacobi.solve(if step == 0 { 40 } else { 6 });
+                    let (mut u, mut s, mut v) = (Mat::zeros(m, k), Col::zeros(k), Mat::zeros(n, k));
+                    jacobi.write(&mut u, &mut s, &mut v);
+                    outcomes.push((outcome, u, s, v));
+                }
+                factors.push(outcomes);
+            }
+            assert!(factors[0] == factors[1], "{m}×{n}");
+            assert!(factors[0]
+                .iter()
+                .all(|f| matches!(f.0, Outcome::Converged(_))));
+        }
     }
 }

@@ -271,9 +271,10 @@ impl Solver {
         }
         let report = &mut ws.report;
         report.dq = [0.0; MAX_JOINTS];
-        let sigma_max = svd.s[0];
-        for i in 0..k {
-            let sigma = svd.s[i];
+        // Column slices rather than indexing (one bounds check per column, not per entry).
+        let (u, s, v) = (svd.u(), svd.singular_values(), svd.v());
+        let sigma_max = s[0];
+        for (i, &sigma) in s.iter().enumerate() {
             let gain = if lambda == 0.0 {
                 if sigma > settings.rank_tolerance * sigma_max && sigma > 0.0 {
                     1.0 / sigma
@@ -283,13 +284,10 @@ impl Solver {
             } else {
                 sigma / (sigma * sigma + lambda * lambda)
             };
-            let mut projection = 0.0;
-            for r in 0..m {
-                projection += svd.u[(r, i)] * ws.weighted_dx[r];
-            }
+            let projection = dot(column(u, i), &ws.weighted_dx[..m]);
             let coefficient = gain * projection;
-            for j in 0..n {
-                report.dq[j] += coefficient * svd.v[(j, i)];
+            for (d, x) in report.dq[..n].iter_mut().zip(column(v, i)) {
+                *d += coefficient * x;
             }
         }
 
@@ -298,35 +296,46 @@ impl Solver {
         report.clipped_joints = self.limits.clip_to_range(input.q, &mut report.dq[..n]);
         report.clipped = report.clipped_joints != 0;
 
-        for r in 0..m {
-            let mut achieved = 0.0;
-            for j in 0..n {
-                achieved += ws.task_jacobian[(r, j)] * report.dq[j];
-            }
-            report.achieved_dx[r] = achieved;
-            report.task_error[r] = input.dx[r] - achieved;
-        }
-        for i in 0..k {
-            report.singular_values[i] = svd.s[i];
-        }
-        let mut largest = 0.0f64;
-        for r in 0..m {
-            let x = svd.u[(r, k - 1)];
-            if x.abs() > largest.abs() {
-                largest = x;
+        // J δq column by column: each row still sums over j in order.
+        let achieved = &mut report.achieved_dx[..m];
+        achieved.fill(0.0);
+        for (j, d) in report.dq[..n].iter().enumerate() {
+            for (a, x) in achieved.iter_mut().zip(ws.task_jacobian.col_as_slice(j)) {
+                *a += x * d;
             }
         }
+        for ((error, a), dx) in report.task_error.iter_mut().zip(&*achieved).zip(input.dx) {
+            *error = dx - a;
+        }
+        report.singular_values[..k].copy_from_slice(s);
+        let degenerate = column(u, k - 1);
+        let largest = degenerate
+            .iter()
+            .fold(0.0f64, |l, &x| if x.abs() > l.abs() { x } else { l });
         let sign = if largest < 0.0 { -1.0 } else { 1.0 };
-        for r in 0..m {
-            report.degenerate_direction[r] = sign * svd.u[(r, k - 1)];
+        for (d, x) in report.degenerate_direction.iter_mut().zip(degenerate) {
+            *d = sign * x;
         }
         report.lambda = lambda;
         report.weights = weights;
         report.sigma_hat = sigma_hat;
         report.in_singular_region = in_region;
-        report.condition_number = sigma_max / svd.s[k - 1];
+        report.condition_number = sigma_max / s[k - 1];
         Ok(report)
     }
+}
+
+/// Column `i` of `m`, whose columns are contiguous (a `Mat`, or an [`Svd`]'s kernel view).
+fn column(m: faer::MatRef<'_, f64>, i: usize) -> &[f64] {
+    m.col(i)
+        .try_as_col_major()
+        .expect("the solver's matrices have contiguous columns")
+        .as_slice()
+}
+
+/// x · y, summed in order.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).fold(0.0, |sum, (a, b)| sum + a * b)
 }
 
 /// q, dx and dt are finite.
@@ -358,11 +367,15 @@ fn decompose(
     weights: &[f64; MAX_TASK_ROWS],
 ) -> Result<(), SolveError> {
     let mut squared_norm = 0.0;
-    for r in 0..weighted.nrows() {
-        for j in 0..weighted.ncols() {
-            let x = weights[r] * task_jacobian[(r, j)];
-            squared_norm += x * x;
-            weighted[(r, j)] = x;
+    for j in 0..weighted.ncols() {
+        let column = weighted.col_as_slice_mut(j);
+        for ((out, x), w) in column
+            .iter_mut()
+            .zip(task_jacobian.col_as_slice(j))
+            .zip(weights)
+        {
+            *out = w * x;
+            squared_norm += *out * *out;
         }
     }
     if !squared_norm.is_finite() {

@@ -58,17 +58,21 @@ impl std::ops::Add for SvdStats {
 /// and nonnegative. All storage is sized in [`Svd::new`]; [`Svd::compute`] reuses it, so a
 /// decomposition allocates nothing.
 pub struct Svd {
-    pub(crate) u: Mat<f64>,
-    pub(crate) s: Col<f64>,
-    pub(crate) v: Mat<f64>,
+    u: Mat<f64>,
+    s: Col<f64>,
+    v: Mat<f64>,
     method: SvdMethod,
     /// The warm method's kernel, if this shape has one.
     jacobi: Option<Jacobi>,
     /// Whether `jacobi` holds the vectors of a previous decomposition of this matrix (always
     /// false without a kernel).
     warm_ready: bool,
-    /// Whether u, s, v are the factors of the last matrix given (the last compute succeeded).
+    /// Whether the factors of the last matrix given are known (the last compute succeeded).
     factors_valid: bool,
+    /// Whether those factors are in `jacobi` (the last decomposition was warm) rather than in
+    /// u, s, v. [`Svd::u`], [`Svd::s`] and [`Svd::v`] then view the kernel's arrays, so that a
+    /// warm decomposition copies nothing out.
+    in_kernel: bool,
     stats: SvdStats,
     scratch: MemBuffer,
 }
@@ -102,6 +106,7 @@ impl Svd {
             jacobi: Jacobi::new(rows, cols),
             warm_ready: false,
             factors_valid: false,
+            in_kernel: false,
             stats: SvdStats::default(),
             scratch: MemBuffer::new(req),
         }
@@ -141,7 +146,7 @@ impl Svd {
                 if self.warm_ready {
                     match jacobi.solve(MAX_SWEEPS) {
                         Outcome::Converged(sweeps) => {
-                            jacobi.write(&mut self.u, &mut self.s, &mut self.v);
+                            self.in_kernel = true;
                             self.stats.warm += 1;
                             self.stats.sweeps += u64::from(sweeps);
                             return Ok(());
@@ -155,6 +160,7 @@ impl Svd {
             _ => self.stats.cold += 1,
         }
         self.warm_ready = false;
+        self.in_kernel = false;
         svd(
             a,
             self.s.as_mut().as_diagonal_mut(),
@@ -181,6 +187,11 @@ impl Svd {
             self.jacobi.as_mut(),
             other.jacobi.as_ref(),
         ) {
+            // Seeding overwrites the kernel's vectors: keep this decomposition's factors.
+            if self.in_kernel {
+                mine.write(&mut self.u, &mut self.s, &mut self.v);
+                self.in_kernel = false;
+            }
             mine.seed_from(theirs);
             self.warm_ready = true;
         }
@@ -188,19 +199,43 @@ impl Svd {
 
     /// U, m×k.
     pub fn u(&self) -> MatRef<'_, f64> {
-        self.u.as_ref()
+        match self.kernel() {
+            Some(jacobi) => jacobi.factors().0,
+            None => self.u.as_ref(),
+        }
     }
     /// The singular values, nonincreasing.
     pub fn s(&self) -> ColRef<'_, f64> {
-        self.s.as_ref()
+        ColRef::from_slice(self.singular_values())
     }
     /// V, n×k.
     pub fn v(&self) -> MatRef<'_, f64> {
-        self.v.as_ref()
+        match self.kernel() {
+            Some(jacobi) => jacobi.factors().1,
+            None => self.v.as_ref(),
+        }
     }
 
     /// The smallest singular value.
     pub fn smallest(&self) -> f64 {
-        self.s[self.s.nrows() - 1]
+        let s = self.singular_values();
+        s[s.len() - 1]
+    }
+
+    /// The singular values as a slice.
+    pub(crate) fn singular_values(&self) -> &[f64] {
+        match self.kernel() {
+            Some(jacobi) => jacobi.singular_values(),
+            None => self
+                .s
+                .try_as_col_major()
+                .expect("an owned column is contiguous")
+                .as_slice(),
+        }
+    }
+
+    /// The kernel, if it holds the factors.
+    fn kernel(&self) -> Option<&Jacobi> {
+        self.jacobi.as_ref().filter(|_| self.in_kernel)
     }
 }

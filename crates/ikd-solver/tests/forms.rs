@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
-use ikd_solver::{LambdaRule, Mode, SigmaHat, StepInput, StepSettings, WeightRule, MAX_TASK_ROWS};
+use ikd_solver::{LambdaRule, Mode, SigmaHat, StepSettings, WeightRule, MAX_TASK_ROWS};
 
 fn settings(mode: Mode, lambda: f64, weights: [f64; MAX_TASK_ROWS]) -> StepSettings {
     StepSettings {
@@ -31,13 +31,6 @@ fn normal_equations(j: faer::MatRef<'_, f64>, w: &[f64], lambda: f64, dx: &[f64]
     (0..n).map(|i| dq[(i, 0)]).collect()
 }
 
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-}
-
 fn norm(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -50,8 +43,7 @@ fn svd_form_equals_normal_equations() {
         let mut ws = solver.workspace();
         let m = solver.rows();
         for _ in 0..200 {
-            let q = random_q(&solver, &mut rng);
-            let dx = random_vec(m, 0.01, &mut rng);
+            let (q, dx) = random_input(&solver, 0.01, &mut rng);
             let lambda = rand::Rng::random_range(&mut rng, 0.01..0.5);
             let mut w = [1.0; MAX_TASK_ROWS];
             w[..m].copy_from_slice(
@@ -61,18 +53,11 @@ fn svd_form_equals_normal_equations() {
                     .collect::<Vec<_>>(),
             );
             for (mode, weights) in [(Mode::Dls, [1.0; MAX_TASK_ROWS]), (Mode::Wdls, w)] {
-                let input = StepInput {
-                    q: &q,
-                    dx: &dx,
-                    dt: 0.01,
-                };
-                let report = *solver
-                    .step(&mut ws, &input, &settings(mode, lambda, weights))
-                    .unwrap();
+                let report = step(&solver, &mut ws, &q, &dx, &settings(mode, lambda, weights));
                 let expected = normal_equations(ws.task_jacobian(), &weights[..m], lambda, &dx);
                 let tol = 1e-10 * norm(&expected).max(1e-3);
                 assert!(
-                    max_diff(report.dq(), &expected) < tol,
+                    max_abs_diff(report.dq(), &expected) < tol,
                     "{} {mode:?}: svd {:?} vs normal {:?}",
                     robot.name(),
                     report.dq(),
@@ -92,16 +77,9 @@ fn zero_damping_is_the_pseudo_inverse_away_from_singularities() {
         let (m, n) = (solver.rows(), solver.joints());
         let mut checked = 0;
         while checked < 100 {
-            let q = random_q(&solver, &mut rng);
-            let dx = random_vec(m, 0.01, &mut rng);
-            let input = StepInput {
-                q: &q,
-                dx: &dx,
-                dt: 0.01,
-            };
-            let report = *solver
-                .step(&mut ws, &input, &settings(Mode::Pinv, 0.0, [1.0; 6]))
-                .unwrap();
+            let (q, dx) = random_input(&solver, 0.01, &mut rng);
+            let pinv = settings(Mode::Pinv, 0.0, [1.0; 6]);
+            let report = step(&solver, &mut ws, &q, &dx, &pinv);
             if report.condition_number > 1e4 {
                 continue; // near a singularity: not this test's concern
             }
@@ -117,15 +95,19 @@ fn zero_damping_is_the_pseudo_inverse_away_from_singularities() {
             };
             let expected: Vec<f64> = (0..n).map(|i| expected[(i, 0)]).collect();
             assert!(
-                max_diff(report.dq(), &expected) < 1e-9 * norm(&expected).max(1e-3),
+                max_abs_diff(report.dq(), &expected) < 1e-9 * norm(&expected).max(1e-3),
                 "{}: pinv {:?} vs closed form {expected:?}",
                 robot.name(),
                 report.dq()
             );
             // DLS with λ = 0 is the same solution.
-            let dls = *solver
-                .step(&mut ws, &input, &settings(Mode::Dls, 0.0, [1.0; 6]))
-                .unwrap();
+            let dls = step(
+                &solver,
+                &mut ws,
+                &q,
+                &dx,
+                &settings(Mode::Dls, 0.0, [1.0; 6]),
+            );
             assert_eq!(dls.dq(), report.dq());
             checked += 1;
         }
@@ -144,16 +126,14 @@ fn weighting_has_no_effect_far_from_singularities() {
         }
         let mut checked = 0;
         while checked < 100 {
-            let q = random_q(&solver, &mut rng);
-            let dx = random_vec(m, 0.01, &mut rng);
-            let input = StepInput {
-                q: &q,
-                dx: &dx,
-                dt: 0.01,
-            };
-            let plain = *solver
-                .step(&mut ws, &input, &settings(Mode::Dls, 1e-5, [1.0; 6]))
-                .unwrap();
+            let (q, dx) = random_input(&solver, 0.01, &mut rng);
+            let plain = step(
+                &solver,
+                &mut ws,
+                &q,
+                &dx,
+                &settings(Mode::Dls, 1e-5, [1.0; 6]),
+            );
             if plain.singular_values()[plain.rank_bound() - 1] < 0.05 {
                 continue;
             }
@@ -161,12 +141,10 @@ fn weighting_has_no_effect_far_from_singularities() {
             for x in w[..m].iter_mut() {
                 *x = rand::Rng::random_range(&mut rng, 0.3..3.0);
             }
-            let weighted = *solver
-                .step(&mut ws, &input, &settings(Mode::Wdls, 1e-5, w))
-                .unwrap();
+            let weighted = step(&solver, &mut ws, &q, &dx, &settings(Mode::Wdls, 1e-5, w));
             // δq moves by O(λ²/σ̃²): far below the step itself.
             assert!(
-                max_diff(plain.dq(), weighted.dq()) < 1e-6 * norm(plain.dq()),
+                max_abs_diff(plain.dq(), weighted.dq()) < 1e-6 * norm(plain.dq()),
                 "{}: W changed δq: {:?} vs {:?}",
                 robot.name(),
                 plain.dq(),
@@ -184,17 +162,7 @@ fn achieved_increment_and_error_add_up_to_the_request() {
     let mut ws = solver.workspace();
     let q = [0.0, -0.1, 0.1, -0.1, std::f64::consts::FRAC_PI_2 - 0.05];
     let dx = [0.0, 0.0, 0.0, 0.0007, 0.0017];
-    let report = *solver
-        .step(
-            &mut ws,
-            &StepInput {
-                q: &q,
-                dx: &dx,
-                dt: 0.01,
-            },
-            robot.defaults(),
-        )
-        .unwrap();
+    let report = step(solver, &mut ws, &q, &dx, robot.defaults());
     assert!(report.in_singular_region);
     for ((achieved, error), requested) in
         report.achieved_dx().iter().zip(report.task_error()).zip(dx)

@@ -44,17 +44,7 @@ fn steps_past_the_range_are_clipped() {
     let mut ws = solver.workspace();
     let q = [0.0, -0.1, 0.1, -0.1, 2.999]; // joint_5 at its upper limit 3.0
     let dx = [0.0, 0.0, 0.0, 0.0, 0.01];
-    let report = *solver
-        .step(
-            &mut ws,
-            &StepInput {
-                q: &q,
-                dx: &dx,
-                dt: 0.01,
-            },
-            robot.defaults(),
-        )
-        .unwrap();
+    let report = step(solver, &mut ws, &q, &dx, robot.defaults());
     assert!(report.clipped);
     assert_eq!(report.clipped_joints, 1 << 4);
     assert!((q[4] + report.dq()[4] - 3.0).abs() < 1e-15);

@@ -1,26 +1,37 @@
 //! After set-up, a step allocates nothing: proven with a counting global allocator.
+//!
+//! The count is per thread: the test harness's own thread allocates while a test runs (it
+//! books the running test in a map), which is no allocation of the step's.
 
 mod common;
 
 use common::*;
-use ikd_solver::StepInput;
+use ikd_solver::SvdMethod;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATED: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Bytes this thread has asked for (const-initialised and without a destructor, so
+    /// reading it from the allocator allocates nothing itself).
+    static ALLOCATED: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count(bytes: usize) {
+    ALLOCATED.with(|a| a.set(a.get() + bytes));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATED.fetch_add(layout.size(), Ordering::SeqCst);
+        count(layout.size());
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATED.fetch_add(new_size, Ordering::SeqCst);
+        count(new_size);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -28,38 +39,37 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Both SVD methods: the warm one (whose factors stay in the Jacobi kernel, its AVX build on
+/// a CPU that has it) and faer's every step (factors in faer's matrices).
 #[test]
 fn ten_thousand_steps_allocate_nothing() {
     for robot in all_robots() {
-        let solver = robot.solver();
-        let mut ws = solver.workspace();
-        let mut rng = rng(7);
-        // Inputs prepared before counting; the walk passes through the region and the limits.
-        let inputs: Vec<(Vec<f64>, Vec<f64>)> = (0..100)
-            .map(|_| {
-                (
-                    random_q(solver, &mut rng),
-                    random_vec(solver.rows(), 0.05, &mut rng),
-                )
-            })
-            .collect();
-        let settings = *robot.defaults();
-        let before = ALLOCATED.load(Ordering::SeqCst);
-        let mut checksum = 0.0;
-        for i in 0..10_000 {
-            let (q, dx) = &inputs[i % inputs.len()];
-            let report = solver
-                .step(&mut ws, &StepInput { q, dx, dt: 0.01 }, &settings)
-                .unwrap();
-            checksum += report.dq[0];
+        for method in [SvdMethod::Warm, SvdMethod::Faer] {
+            let solver = robot.solver();
+            let mut ws = solver.workspace();
+            ws.set_svd_method(method);
+            let mut rng = rng(7);
+            // Inputs prepared before counting; the walk passes through the region and the
+            // limits.
+            let inputs: Vec<(Vec<f64>, Vec<f64>)> = (0..100)
+                .map(|_| random_input(solver, 0.05, &mut rng))
+                .collect();
+            let settings = *robot.defaults();
+            let before = ALLOCATED.with(Cell::get);
+            let mut checksum = 0.0;
+            for i in 0..10_000 {
+                let (q, dx) = &inputs[i % inputs.len()];
+                let report = step(solver, &mut ws, q, dx, &settings);
+                checksum += report.dq[0];
+            }
+            let allocated = ALLOCATED.with(Cell::get) - before;
+            assert_eq!(
+                allocated,
+                0,
+                "{} ({method:?}): 10⁴ steps allocated {allocated} bytes",
+                robot.name()
+            );
+            assert!(checksum.is_finite());
         }
-        let allocated = ALLOCATED.load(Ordering::SeqCst) - before;
-        assert_eq!(
-            allocated,
-            0,
-            "{}: 10⁴ steps allocated {allocated} bytes",
-            robot.name()
-        );
-        assert!(checksum.is_finite());
     }
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use ikd_solver::{SigmaHat, StepInput, StepSettings};
+use ikd_solver::{SigmaHat, StepSettings};
 use std::f64::consts::FRAC_PI_2;
 
 fn step_at(
@@ -12,20 +12,9 @@ fn step_at(
     settings: &StepSettings,
     q5: f64,
 ) -> ikd_solver::StepReport {
-    let mut ws = solver.workspace();
     let q = [0.0, -0.1, 0.1, -0.1, q5];
     let dx = [0.0, 0.0, 0.0, 0.0007, 0.0017];
-    *solver
-        .step(
-            &mut ws,
-            &StepInput {
-                q: &q,
-                dx: &dx,
-                dt: 0.01,
-            },
-            settings,
-        )
-        .unwrap()
+    step(solver, &mut solver.workspace(), &q, &dx, settings)
 }
 
 #[test]
@@ -38,12 +27,7 @@ fn step_is_continuous_across_the_region_boundary() {
         let outside = step_at(&solver, &settings, boundary - delta);
         let inside = step_at(&solver, &settings, boundary + delta);
         assert!(!outside.in_singular_region && inside.in_singular_region);
-        let jump = outside
-            .dq()
-            .iter()
-            .zip(inside.dq())
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let jump = max_abs_diff(outside.dq(), inside.dq());
         // The laws are √(1 − (σ̂/ε)²): continuous with an O(√δ) modulus at the boundary.
         assert!(jump < 0.05 * delta.sqrt(), "δ = {delta}: jump {jump}");
         // depth ≈ 2 sin(q5) δ / ε ≈ 9.8 δ here.
@@ -71,12 +55,7 @@ fn exact_estimator_is_continuous_across_its_boundary_too() {
         let report = step_at(&solver, &settings, q5);
         if let Some(p) = previous {
             crossed |= p.in_singular_region != report.in_singular_region;
-            let change = p
-                .dq()
-                .iter()
-                .zip(report.dq())
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let change = max_abs_diff(p.dq(), report.dq());
             assert!(change < 2e-4, "q5 = {q5}: δq changed by {change}");
         }
         previous = Some(report);

@@ -3,7 +3,7 @@
 
 use ikd_model::{ChainSpec, Task};
 use ikd_profile::Robot;
-use ikd_solver::{JointLimit, JointLimits, Solver};
+use ikd_solver::{JointLimit, JointLimits, Solver, StepInput, StepReport, StepSettings, Workspace};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -57,6 +57,38 @@ pub fn random_q(solver: &Solver, rng: &mut ChaCha8Rng) -> Vec<f64> {
 
 pub fn random_vec(len: usize, scale: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
     (0..len).map(|_| rng.random_range(-scale..scale)).collect()
+}
+
+/// The control period of the tests' steps (the TR400's 100 Hz).
+pub const DT: f64 = 0.01;
+
+/// The input of the random-stepping tests: `random_q` and a task increment with entries in
+/// ±`scale` (0.01: a step of a few mm or mrad).
+pub fn random_input(solver: &Solver, scale: f64, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+    let q = random_q(solver, rng);
+    let dx = random_vec(solver.rows(), scale, rng);
+    (q, dx)
+}
+
+/// One step at `q` for `dx` over [`DT`], which must succeed; the report, copied out.
+pub fn step(
+    solver: &Solver,
+    ws: &mut Workspace,
+    q: &[f64],
+    dx: &[f64],
+    settings: &StepSettings,
+) -> StepReport {
+    *solver
+        .step(ws, &StepInput { q, dx, dt: DT }, settings)
+        .unwrap_or_else(|e| panic!("step at q {q:?}, dx {dx:?}: {e}"))
+}
+
+/// Largest |aᵢ − bᵢ|.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Robots whose chains the solver tests run on: every profile plus the fixtures.
