@@ -15,7 +15,7 @@ mod common;
 
 use common::*;
 use faer::{Mat, MatRef};
-use ikd_model::ChainSpec;
+use ikd_model::{ChainData, ChainSpec};
 use ikd_profile::Robot;
 use ikd_solver::{
     LambdaRule, Mode, Solver, StepInput, StepReport, StepSettings, Svd, SvdMethod, SvdStats,
@@ -653,6 +653,83 @@ proptest! {
             prop_assert_eq!(unexpected, 0, "{}: {:?}", robot.name(), stats);
         }
     }
+}
+
+/// Largest entry of |XᵀX − I| for a matrix X with orthonormal columns expected.
+fn orthonormality_defect(x: MatRef<'_, f64>) -> f64 {
+    let mut largest = 0.0f64;
+    for i in 0..x.ncols() {
+        for j in 0..=i {
+            let dot: f64 = (0..x.nrows()).map(|r| x[(r, i)] * x[(r, j)]).sum();
+            largest = largest.max((dot - if i == j { 1.0 } else { 0.0 }).abs());
+        }
+    }
+    largest
+}
+
+/// The warm start carries Q from one decomposition to the next, and rounding moves QᵀQ away
+/// from I a little in every solve: measured without re-orthonormalisation, ~0.06 ε per step
+/// along a trajectory (and geometrically, ×2.4 per step, once Q is extrapolated from the last
+/// two steps), so 10⁻¹⁴ is reached within ~1,000 steps. Over 10⁵ steps of the robots' paths,
+/// through singularities, dwells at them and a few jumps, U and V must stay orthonormal to
+/// `FACTOR_TOLERANCE` at every step, and σ must equal faer's wherever it is compared: the
+/// kernel's re-orthonormalisation has to hold the drift for good, not just for the length of
+/// the other tests' runs.
+#[test]
+fn factors_stay_orthonormal_over_long_runs() {
+    const STEPS: usize = 100_000;
+    let robots = robots();
+    let per_robot = STEPS.div_ceil(robots.len());
+    let (mut rng, mut jumps) = (rng(23), 0);
+    for robot in &robots {
+        let solver = robot.solver();
+        let (m, n) = (solver.rows(), solver.joints());
+        let mut path = Trajectory::new(solver, singular_joint(robot), &mut rng);
+        path.jump_probability = 2e-4;
+        path.dwell = 0.1;
+        let mut data = ChainData::new(solver.chain());
+        let mut geometric = Mat::zeros(6, n);
+        let mut jacobian = Mat::zeros(m, n);
+        let mut warm = Svd::new(m, n, SvdMethod::Warm);
+        let mut faer = Svd::new(m, n, SvdMethod::Faer);
+        let mut worst = 0.0f64;
+        for step in 0..per_robot {
+            if rng.random_bool(path.jump_probability) {
+                path.redraw_centre(solver, &mut rng);
+                jumps += 1;
+            }
+            let q = path.at(step, 0.01);
+            solver.chain().jacobian(&q, &mut data, geometric.as_mut());
+            let rotation = data.tip_pose().rotation;
+            solver
+                .task()
+                .task_jacobian(geometric.as_ref(), &rotation, jacobian.as_mut());
+            let context = format!("{} step {step} q {q:?}", robot.name());
+            if step % 1000 == 0 {
+                compare(&mut warm, &mut faer, jacobian.as_ref(), &context);
+            } else {
+                warm.compute(jacobian.as_ref()).unwrap();
+            }
+            let defect = orthonormality_defect(warm.u()).max(orthonormality_defect(warm.v()));
+            assert!(
+                defect <= FACTOR_TOLERANCE,
+                "{context}: |XᵀX − I| = {defect:e}"
+            );
+            worst = worst.max(defect);
+        }
+        let stats = warm.stats();
+        assert!(
+            stats.warm > per_robot as u64 * 9 / 10,
+            "{}: {stats:?}",
+            robot.name()
+        );
+        println!(
+            "{}: {per_robot} steps, largest |UᵀU − I|, |VᵀV − I| = {:.1} ε; {stats:?}",
+            robot.name(),
+            worst / f64::EPSILON
+        );
+    }
+    assert!(jumps > 0, "the runs are to include jumps");
 }
 
 /// Fallback rates and sweeps on fixed trajectories, printed for the record
