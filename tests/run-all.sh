@@ -12,5 +12,12 @@ echo "== cargo test"
 cargo test --workspace --all-targets
 if [ -x clients/python/run-tests.sh ]; then
     echo "== python client tests"
+    # The ikd that `cargo test` just built for the CLI's tests. Left to itself, run-tests.sh
+    # would `cargo build -p ikd-cli`, whose features unify differently from the workspace
+    # test build's, and recompile several crates for a second, equivalent binary.
+    ikd_bin="$(cd "${CARGO_TARGET_DIR:-target}" && pwd)/debug/ikd"
+    if [ -x "$ikd_bin" ]; then
+        export IKD_BIN="$ikd_bin"
+    fi
     clients/python/run-tests.sh
 fi

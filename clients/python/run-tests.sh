@@ -3,7 +3,8 @@
 # the package with pytest and numpy (iceoryx2 from PyPI), the `ikd` binary (cargo build),
 # then pytest against real `ikd serve` processes. Extra arguments go to pytest.
 # Environment: PYTHON (interpreter for the venv, default python3), IKD_BIN (a prebuilt ikd
-# to test instead of building target/debug/ikd).
+# to test instead of building target/debug/ikd; tests/run-all.sh passes the one its
+# `cargo test` built, so the suite builds no second binary).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
@@ -24,6 +25,9 @@ if [ -z "${IKD_BIN:-}" ]; then
     echo "== cargo build -p ikd-cli"
     (cd "$repo" && cargo build --quiet -p ikd-cli)
     export IKD_BIN="$repo/target/debug/ikd"
+elif [ ! -x "$IKD_BIN" ]; then
+    echo "run-tests.sh: IKD_BIN=$IKD_BIN is not an executable" >&2
+    exit 1
 fi
 
 echo "== pytest"

@@ -2,20 +2,16 @@
 //! reference for the weighted cases) and figure 3 (a joint through the singularity, all
 //! cases), and per case the joint speeds and the singular-region quantities σ̂, λ, w.
 //!
-//! Every figure is described as a [`Chart`] (pure data, testable) and drawn by one function.
+//! Every figure is described as a [`Chart`] (pure data, testable) and drawn by one function,
+//! in the style every ikd figure shares (`ikd-plot`).
 
 use crate::runner::{CaseLog, Sample};
 use crate::scenario::Scenario;
 use crate::summary::CaseRun;
 use crate::SimError;
+use ikd_plot::{color, draw_legend, draw_line, legend_sample, Stroke};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Stroke {
-    Solid,
-    Dashed,
-}
 
 #[derive(Debug, Clone)]
 struct Line {
@@ -36,21 +32,6 @@ struct Chart {
     y_range: Option<(f64, f64)>,
     /// Vertical dashed lines (time, label), e.g. the moment of a breakdown.
     events: Vec<(f64, String)>,
-}
-
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-];
-
-fn color(i: usize) -> RGBColor {
-    PALETTE[i % PALETTE.len()]
 }
 
 fn series(log: &CaseLog, f: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
@@ -240,70 +221,42 @@ fn data_range(chart: &Chart) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// The legend's sample of a line: two strokes, with a gap between them for a dashed line.
-fn legend_sample<'a, DB: DrawingBackend + 'a>(
-    at: (i32, i32),
-    style: ShapeStyle,
-    dashed: bool,
-) -> impl IntoDynElement<'a, DB, (i32, i32)> {
-    let (a, b) = if dashed { (7, 11) } else { (9, 9) };
-    EmptyElement::at(at)
-        + PathElement::new(vec![(0, 0), (a, 0)], style)
-        + PathElement::new(vec![(b, 0), (18, 0)], style)
-}
-
 fn draw(path: &Path, chart: &Chart, duration: f64) -> Result<(), SimError> {
-    let fail = |e: &dyn std::fmt::Display| SimError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
     let (y0, y1) = chart.y_range.unwrap_or_else(|| data_range(chart));
-    let root = SVGBackend::new(path, (960, 540)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut ctx = ChartBuilder::on(&root)
-        .caption(&chart.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(64)
-        .build_cartesian_2d(0.0..duration, y0..y1)
-        .map_err(|e| fail(&e))?;
-    ctx.configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(chart.y_label.as_str())
-        .draw()
-        .map_err(|e| fail(&e))?;
-    let clamp = |points: &[(f64, f64)]| -> Vec<(f64, f64)> {
-        points.iter().map(|&(t, y)| (t, y.clamp(y0, y1))).collect()
-    };
-    for line in &chart.lines {
-        let style = line.color.stroke_width(2);
-        let points = clamp(&line.points);
-        let drawn = match line.stroke {
-            Stroke::Solid => ctx.draw_series(LineSeries::new(points, style)),
-            Stroke::Dashed => ctx.draw_series(DashedLineSeries::new(points, 8, 5, style)),
+    ikd_plot::write_svg(path, 540, |root| {
+        let mut ctx = ikd_plot::frame(root, &chart.title, 20, 64)
+            .build_cartesian_2d(0.0..duration, y0..y1)?;
+        ctx.configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(chart.y_label.as_str())
+            .draw()?;
+        for line in &chart.lines {
+            // Points beyond a fixed range are drawn on its edge.
+            let points = line
+                .points
+                .iter()
+                .map(|&(t, y)| (t, y.clamp(y0, y1)))
+                .collect();
+            draw_line(
+                &mut ctx,
+                points,
+                line.color,
+                line.stroke,
+                line.name.as_deref(),
+            )?;
         }
-        .map_err(|e| fail(&e))?;
-        if let Some(name) = &line.name {
-            let dashed = line.stroke == Stroke::Dashed;
-            drawn
-                .label(name.as_str())
-                .legend(move |at| legend_sample(at, style, dashed));
+        for (t, label) in &chart.events {
+            let style = BLACK.stroke_width(1);
+            ctx.draw_series(DashedLineSeries::new(vec![(*t, y0), (*t, y1)], 4, 4, style))?
+                .label(label.as_str())
+                .legend(move |at| legend_sample(at, style, Stroke::Dashed));
         }
-    }
-    for (t, label) in &chart.events {
-        let style = BLACK.stroke_width(1);
-        ctx.draw_series(DashedLineSeries::new(vec![(*t, y0), (*t, y1)], 4, 4, style))
-            .map_err(|e| fail(&e))?
-            .label(label.as_str())
-            .legend(move |at| legend_sample(at, style, true));
-    }
-    ctx.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))
+        draw_legend(&mut ctx, SeriesLabelPosition::UpperLeft)
+    })
+    .map_err(|e| SimError::Plot {
+        path: e.path,
+        message: e.message,
+    })
 }
 
 /// The scenario-level figures, written into `out`; returns their file names.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -36,3 +37,17 @@ def test_latency_reports_percentiles(server):
         "latency.py", "--config", server.namespace.config, "--steps", "300", "--warmup", "20"
     )
     assert "step" in out and "p99" in out and "client overhead" in out
+
+
+def test_latency_prints_json_for_the_bench(server):
+    out = run_example(
+        "latency.py", "--config", server.namespace.config, "--steps", "200", "--warmup", "10",
+        "--wait", "event", "--json", "-",
+    )
+    samples = json.loads(out)
+    assert (samples["instance"], samples["wait"]) == ("tr400", "event")
+    for name in ("step_ns", "call_ns", "solve_ns"):
+        assert len(samples[name]) == 200, name
+        assert all(isinstance(ns, int) and ns > 0 for ns in samples[name]), name
+    # A round trip contains the server's solve.
+    assert sorted(samples["step_ns"])[100] > sorted(samples["solve_ns"])[100]

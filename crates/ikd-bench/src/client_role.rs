@@ -58,6 +58,9 @@ pub struct Job {
     pub robot: String,
     /// Instances this client steps, all of them once per tick.
     pub instances: Vec<String>,
+    /// Offset of each instance's ticks from the start of each period (ns), in the order of
+    /// `instances`, ascending: all zero when the ticks are aligned.
+    pub phases_ns: Vec<u64>,
     pub wait: Wait,
     /// Ticks per second; `None` sends each request as soon as the last response is in.
     pub rate_hz: Option<f64>,
@@ -84,8 +87,8 @@ pub struct Outcome {
     /// Steps that failed (timeout, refusal, lost connection).
     pub errors: u64,
     pub first_error: Option<String>,
-    /// Steps that completed after the end of their tick (rate runs only), plus the steps of
-    /// ticks skipped because the previous tick ran a whole period past them.
+    /// Steps that completed after the end of their tick (rate runs only), plus the steps
+    /// skipped because the loop reached them a whole period after their tick began.
     pub deadline_misses: u64,
     /// Wall time of the timed run (s).
     pub elapsed_s: f64,
@@ -117,6 +120,13 @@ impl Stepped {
 /// its robots each cycle: a lean load generator (one wake-up per tick, not one per robot),
 /// so the many-robot runs measure the server rather than the scheduling of client threads.
 pub fn run(job: &Job) -> anyhow::Result<Outcome> {
+    if job.phases_ns.len() != job.instances.len() {
+        bail!(
+            "the job gives {} phases for {} instances",
+            job.phases_ns.len(),
+            job.instances.len()
+        );
+    }
     let robot = robots::load(&job.robot, &job.robots_dir)?;
     let path = trajectory::build(&robot, Scenario::Path, PATH_STEPS)?.steps;
     let requests = path
@@ -153,63 +163,152 @@ pub fn run(job: &Job) -> anyhow::Result<Outcome> {
     if wait > 10_000_000_000 {
         bail!("the start is {wait} ns away: clocks or job are wrong");
     }
+    precise_timers();
     std::thread::sleep(Duration::from_nanos(wait as u64));
-    Ok(timed(job, &mut stepped))
+    // The shared start on this process's clock, whatever this wake-up's delay: the clients'
+    // ticks then keep their phases to each other.
+    let late = Duration::from_nanos(unix_ns().saturating_sub(job.start_unix_ns) as u64);
+    let start = Instant::now()
+        .checked_sub(late)
+        .unwrap_or_else(Instant::now);
+    Ok(match job.rate_hz {
+        Some(hz) => paced(job, &mut stepped, start, Duration::from_secs_f64(1.0 / hz)),
+        None => back_to_back(job, &mut stepped),
+    })
 }
 
-/// The timed loop: every instance stepped once per tick on the rate's schedule (a tick the
-/// loop is already a whole period late for is skipped, its steps counted as missed), or
-/// back to back.
-fn timed(job: &Job, stepped: &mut [Stepped]) -> Outcome {
-    let duration = Duration::from_millis(job.duration_ms);
-    let max_steps = job.max_steps.unwrap_or(usize::MAX);
-    let period = job.rate_hz.map(|hz| Duration::from_secs_f64(1.0 / hz));
-    let capacity = match job.rate_hz {
-        Some(hz) => (hz * duration.as_secs_f64()) as usize * stepped.len() + stepped.len(),
-        None => max_steps.min(2_000_000),
-    };
-    let mut out = Outcome {
-        rtt_ns: Vec::with_capacity(capacity),
-        solve_ns: Vec::with_capacity(capacity),
-        ..Outcome::default()
-    };
-    let start = Instant::now();
-    let mut tick = 0u32;
-    while start.elapsed() < duration && out.rtt_ns.len() < max_steps {
-        let deadline = period.map(|p| start + p * (tick + 1));
-        if let (Some(p), Some(end)) = (period, deadline) {
-            let scheduled = start + p * tick;
-            let now = Instant::now();
-            if now >= end {
-                out.deadline_misses += stepped.len() as u64;
-                tick += 1;
-                continue;
-            }
-            if now < scheduled {
-                std::thread::sleep(scheduled - now);
-            }
+/// Ends timed sleeps on time: Linux lets a sleep end up to the thread's timer slack late
+/// (50 µs by default), which would bunch the staggered ticks of the many-robot runs.
+fn precise_timers() {
+    // SAFETY: PR_SET_TIMERSLACK takes one integer and changes only this thread's slack.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1_000 as libc::c_ulong, 0, 0, 0) };
+}
+
+/// Waits shorter than this are spun (yielding) rather than slept: a timed sleep and its
+/// wake-up cost tens of µs on a VM, more than the wait.
+const SPIN_BELOW: Duration = Duration::from_micros(40);
+
+/// Sleeps until `t` on the monotonic clock (the one `Instant` reads), with an absolute
+/// deadline, so a preemption between reading the clock and sleeping costs no extra time.
+fn sleep_until(t: Instant) {
+    let now = Instant::now();
+    if t <= now {
+        return;
+    }
+    if t - now < SPIN_BELOW {
+        while Instant::now() < t {
+            std::thread::yield_now();
         }
-        tick += 1;
-        for s in stepped.iter_mut() {
-            let sent = Instant::now();
-            match s.step() {
-                Ok(resp) => {
-                    let done = Instant::now();
-                    out.rtt_ns
-                        .push(u64::try_from((done - sent).as_nanos()).unwrap_or(u64::MAX));
-                    out.solve_ns.push(resp.solve_ns);
-                    if deadline.is_some_and(|end| done > end) {
-                        out.deadline_misses += 1;
-                    }
-                }
-                Err(e) => {
-                    out.errors += 1;
-                    out.first_error.get_or_insert_with(|| e.to_string());
-                }
+        return;
+    }
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid timespec to fill; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    let ns = ts.tv_nsec as u128 + (t - now).as_nanos();
+    ts.tv_sec += (ns / 1_000_000_000) as libc::time_t;
+    ts.tv_nsec = (ns % 1_000_000_000) as libc::c_long;
+    // SAFETY: as above. Only a signal ends it early, and a signal ends the run (the next step
+    // fails with `Interrupted`).
+    unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        )
+    };
+}
+
+/// Sample buffers for `steps` round trips.
+fn outcome_for(steps: usize) -> Outcome {
+    Outcome {
+        rtt_ns: Vec::with_capacity(steps),
+        solve_ns: Vec::with_capacity(steps),
+        ..Outcome::default()
+    }
+}
+
+impl Outcome {
+    /// Records one step sent at `sent`; returns when its response came (None: it failed).
+    fn record(
+        &mut self,
+        sent: Instant,
+        result: Result<ikd_client::wire::StepResponse, ikd_client::ClientError>,
+    ) -> Option<Instant> {
+        match result {
+            Ok(resp) => {
+                let done = Instant::now();
+                self.rtt_ns
+                    .push(u64::try_from((done - sent).as_nanos()).unwrap_or(u64::MAX));
+                self.solve_ns.push(resp.solve_ns);
+                Some(done)
+            }
+            Err(e) => {
+                self.errors += 1;
+                self.first_error.get_or_insert_with(|| e.to_string());
+                None
             }
         }
     }
+}
+
+/// Every instance stepped in turn, each request sent as soon as the last response is in.
+fn back_to_back(job: &Job, stepped: &mut [Stepped]) -> Outcome {
+    let start = Instant::now();
+    let duration = Duration::from_millis(job.duration_ms);
+    let max_steps = job.max_steps.unwrap_or(usize::MAX);
+    let mut out = outcome_for(max_steps.min(2_000_000));
+    while start.elapsed() < duration && out.rtt_ns.len() < max_steps {
+        for s in stepped.iter_mut() {
+            let sent = Instant::now();
+            let result = s.step();
+            out.record(sent, result);
+        }
+    }
     out.elapsed_s = start.elapsed().as_secs_f64();
+    out
+}
+
+/// Every instance stepped once per period, at its own phase: the loop sleeps until each
+/// instance's tick and sends its request then. A step misses its deadline when its response
+/// comes after the end of its tick (one period after the tick began); a step the loop only
+/// reaches after that end is skipped and counted as missed.
+///
+/// The periods are counted from the shared `start`, so every client's ticks keep their phases;
+/// a client that was not ready at the start (slow to connect) begins with the first whole
+/// period after it is, rather than counting its own start-up as missed ticks.
+fn paced(job: &Job, stepped: &mut [Stepped], start: Instant, period: Duration) -> Outcome {
+    let duration = Duration::from_millis(job.duration_ms);
+    let periods = (duration.as_secs_f64() / period.as_secs_f64()).ceil() as u32;
+    let late = start.elapsed().as_nanos();
+    let first = u32::try_from(late.div_ceil(period.as_nanos().max(1))).unwrap_or(u32::MAX);
+    let start = start + period * first;
+    let max_steps = job.max_steps.unwrap_or(usize::MAX);
+    let mut out = outcome_for(periods as usize * stepped.len());
+    'run: for k in 0..periods {
+        for (s, &phase) in stepped.iter_mut().zip(&job.phases_ns) {
+            if out.rtt_ns.len() >= max_steps {
+                break 'run;
+            }
+            let tick = start + period * k + Duration::from_nanos(phase);
+            let end = tick + period;
+            if Instant::now() >= end {
+                out.deadline_misses += 1;
+                continue;
+            }
+            sleep_until(tick);
+            let sent = Instant::now();
+            let result = s.step();
+            if out.record(sent, result).is_some_and(|done| done > end) {
+                out.deadline_misses += 1;
+            }
+        }
+    }
+    // The schedule's length, or longer if the loop ended behind it.
+    out.elapsed_s = start.elapsed().max(period * periods).as_secs_f64();
     out
 }
 

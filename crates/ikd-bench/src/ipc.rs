@@ -5,11 +5,13 @@
 
 use crate::client_role::{Outcome, Wait};
 use crate::placement::Placement;
+use crate::procfs::CpuWindow;
 use crate::progress;
-use crate::served::{ClientPlan, Launcher, Served};
+use crate::served::{ClientPlan, Launcher, Polling, Served, Ticks};
 use crate::stats::{curve, Summary};
 use ikd_profile::Robot;
 use serde::Serialize;
+use std::cell::Cell;
 use std::time::Duration;
 
 /// How much to measure per wait mode.
@@ -24,27 +26,33 @@ pub struct Options {
     pub start_in: Duration,
 }
 
-/// A waiting mode: the client's strategy and the server's poll window after a request.
+/// A waiting mode: the client's strategy and the server's polling.
 #[derive(Debug, Clone, Copy)]
 struct Mode {
     wait: Wait,
     /// Busy-poll pairs with a server that never sleeps during the run, event with one that
-    /// sleeps at once, hybrid with the server's default window.
-    server_spin_us: u64,
+    /// sleeps at once (neither anticipates), hybrid with the server's defaults.
+    server: Polling,
 }
 
 const MODES: [Mode; 3] = [
     Mode {
         wait: Wait::Spin,
-        server_spin_us: 60_000_000,
+        server: Polling {
+            spin_us: 60_000_000,
+            anticipate_us: 0,
+        },
     },
     Mode {
         wait: Wait::Event,
-        server_spin_us: 0,
+        server: Polling {
+            spin_us: 0,
+            anticipate_us: 0,
+        },
     },
     Mode {
         wait: Wait::Hybrid { spin_us: 20 },
-        server_spin_us: 50,
+        server: Polling::DEFAULT,
     },
 ];
 
@@ -54,7 +62,9 @@ pub const METHOD: &str = "one `ikd serve` instance of the served robot and one `
     Client::step to after it returns the response; solve = the server's solve_ns from the response; \
     transport = round trip - solve. A fresh server per wait mode: busy-poll (client spins, server never \
     sleeps), event (client sleeps on its listener at once, server sleeps at once), hybrid (client spins \
-    20 us then sleeps, server polls 50 us after a request then sleeps)";
+    20 us then sleeps; server polls 50 us after a request then sleeps, and anticipates periodic \
+    requests: once they come a steady period apart it sleeps until 50 us before the next is due and \
+    polls for it until 50 us after)";
 
 /// Upper bound of one back-to-back round trip, to bound the run.
 const STEP_BOUND: Duration = Duration::from_millis(1);
@@ -68,6 +78,11 @@ pub struct IpcResult {
     /// Where the server and the client ran (see `placement`).
     pub placement: String,
     pub server_spin_us: u64,
+    /// The server's anticipation lead for periodic requests (0: none).
+    pub server_anticipate_us: u64,
+    /// Server CPU during the paced run, in cores (1.0 = one core busy); not measured back
+    /// to back.
+    pub server_cpu: Option<f64>,
     /// Round trip, client side.
     pub p50_ns: u64,
     pub p99_ns: u64,
@@ -90,6 +105,7 @@ impl IpcResult {
         placement: Placement,
         pacing: String,
         outcomes: &[Outcome],
+        server_cpu: Option<f64>,
     ) -> Self {
         let mut rtt: Vec<u64> = outcomes
             .iter()
@@ -109,7 +125,9 @@ impl IpcResult {
             wait: mode.wait.label(),
             pacing,
             placement: placement.label().into(),
-            server_spin_us: mode.server_spin_us,
+            server_spin_us: mode.server.spin_us,
+            server_anticipate_us: mode.server.anticipate_us,
+            server_cpu,
             p50_ns: summary.p50_ns,
             p99_ns: summary.p99_ns,
             p999_ns: summary.p999_ns,
@@ -136,13 +154,14 @@ pub fn run(
     for (p, &placement) in placements.iter().enumerate() {
         for (index, mode) in MODES.iter().enumerate() {
             progress(format!(
-                "ipc: {}, server spin {} µs, {}",
+                "ipc: {}, server spin {} µs, anticipation {} µs, {}",
                 mode.wait.label(),
-                mode.server_spin_us,
+                mode.server.spin_us,
+                mode.server.anticipate_us,
                 placement.label()
             ));
             let label = format!("ipc-{p}-{index}");
-            let served = Served::start(launcher, &label, robot, 1, mode.server_spin_us, placement)?;
+            let served = Served::start(launcher, &label, robot, 1, mode.server, placement)?;
             let groups = vec![served.instances().to_vec()];
             let plans = [
                 // Bounded by 1 ms a step, far above any round trip measured here.
@@ -163,13 +182,23 @@ pub fn run(
                 let plan = ClientPlan {
                     wait: mode.wait,
                     rate_hz,
+                    ticks: Ticks::Aligned,
                     warmup_steps: options.warmup_steps,
                     duration,
                     max_steps,
                     start_in: options.start_in,
                 };
-                let outcomes = served.run_clients(&groups, &plan, || Ok(()))?;
-                results.push(IpcResult::from_outcomes(mode, placement, pacing, &outcomes));
+                let window = Cell::new(None);
+                let outcomes = served.run_clients(&groups, &plan, || {
+                    if rate_hz.is_some() {
+                        window.set(Some(CpuWindow::start(served.pid())?));
+                    }
+                    Ok(())
+                })?;
+                let cpu = window.take().map(|w| w.share()).transpose()?;
+                results.push(IpcResult::from_outcomes(
+                    mode, placement, pacing, &outcomes, cpu,
+                ));
             }
         }
     }

@@ -18,6 +18,7 @@ mod plots;
 mod policy;
 mod process;
 mod procfs;
+pub mod python;
 mod report;
 mod robots;
 mod served;

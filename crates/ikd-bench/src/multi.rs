@@ -2,12 +2,18 @@
 //! fixed control rate for a fixed time; then the same server flat out. Reports what a
 //! deployment needs to know: the rate actually achieved, deadline misses, latency tails, and
 //! what the server costs in CPU and memory.
+//!
+//! The instances' ticks are staggered evenly over the period, as those of independent
+//! controllers are (their clocks are not phase-locked). The largest level also runs with
+//! aligned ticks, every request of a period in one burst: one server thread answers a burst of
+//! N requests one after the other, so the last waits about N solves by construction (64 × ~2 µs
+//! > 100 µs here); that case is reported beside the staggered one, not judged by the targets.
 
 use crate::client_role::{Outcome, Wait};
 use crate::placement::Placement;
 use crate::procfs::{rss_bytes, CpuWindow};
 use crate::progress;
-use crate::served::{split, ClientPlan, Launcher, Served};
+use crate::served::{split, ClientPlan, Launcher, Polling, Served, Ticks};
 use crate::stats::Summary;
 use ikd_profile::Robot;
 use serde::Serialize;
@@ -27,16 +33,19 @@ pub struct Options {
 
 /// The client's waiting in these runs: the client library's default.
 const WAIT: Wait = Wait::Hybrid { spin_us: 20 };
-/// The server's poll window: `ikd serve`'s default.
-const SERVER_SPIN_US: u64 = 50;
 
 /// What a many-robot run contains, recorded with the results.
-pub const METHOD: &str = "one `ikd serve` with N instances of the served robot, M `ikd bench --client-role` \
-    processes each stepping its share of the instances in turn once per tick (1 kHz schedule from a \
-    common start; hybrid waiting, server poll window 50 us); a step misses its deadline when its response \
-    arrives after the end of its tick, and every step of a tick skipped because the client fell a whole \
-    period behind also counts as missed; server CPU from /proc/<pid>/stat over the paced run, RSS from /proc/<pid>/status \
-    after it; flat out: the same clients back to back";
+pub const METHOD: &str = "one `ikd serve` (default polling: 50 us poll window, 50 us anticipation) with N \
+    instances of the served robot, M `ikd bench --client-role` processes (instances split round robin), \
+    each stepping every one of its instances once per 1 kHz period from a common start, at the \
+    instance's own tick: staggered (the N instances at 0, 1/N, 2/N, ... of the period, each client's \
+    instances in consecutive slots; the main case) or aligned (every instance at the start of the \
+    period; an extra row for the largest level). A client sleeps until each tick (absolute monotonic \
+    deadline, 1 us timer slack; waits under 40 us are spun) and waits hybrid. A step \
+    misses its deadline when its response arrives after the end of its tick (one period after the \
+    tick), and a step the client only reaches after that end is skipped and also counts as missed; \
+    server CPU from /proc/<pid>/stat over the paced run, RSS from /proc/<pid>/status after it; flat \
+    out: the same clients back to back";
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MultiResult {
@@ -45,6 +54,8 @@ pub struct MultiResult {
     pub instances: usize,
     pub clients: usize,
     pub rate_hz: f64,
+    /// `staggered` or `aligned` (see [`Ticks`]).
+    pub ticks: String,
     pub duration_s: f64,
     /// Completed steps per instance per second, averaged over the instances.
     pub achieved_hz: f64,
@@ -83,37 +94,41 @@ fn steps_per_s(outcomes: &[Outcome]) -> f64 {
         .sum()
 }
 
-/// One level: `instances` served, stepped by `clients` processes, placed as `placement` says.
+/// One level: `instances` served, stepped by `clients` processes ticking as `ticks` says,
+/// placed as `placement` says.
 fn level(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
-    placement: Placement,
+    (placement, ticks): (Placement, Ticks),
     (instances, clients): (usize, usize),
 ) -> anyhow::Result<MultiResult> {
     progress(format!(
-        "multi: {instances} instances, {clients} clients, {} Hz for {:?}, then flat out for {:?}, {}",
+        "multi: {instances} instances, {clients} clients, {} Hz ({} ticks) for {:?}, then flat out for {:?}, {}",
         options.rate_hz,
+        ticks.label(),
         options.duration,
         options.flat_out,
         placement.label()
     ));
     let label = format!(
-        "multi-{instances}-{}",
-        u8::from(placement != Placement::Shared)
+        "multi-{instances}-{}-{}",
+        u8::from(placement != Placement::Shared),
+        ticks.label()
     );
     let served = Served::start(
         launcher,
         &label,
         robot,
         instances,
-        SERVER_SPIN_US,
+        Polling::DEFAULT,
         placement,
     )?;
     let groups = split(served.instances(), clients);
     let plan = ClientPlan {
         wait: WAIT,
         rate_hz: Some(options.rate_hz),
+        ticks,
         warmup_steps: options.warmup_steps,
         duration: options.duration,
         max_steps: None,
@@ -145,6 +160,7 @@ fn level(
         instances,
         clients: groups.len(),
         rate_hz: options.rate_hz,
+        ticks: ticks.label().into(),
         duration_s: elapsed,
         achieved_hz: steps_per_s(&paced) / instances as f64,
         deadline_misses: paced.iter().map(|o| o.deadline_misses).sum(),
@@ -163,16 +179,24 @@ fn level(
     })
 }
 
-/// Every level, smallest first, in each placement.
+/// Every level with staggered ticks, smallest first, in each placement; then the largest
+/// level with aligned ticks in each placement.
 pub fn run(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
     placements: &[Placement],
-) -> anyhow::Result<Vec<MultiResult>> {
-    placements
+) -> anyhow::Result<(Vec<MultiResult>, Vec<MultiResult>)> {
+    let staggered = placements
         .iter()
         .flat_map(|&p| options.levels.iter().map(move |&l| (p, l)))
-        .map(|(placement, l)| level(launcher, robot, options, placement, l))
-        .collect()
+        .map(|(p, l)| level(launcher, robot, options, (p, Ticks::Staggered), l))
+        .collect::<anyhow::Result<_>>()?;
+    let largest = options.levels.iter().max().copied();
+    let aligned = placements
+        .iter()
+        .flat_map(|&p| largest.map(|l| (p, l)))
+        .map(|(p, l)| level(launcher, robot, options, (p, Ticks::Aligned), l))
+        .collect::<anyhow::Result<_>>()?;
+    Ok((staggered, aligned))
 }

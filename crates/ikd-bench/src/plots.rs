@@ -1,22 +1,13 @@
 //! SVG plots of a run: the round-trip distribution of every IPC mode, and the scaling curve of
-//! the many-robot runs. Each figure is built as data ([`Chart`]) and drawn by one function.
+//! the many-robot runs. Each figure is built as data ([`Chart`]) and drawn by one function,
+//! in the style every ikd figure shares (`ikd-plot`).
 
 use crate::ipc::IpcResult;
 use crate::multi::MultiResult;
-use anyhow::anyhow;
+use ikd_plot::{color, draw_legend, draw_line, DrawError, Stroke, SvgArea};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
-use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
-
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-];
 
 struct Line {
     name: String,
@@ -155,13 +146,7 @@ fn range(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     }
 }
 
-fn draw_chart<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    chart: &Chart,
-) -> anyhow::Result<()>
-where
-    DB::ErrorType: 'static,
-{
+fn draw_chart(area: &SvgArea<'_>, chart: &Chart) -> Result<(), DrawError> {
     let (y0, y1) = range(
         chart
             .lines
@@ -178,23 +163,15 @@ where
 }
 
 /// Draws `chart` with the y coordinate `y` (linear or logarithmic).
-fn draw_on<DB, Y>(area: &DrawingArea<DB, Shift>, chart: &Chart, y: Y) -> anyhow::Result<()>
+fn draw_on<Y>(area: &SvgArea<'_>, chart: &Chart, y: Y) -> Result<(), DrawError>
 where
-    DB: DrawingBackend,
-    DB::ErrorType: 'static,
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing '{}': {e:?}", chart.title);
     let (x0, x1) = chart.x_range;
     let pad = (x1 - x0).max(1e-9) * 0.04;
-    let mut ctx = ChartBuilder::on(area)
-        .caption(&chart.title, ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0 - pad..x1 + pad, y)
-        .map_err(fail)?;
+    let mut ctx =
+        ikd_plot::frame(area, &chart.title, 18, 70).build_cartesian_2d(x0 - pad..x1 + pad, y)?;
     ctx.configure_mesh()
         .x_desc(&chart.x_label)
         .y_desc(&chart.y_label)
@@ -204,41 +181,29 @@ where
         .y_label_formatter(&|v: &f64| format!("{v:.0}"))
         // The minor grid of a log axis crowds into a grey band near each power of ten.
         .light_line_style(TRANSPARENT)
-        .draw()
-        .map_err(fail)?;
+        .draw()?;
     for (i, line) in chart.lines.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
-        let style = ShapeStyle::from(&color).stroke_width(2);
-        ctx.draw_series(LineSeries::new(line.points.clone(), style))
-            .map_err(fail)?
-            .label(line.name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        let points = line.points.clone();
+        draw_line(&mut ctx, points, color(i), Stroke::Solid, Some(&line.name))?;
+        // Each measurement is marked: the lines join only a few levels.
         ctx.draw_series(
             line.points
                 .iter()
-                .map(|&p| Circle::new(p, 3, color.filled())),
-        )
-        .map_err(fail)?;
+                .map(|&p| Circle::new(p, 3, color(i).filled())),
+        )?;
     }
-    ctx.configure_series_labels()
-        .position(chart.legend.clone())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(fail)?;
-    Ok(())
+    draw_legend(&mut ctx, chart.legend.clone())
 }
 
 /// Draws `charts` stacked in one SVG file.
 fn draw(path: &Path, charts: &[Chart]) -> anyhow::Result<()> {
-    let height = 480 * charts.len() as u32;
-    let root = SVGBackend::new(path, (960, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
-    for (area, chart) in root.split_evenly((charts.len(), 1)).iter().zip(charts) {
-        draw_chart(area, chart)?;
-    }
-    root.present()
-        .map_err(|e| anyhow!("writing {}: {e:?}", path.display()))
+    ikd_plot::write_svg(path, 480 * charts.len() as u32, |root| {
+        for (area, chart) in root.split_evenly((charts.len(), 1)).iter().zip(charts) {
+            draw_chart(area, chart)?;
+        }
+        Ok(())
+    })?;
+    Ok(())
 }
 
 /// `latency.svg` (when there are IPC results) and `scaling.svg` (many-robot results) in

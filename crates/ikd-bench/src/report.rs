@@ -48,6 +48,9 @@ pub fn markdown(r: &Results) -> String {
     if !r.multi.is_empty() {
         out.push_str(&multi_table(r));
     }
+    if !r.python.is_empty() || r.python_skipped.is_some() {
+        out.push_str(&python_table(r));
+    }
     out.push_str(&targets_table(r));
     out
 }
@@ -55,13 +58,13 @@ pub fn markdown(r: &Results) -> String {
 fn ipc_table(r: &Results) -> String {
     let mut out = String::from(
         "### IPC round trip, one client process (µs)\n\n\
-         | placement | wait | pacing | p50 | p99 | p99.9 | max | solve p50 | transport p50 | transport p99 | errors |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | placement | wait | pacing | p50 | p99 | p99.9 | max | solve p50 | transport p50 | transport p99 | server CPU | errors |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for i in &r.ipc {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | **{}** | **{}** | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | **{}** | **{}** | {} | {} | {} | {} | {} | {} | {} |",
             i.placement,
             i.wait,
             i.pacing,
@@ -72,6 +75,8 @@ fn ipc_table(r: &Results) -> String {
             us(i.solve.p50_ns),
             us(i.transport.p50_ns),
             us(i.transport.p99_ns),
+            i.server_cpu
+                .map_or("–".into(), |c| format!("{:.0}%", 100.0 * c)),
             i.errors,
         );
     }
@@ -79,19 +84,21 @@ fn ipc_table(r: &Results) -> String {
     out
 }
 
+/// The staggered levels, then the aligned burst rows, which the note under the table explains.
 fn multi_table(r: &Results) -> String {
     let mut out = String::from(
         "### Many robots, one server (round trips in µs)\n\n\
-         | placement | instances | clients | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | placement | instances | clients | ticks | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for m in &r.multi {
+    for m in r.multi.iter().chain(&r.multi_aligned) {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            "| {} | {} | {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
             m.placement,
             m.instances,
             m.clients,
+            m.ticks,
             m.rate_hz,
             m.achieved_hz,
             m.deadline_misses,
@@ -103,6 +110,40 @@ fn multi_table(r: &Results) -> String {
             m.server_rss_bytes as f64 / 1e6,
             m.server_rss_peak_bytes as f64 / 1e6,
             m.flat_out_steps_per_s,
+        );
+    }
+    if !r.multi_aligned.is_empty() {
+        out.push_str(
+            "\n*staggered*: the N instances tick in evenly spread slots of the period, as independent \
+             controllers do (the targets are judged on these rows). *aligned*: every instance ticks at the start of the \
+             period, so each period's requests arrive in one burst that one server thread answers one \
+             after the other: the last waits about N solves, beyond 100 µs at 64 by construction.\n",
+        );
+    }
+    out.push('\n');
+    out
+}
+
+/// One row per wait mode, or one saying why the section was skipped.
+fn python_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### Python client round trip, `clients/python/examples/latency.py` (µs)\n\n\
+         | wait | full `Client.step()` p50 | step p99 | raw `Client.call()` p50 | call p99 | solve p50 |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    if let Some(why) = &r.python_skipped {
+        let _ = writeln!(out, "| skipped: {why} | | | | | |");
+    }
+    for p in &r.python {
+        let _ = writeln!(
+            out,
+            "| {} | **{}** | **{}** | {} | {} | {} |",
+            p.wait,
+            us(p.step.p50_ns),
+            us(p.step.p99_ns),
+            us(p.call.p50_ns),
+            us(p.call.p99_ns),
+            us(p.solve.p50_ns),
         );
     }
     out.push('\n');

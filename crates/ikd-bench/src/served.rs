@@ -9,6 +9,7 @@ use crate::process::Guarded;
 use anyhow::Context;
 use ikd_client::{Client, ClientOptions, Namespace};
 use ikd_profile::{Robot, RobotSource};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -34,6 +35,23 @@ pub fn robot_file(robot: &Robot) -> PathBuf {
     }
 }
 
+/// How the server polls for requests: `ikd serve --spin-us` and `--anticipate-us`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Polling {
+    /// Poll window after a request (µs).
+    pub spin_us: u64,
+    /// Anticipation lead for periodic clients (µs; 0: none).
+    pub anticipate_us: u64,
+}
+
+impl Polling {
+    /// `ikd serve`'s defaults.
+    pub const DEFAULT: Polling = Polling {
+        spin_us: 50,
+        anticipate_us: 50,
+    };
+}
+
 /// A running server and the namespace it lives in (removed after the server is killed).
 pub struct Served {
     // Field order matters: the server is killed before its namespace's files are removed.
@@ -53,15 +71,15 @@ fn unix_ns() -> u128 {
 }
 
 impl Served {
-    /// Starts `ikd serve` with `count` instances of `robot` (named r0, r1, …) that poll for
-    /// `spin_us` after each request before sleeping, placed (with its future clients) as
-    /// `placement` says, and waits until every instance answers.
+    /// Starts `ikd serve` with `count` instances of `robot` (named r0, r1, …) that polls as
+    /// `polling` says, placed (with its future clients) as `placement` says, and waits until
+    /// every instance answers.
     pub fn start(
         launcher: &Launcher,
         label: &str,
         robot: &Robot,
         count: usize,
-        spin_us: u64,
+        polling: Polling,
         placement: Placement,
     ) -> anyhow::Result<Self> {
         let namespace = Namespace::unique("ikdbench").context("creating an iceoryx2 namespace")?;
@@ -71,7 +89,9 @@ impl Served {
         command
             .arg("serve")
             .arg("--spin-us")
-            .arg(spin_us.to_string());
+            .arg(polling.spin_us.to_string())
+            .arg("--anticipate-us")
+            .arg(polling.anticipate_us.to_string());
         command.arg("--iceoryx-config").arg(namespace.config_file());
         command.arg("--robots").arg(&launcher.robots_dir);
         for name in &instances {
@@ -130,7 +150,8 @@ impl Served {
 
     /// Runs one client process per entry of `groups` (the instances each steps), all starting
     /// their timed run together `start_in` from now; `on_start` runs at that moment (to open
-    /// a CPU window). Returns each client's outcome.
+    /// a CPU window). With staggered ticks, the n instances of the groups, taken group after
+    /// group, tick at 0, 1/n, 2/n, … of each period. Returns each client's outcome.
     pub fn run_clients(
         &self,
         groups: &[Vec<String>],
@@ -138,6 +159,19 @@ impl Served {
         on_start: impl FnOnce() -> anyhow::Result<()>,
     ) -> anyhow::Result<Vec<Outcome>> {
         let start_unix_ns = unix_ns() + plan.start_in.as_nanos();
+        // Staggered slots are dealt out client by client: each process's instances tick in
+        // consecutive slots, so a process wakes once per period for its run of steps instead
+        // of once per step (64 000 process wake-ups a second on one vCPU saturate it, and the
+        // clients' own scheduling delays would then be measured as round trips). The server
+        // sees the same evenly spread arrivals either way.
+        let slots: Vec<&String> = groups.iter().flatten().collect();
+        let phase_ns = |name: &String| match (plan.ticks, plan.rate_hz) {
+            (Ticks::Staggered, Some(hz)) => {
+                let slot = slots.iter().position(|n| *n == name).unwrap_or(0);
+                (1e9 / hz * slot as f64 / slots.len() as f64) as u64
+            }
+            _ => 0,
+        };
         let mut children = Vec::with_capacity(groups.len());
         let mut outputs = Vec::with_capacity(groups.len());
         for (i, instances) in groups.iter().enumerate() {
@@ -150,6 +184,7 @@ impl Served {
                 robots_dir: self.launcher.robots_dir.clone(),
                 robot: self.robot.display().to_string(),
                 instances: instances.clone(),
+                phases_ns: instances.iter().map(phase_ns).collect(),
                 wait: plan.wait,
                 rate_hz: plan.rate_hz,
                 warmup_steps: plan.warmup_steps,
@@ -194,11 +229,33 @@ impl Served {
     }
 }
 
+/// When the instances of a paced run tick within each period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ticks {
+    /// Evenly spread over the period, as independent controllers are: the n instances at
+    /// 0, 1/n, 2/n, … of the period, each client process's instances in consecutive slots.
+    Staggered,
+    /// Every instance at the start of each period: all requests arrive in one burst.
+    Aligned,
+}
+
+impl Ticks {
+    pub fn label(self) -> &'static str {
+        match self {
+            Ticks::Staggered => "staggered",
+            Ticks::Aligned => "aligned",
+        }
+    }
+}
+
 /// How the clients of one run behave.
 #[derive(Debug, Clone)]
 pub struct ClientPlan {
     pub wait: Wait,
     pub rate_hz: Option<f64>,
+    /// Phases of the instances' ticks (paced runs only).
+    pub ticks: Ticks,
     pub warmup_steps: usize,
     pub duration: Duration,
     pub max_steps: Option<usize>,

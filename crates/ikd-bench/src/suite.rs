@@ -6,6 +6,7 @@ use crate::ipc::{self, IpcResult};
 use crate::machine::{self, Machine};
 use crate::multi::{self, MultiResult};
 use crate::placement::Placement;
+use crate::python::{self, PythonResult};
 use crate::served::{self, Launcher};
 use crate::targets::{self, Target};
 use crate::{plots, progress, report, robots};
@@ -20,10 +21,11 @@ pub struct Sections {
     pub inproc: bool,
     pub ipc: bool,
     pub multi: bool,
+    pub python: bool,
 }
 
 impl Sections {
-    pub const NAMES: [&'static str; 3] = ["inproc", "ipc", "multi"];
+    pub const NAMES: [&'static str; 4] = ["inproc", "ipc", "multi", "python"];
 
     /// From `--only` names; an empty list selects every section.
     pub fn parse(names: &[String]) -> anyhow::Result<Self> {
@@ -38,6 +40,7 @@ impl Sections {
             inproc: has("inproc"),
             ipc: has("ipc"),
             multi: has("multi"),
+            python: has("python"),
         })
     }
 }
@@ -56,6 +59,8 @@ pub struct Options {
     pub exe: PathBuf,
     /// Overrides the length of each paced IPC run and of each many-robot level.
     pub duration: Option<Duration>,
+    /// The Python interpreter of the Python section (`None`: the section is skipped).
+    pub python: Option<PathBuf>,
 }
 
 /// tr400 and irb2000 from the robots folder, and the 7-DOF test arm of the source tree next
@@ -78,7 +83,14 @@ pub struct Results {
     pub methods: serde_json::Value,
     pub step: Vec<StepResult>,
     pub ipc: Vec<IpcResult>,
+    /// Many robots, staggered ticks (the targets' case).
     pub multi: Vec<MultiResult>,
+    /// The largest many-robot level again with aligned ticks (every request in one burst).
+    pub multi_aligned: Vec<MultiResult>,
+    /// The Python client's round trips, per wait mode.
+    pub python: Vec<PythonResult>,
+    /// Why the Python section, selected, did not run (no interpreter with `iceoryx2`).
+    pub python_skipped: Option<String>,
     /// The targets, each met or not by this run.
     pub targets: Vec<Target>,
     /// Files the run wrote (plots, JSON, markdown).
@@ -101,6 +113,7 @@ struct Plan {
     inproc: inproc::Options,
     ipc: ipc::Options,
     multi: multi::Options,
+    python: python::Options,
 }
 
 const LEVELS: [(usize, usize); 4] = [(1, 1), (4, 2), (16, 4), (64, 8)];
@@ -131,6 +144,10 @@ impl Plan {
                 warmup_steps: 50,
                 start_in: secs(start_in),
             },
+            python: python::Options {
+                steps: if quick { 2_000 } else { 10_000 },
+                warmup_steps: if quick { 200 } else { 500 },
+            },
         }
     }
 }
@@ -159,9 +176,10 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             step.extend(inproc::run_robot(&robot, plan.inproc)?);
         }
     }
-    let (mut ipc, mut multi) = (Vec::new(), Vec::new());
+    let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut python, mut python_skipped) = (Vec::new(), None);
     let placements = Placement::available();
-    if options.sections.ipc || options.sections.multi {
+    if options.sections.ipc || options.sections.multi || options.sections.python {
         let robot = robots::load(&options.served_robot, &options.robots_dir)?;
         let launcher = Launcher {
             exe: options.exe.clone(),
@@ -172,7 +190,17 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             ipc = ipc::run(&launcher, &robot, plan.ipc, &placements)?;
         }
         if options.sections.multi {
-            multi = multi::run(&launcher, &robot, &plan.multi, &placements)?;
+            (multi, multi_aligned) = multi::run(&launcher, &robot, &plan.multi, &placements)?;
+        }
+        if options.sections.python {
+            let python_exe = options.python.as_deref();
+            match python::run(&launcher, &robot, python_exe, plan.python)? {
+                Ok(results) => python = results,
+                Err(why) => {
+                    progress(format!("python: skipped: {why}"));
+                    python_skipped = Some(why);
+                }
+            }
         }
     }
     let mut results = Results {
@@ -184,6 +212,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             "step": inproc::methods(),
             "ipc": ipc::METHOD,
             "multi": multi::METHOD,
+            "python": python::METHOD,
             "placement": placements
                 .iter()
                 .map(|p| (p.label(), p.describe()))
@@ -193,6 +222,9 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         step,
         ipc,
         multi,
+        multi_aligned,
+        python,
+        python_skipped,
         files: Vec::new(),
     };
     results.files = plots::write(&options.out_dir, &results.ipc, &results.multi)?;
@@ -212,6 +244,7 @@ mod tests {
             inproc: true,
             ipc: true,
             multi: true,
+            python: true,
         };
         assert_eq!(Sections::parse(&[]).unwrap(), all);
         let only = Sections::parse(&["ipc".into()]).unwrap();
@@ -220,7 +253,8 @@ mod tests {
             Sections {
                 inproc: false,
                 ipc: true,
-                multi: false
+                multi: false,
+                python: false,
             }
         );
         assert!(Sections::parse(&["gpu".into()]).is_err());

@@ -77,7 +77,10 @@ pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -
         let mb = m.server_rss_peak_bytes as f64 / 1e6;
         targets.extend([
             target(
-                &format!("64 instances at 1 kHz: deadline misses ({})", m.placement),
+                &format!(
+                    "64 instances at 1 kHz, staggered ticks: deadline misses ({})",
+                    m.placement
+                ),
                 "0",
                 Some((
                     m.deadline_misses.to_string(),
@@ -85,7 +88,10 @@ pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -
                 )),
             ),
             target(
-                &format!("64 instances at 1 kHz: round trip p99 ({})", m.placement),
+                &format!(
+                    "64 instances at 1 kHz, staggered ticks: round trip p99 ({})",
+                    m.placement
+                ),
                 "≤ 100 µs",
                 Some((us(m.p99_ns), m.p99_ns <= 100_000)),
             ),

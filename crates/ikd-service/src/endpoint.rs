@@ -141,11 +141,18 @@ where
     /// Answers every request waiting at the server port with `answer`, writing the response
     /// in place in shared memory, and wakes each requester as it asked. Returns how many
     /// requests were answered. IPC failures are logged and end the batch; they never panic.
+    ///
+    /// The loop calls this on every pass for the endpoints it polls directly, so an empty
+    /// endpoint costs one shared-memory check: the span is entered only once a request is in.
     pub fn answer_pending(&self, mut answer: impl FnMut(&Req, &mut Resp)) -> usize {
-        let _span = self.span.enter();
         let mut answered = 0;
+        let mut span = None;
         loop {
-            let active = match self.server.receive() {
+            let received = self.server.receive();
+            if !matches!(received, Ok(None)) {
+                span.get_or_insert_with(|| self.span.enter());
+            }
+            let active = match received {
                 Ok(Some(active)) => active,
                 Ok(None) => return answered,
                 Err(e) => {

@@ -6,6 +6,7 @@
 //! the loop around it ([`Server`]) owns all IPC. Logging setup is the caller's job: this
 //! crate only emits `tracing` events.
 
+mod cadence;
 mod check;
 pub mod convert;
 mod endpoint;

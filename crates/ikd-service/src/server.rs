@@ -3,17 +3,22 @@
 //! Clients announce each request on the one shared request-ready event service with their
 //! endpoint's request id (`crate::wakeup`): the loop drains that single listener and polls only
 //! the endpoints the drained ids name, so a request costs the same however many instances
-//! are served. Idle waiting is hybrid: after the last request the loop keeps draining the
-//! listener without blocking for `spin` (a request arriving then is answered without a
-//! wake-up's latency), then sleeps on it. A sweep of every endpoint every `sweep_interval`
-//! answers a request whose notification never came. Housekeeping (dead-node cleanup, the
-//! latency summary, the signal check under load) runs on its own clock, never per request.
+//! are served. Idle waiting is hybrid: after an endpoint's last request the loop keeps polling
+//! it for `spin` (a request arriving then is answered without a wake-up's latency), then sleeps
+//! on the listener. Endpoints whose requests come periodically are anticipated instead
+//! (`crate::cadence`): the loop sleeps until just before the next one is due and polls for it.
+//! While polling it checks the endpoints it expects requests from directly (shared memory, no
+//! system call) and drains the listener only every `DRAIN_EVERY`, for the others. A sweep of every endpoint
+//! every `sweep_interval` answers a request whose notification never came. Housekeeping
+//! (dead-node cleanup, the latency summary, the signal check under load) runs on its own
+//! clock, never per request.
 
+use crate::cadence::{Cadence, Watch};
 use crate::convert::instance_info;
 use crate::endpoint::{Owner, ServedEndpoint};
 use crate::instance::Instance;
 use crate::stats::Stats;
-use crate::wakeup::{Ready, RequestReady, Woken};
+use crate::wakeup::{precise_timers, Ready, RequestReady, Woken};
 use crate::ServeError;
 use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
@@ -32,6 +37,17 @@ const _: () = assert!(ikd_solver::MAX_TASK_ROWS == ikd_wire::MAX_TASK_ROWS);
 
 /// Longest sleep between checks of the shutdown flag and of termination signals.
 const TICK: Duration = Duration::from_millis(100);
+
+/// While polling, how often the listener is drained for requests of endpoints not polled
+/// directly. A drain is two system calls (about a µs each here) during which a request waits,
+/// and it re-arms every client's notification as a system call: rare enough to keep both off
+/// the path of the requests the loop expects, often enough that any other request waits for
+/// less than a tenth of a 1 kHz controller's budget of 100 µs.
+const DRAIN_EVERY: Duration = Duration::from_micros(10);
+
+/// The most one late wake-up counts in the loop's estimate of how late its sleeps end: a
+/// server preempted for milliseconds must not start waking milliseconds early.
+const MAX_OVERSLEEP: Duration = Duration::from_micros(200);
 
 /// Client ports of the discovery service (fixed: every server opens it alike).
 const DISCOVERY_CLIENTS: usize = 64;
@@ -80,8 +96,12 @@ pub struct ServeConfig {
     /// The iceoryx2 configuration (namespace: root path and prefix) of every service; `None`
     /// uses iceoryx2's own lookup (`config/iceoryx2.toml`, then the user and system folders).
     pub iceoryx: Option<Config>,
-    /// How long to keep polling after the last request before sleeping (0: sleep at once).
+    /// How long to keep polling an endpoint after its last request before sleeping (0: sleep
+    /// at once). Not for an anticipated endpoint, whose next request is a period away.
     pub spin: Duration,
+    /// How early to start polling for an anticipated request of a periodic client, and how
+    /// long after it is due to keep polling (0: no anticipation; see `crate::cadence`).
+    pub anticipate: Duration,
     /// Period of dead-node cleanup.
     pub cleanup_interval: Duration,
     /// Period of the sweep that polls every endpoint, whatever the notifications said.
@@ -93,12 +113,14 @@ pub struct ServeConfig {
 
 impl ServeConfig {
     /// Defaults for everything but the instances: iceoryx2's config lookup, 50 µs spin,
-    /// cleanup every second, a summary every 10 s.
+    /// anticipation 50 µs ahead, cleanup every second, a sweep every 10 ms, a summary every
+    /// 10 s.
     pub fn new(instances: Vec<InstanceSpec>) -> Self {
         Self {
             instances,
             iceoryx: None,
             spin: Duration::from_micros(50),
+            anticipate: Duration::from_micros(50),
             cleanup_interval: Duration::from_secs(1),
             sweep_interval: Duration::from_millis(10),
             summary_interval: Duration::from_secs(10),
@@ -123,14 +145,45 @@ struct Ports {
     by_id: Vec<Vec<usize>>,
 }
 
+/// One served instance as the loop sees it: its solver state and the timing of its requests.
+struct Slot {
+    instance: Instance,
+    cadence: Cadence,
+}
+
+/// The loop's two polling windows (see [`ServeConfig`]).
+#[derive(Debug, Clone, Copy)]
+struct Windows {
+    spin: Duration,
+    lead: Duration,
+}
+
+/// When the requests being answered were found, and when they arrived as far as the loop can
+/// tell (earlier, when a wake-up found them).
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    found: Instant,
+    arrived: Instant,
+}
+
+/// What polling the expected endpoints found.
+struct Watched {
+    answered: usize,
+    /// Some endpoint is to be polled now: keep polling rather than sleep.
+    polling: bool,
+    /// The earliest anticipation window still to open.
+    opens: Option<Instant>,
+}
+
 /// A started server: services created, ports open, not yet serving.
 pub struct Server {
     node: Node<ipc::Service>,
     ports: Ports,
     request_ready: RequestReady,
-    instances: Vec<Instance>,
+    /// One per instance, in the order of `ports.steps`.
+    slots: Vec<Slot>,
     directory: Box<DiscoveryResponse>,
-    spin: Duration,
+    windows: Windows,
     cleanup_interval: Duration,
     sweep_interval: Duration,
     summary_interval: Duration,
@@ -188,7 +241,7 @@ impl Server {
         directory.n_instances = config.instances.len() as u32;
         let mut steps = Vec::with_capacity(config.instances.len());
         let mut by_id = vec![Vec::new(); ikd_wire::MAX_REQUEST_ID + 1];
-        let mut instances = Vec::with_capacity(config.instances.len());
+        let mut slots = Vec::with_capacity(config.instances.len());
         for ((spec, names), info) in config
             .instances
             .iter()
@@ -205,7 +258,10 @@ impl Server {
                 limits.max_active_requests_per_client,
             )?);
             *info = instance_info(&spec.name, &spec.robot);
-            instances.push(Instance::new(spec.name.clone(), Arc::clone(&spec.robot)));
+            slots.push(Slot {
+                instance: Instance::new(spec.name.clone(), Arc::clone(&spec.robot)),
+                cadence: Cadence::default(),
+            });
         }
         // Every server opens the shared discovery service with the same limits, whatever its
         // own options (an opener asking for more than the creator allowed would fail).
@@ -226,10 +282,10 @@ impl Server {
         // Installs iceoryx2's capture now (if no port did yet): from here on SIGINT/SIGTERM
         // mean a clean shutdown.
         termination_requested();
-        for (instance, endpoint) in instances.iter().zip(&steps) {
+        for (slot, endpoint) in slots.iter().zip(&steps) {
             tracing::info!(
-                instance = instance.name(),
-                profile = instance.robot().name(),
+                instance = slot.instance.name(),
+                profile = slot.instance.robot().name(),
                 service = %endpoint.names().rpc,
                 "serving"
             );
@@ -242,9 +298,12 @@ impl Server {
                 by_id,
             },
             request_ready,
-            instances,
+            slots,
             directory,
-            spin: config.spin,
+            windows: Windows {
+                spin: config.spin,
+                lead: config.anticipate,
+            },
             cleanup_interval: config.cleanup_interval,
             sweep_interval: config.sweep_interval,
             summary_interval: config.summary_interval,
@@ -254,42 +313,70 @@ impl Server {
     /// Serves until `shutdown` is set or SIGINT/SIGTERM arrives, then returns each instance's
     /// totals. Nothing a client sends ends this loop.
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
+        precise_timers();
         let start = Instant::now();
-        // Not spinning at first: nothing has been asked yet.
-        let mut last_request: Option<Instant> = None;
-        let mut spinning = false;
+        let mut next_drain = start;
         let mut next_tick = start + TICK;
         let mut next_sweep = start + self.sweep_interval;
         let mut next_cleanup = start + self.cleanup_interval;
         let mut next_summary = start + self.summary_interval;
+        // How late timed sleeps end here (smoothed): a sleep until an anticipation window
+        // opens ends this much earlier, so the loop is polling when the window opens.
+        let mut oversleep = Duration::ZERO;
         while !shutdown.load(Ordering::Relaxed) {
-            if spinning {
-                self.request_ready.poll();
+            let now = Instant::now();
+            let watched = self
+                .ports
+                .answer_watched(&mut self.slots, now, self.windows);
+            let mut wake = next_tick.min(next_sweep);
+            if let Some(opens) = watched.opens {
+                wake = wake.min(opens.checked_sub(oversleep).unwrap_or(opens));
+            }
+            // Polling, or too close to an anticipation window to sleep before it.
+            let polling = watched.polling || wake <= now;
+            // When the requests drained below arrived, as far as the loop can tell: now if it
+            // was polling; after a sleep, about one wake-up earlier (but not before the sleep
+            // began), so that anticipation windows are placed on the arrivals, not on the
+            // late moments a wake-up found them at.
+            let mut arrived = None;
+            if polling {
+                if now >= next_drain {
+                    next_drain = now + DRAIN_EVERY;
+                    self.request_ready.poll();
+                }
             } else {
-                let timeout = next_tick
-                    .min(next_sweep)
-                    .saturating_duration_since(Instant::now());
-                if let Woken::Interrupted = self.request_ready.wait(timeout)? {
-                    if termination_requested() {
-                        break;
+                arrived = Some(now);
+                match self.request_ready.wait(wake - now)? {
+                    Woken::Interrupted if termination_requested() => break,
+                    Woken::TimedOut => {
+                        let late = Instant::now().saturating_duration_since(wake);
+                        oversleep = (oversleep * 7 + late.min(MAX_OVERSLEEP)) / 8;
                     }
+                    Woken::Interrupted | Woken::Events => {}
                 }
             }
             let ready = self.request_ready.ready();
-            let mut answered = self
-                .ports
-                .answer_ready(ready, &mut self.instances, &self.directory);
-            let mut now = Instant::now();
+            let now = Instant::now();
+            let seen = Seen {
+                found: now,
+                arrived: arrived.map_or(now, |slept| {
+                    now.checked_sub(oversleep).unwrap_or(now).max(slept)
+                }),
+            };
+            self.ports
+                .answer_ready(ready, &mut self.slots, &self.directory, seen, self.windows);
             if now >= next_sweep {
                 next_sweep = now + self.sweep_interval;
-                let swept = self.ports.answer_all(&mut self.instances, &self.directory);
+                let seen = Seen {
+                    found: now,
+                    arrived: now,
+                };
+                let swept =
+                    self.ports
+                        .answer_all(&mut self.slots, &self.directory, seen, self.windows);
                 if swept > 0 {
                     tracing::debug!(swept, "answered requests no notification announced");
                 }
-                answered += swept;
-            }
-            if answered > 0 {
-                last_request = Some(now);
             }
             if now >= next_tick {
                 next_tick = now + TICK;
@@ -302,23 +389,21 @@ impl Server {
                 }
                 if now >= next_summary {
                     next_summary = now + self.summary_interval;
-                    log_summaries(&mut self.instances);
+                    log_summaries(&mut self.slots);
                 }
-                now = Instant::now();
             }
-            spinning = last_request.is_some_and(|t| now.duration_since(t) < self.spin);
-            if spinning {
+            if polling {
                 std::hint::spin_loop();
             }
         }
-        log_summaries(&mut self.instances);
+        log_summaries(&mut self.slots);
         tracing::info!("shutting down");
         Ok(self
-            .instances
+            .slots
             .iter()
-            .map(|i| InstanceReport {
-                name: i.name().to_string(),
-                stats: i.stats().clone(),
+            .map(|s| InstanceReport {
+                name: s.instance.name().to_string(),
+                stats: s.instance.stats().clone(),
             })
             .collect())
     }
@@ -334,13 +419,41 @@ fn node_error(what: &'static str, e: impl std::fmt::Display) -> ServeError {
 }
 
 impl Ports {
+    /// Answers the requests of the endpoints expected now: each one inside its anticipation
+    /// window, and each one not anticipated that was asked within the poll window. Polled
+    /// directly (shared memory, no system call), every pass of the loop while any is expected.
+    fn answer_watched(&self, slots: &mut [Slot], now: Instant, windows: Windows) -> Watched {
+        let mut watched = Watched {
+            answered: 0,
+            polling: false,
+            opens: None,
+        };
+        for (i, slot) in slots.iter_mut().enumerate() {
+            match slot.cadence.watch(now, windows.lead, windows.spin) {
+                Watch::Poll => {
+                    watched.polling = true;
+                    let seen = Seen {
+                        found: now,
+                        arrived: now,
+                    };
+                    watched.answered += answer_step(&self.steps[i], slot, seen, windows);
+                }
+                Watch::Opens(t) => watched.opens = Some(watched.opens.map_or(t, |o| o.min(t))),
+                Watch::Idle => {}
+            }
+        }
+        watched
+    }
+
     /// Answers every waiting request of the endpoints `ready` names (and clears it); returns
     /// how many. Allocation-free: it runs for every batch of requests.
     fn answer_ready(
         &self,
         ready: &mut Ready,
-        instances: &mut [Instance],
+        slots: &mut [Slot],
         directory: &DiscoveryResponse,
+        seen: Seen,
+        windows: Windows,
     ) -> usize {
         let mut answered = 0;
         ready.take(|id| {
@@ -348,17 +461,23 @@ impl Ports {
                 answered += self.answer_discovery(directory);
             }
             for &i in &self.by_id[id] {
-                answered += answer_step(&self.steps[i], &mut instances[i]);
+                answered += answer_step(&self.steps[i], &mut slots[i], seen, windows);
             }
         });
         answered
     }
 
     /// Answers every waiting request of every endpoint; returns how many.
-    fn answer_all(&self, instances: &mut [Instance], directory: &DiscoveryResponse) -> usize {
+    fn answer_all(
+        &self,
+        slots: &mut [Slot],
+        directory: &DiscoveryResponse,
+        seen: Seen,
+        windows: Windows,
+    ) -> usize {
         let mut answered = 0;
-        for (endpoint, instance) in self.steps.iter().zip(instances) {
-            answered += answer_step(endpoint, instance);
+        for (endpoint, slot) in self.steps.iter().zip(slots) {
+            answered += answer_step(endpoint, slot, seen, windows);
         }
         answered + self.answer_discovery(directory)
     }
@@ -369,24 +488,32 @@ impl Ports {
     }
 }
 
+/// Answers the waiting requests of one instance's endpoint and records their timing (their
+/// estimated arrival).
 fn answer_step(
     endpoint: &ServedEndpoint<StepRequest, StepResponse>,
-    instance: &mut Instance,
+    slot: &mut Slot,
+    seen: Seen,
+    windows: Windows,
 ) -> usize {
-    endpoint.answer_pending(|req, resp| {
-        instance.handle(req, resp);
+    let answered = endpoint.answer_pending(|req, resp| {
+        slot.instance.handle(req, resp);
         tracing::debug!(
             seq = req.seq,
             status = status::name(resp.status),
             solve_ns = resp.solve_ns,
             "step"
         );
-    })
+    });
+    if answered > 0 {
+        slot.cadence.arrived(seen.arrived, seen.found, windows.lead);
+    }
+    answered
 }
 
 /// One line per instance that handled requests since the last summary.
-fn log_summaries(instances: &mut [Instance]) {
-    for instance in instances {
+fn log_summaries(slots: &mut [Slot]) {
+    for instance in slots.iter_mut().map(|s| &mut s.instance) {
         let window = instance.take_window();
         if window.requests() == 0 {
             continue;

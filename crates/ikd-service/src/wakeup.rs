@@ -9,12 +9,17 @@
 //! client's notification: an id names the endpoints *to poll*, not a request that surely is
 //! there. A foreign or misbehaving client that does not notify is still answered by the
 //! server's periodic sweep of every endpoint.
+//!
+//! Draining costs system calls (the listener reads its socket), and a notifier only writes to
+//! the socket when the previous notification was drained: so a server that drains rarely while
+//! it polls makes every client's notification a few atomic operations instead of a system call.
 
 use crate::endpoint::{ipc_error, service_name};
 use crate::ServeError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event;
+use iceoryx2_bb_posix::file_descriptor::FileDescriptorBased;
 use ikd_wire::{MAX_REQUEST_ID, REQUEST_READY_NAME};
 
 /// Limits of the shared request-ready service. They do not depend on any server's options:
@@ -69,8 +74,10 @@ pub struct RequestReady {
 
 /// What a wait ended with.
 pub enum Woken {
-    /// Notifications were drained (or none arrived before the timeout).
+    /// Notifications were drained.
     Events,
+    /// The timeout passed with nothing to drain.
+    TimedOut,
     /// A signal interrupted the wait.
     Interrupted,
 }
@@ -106,22 +113,55 @@ impl RequestReady {
         &mut self.ready
     }
 
-    /// Sleeps until a notification arrives or `timeout` passes, then drains them all.
+    /// Sleeps until a notification arrives (then drains them all) or `timeout` passes.
+    ///
+    /// The sleep is a `ppoll` on the listener's socket, not the listener's own timed wait: that
+    /// one sets a socket receive timeout, which the kernel counts in scheduler ticks (4 ms at
+    /// HZ = 250), far too coarse to wake shortly before an anticipated request. A pending
+    /// notification has its datagram in the socket (the notifier writes one whenever the
+    /// previous notification was drained), so the socket is readable exactly when there is
+    /// something to drain.
     pub fn wait(&mut self, timeout: std::time::Duration) -> Result<Woken, ServeError> {
-        let ready = &mut self.ready;
-        match self
-            .listener
-            .timed_wait(|a| ready.mark(a.id.as_value()), timeout)
-        {
-            Ok(_) => Ok(Woken::Events),
-            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
-                Ok(Woken::Interrupted)
+        // SAFETY: the descriptor belongs to `self.listener`, which outlives this call.
+        let fd = unsafe { self.listener.file_descriptor().native_handle() };
+        let mut pollfd = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let timeout = libc::timespec {
+            tv_sec: libc::time_t::try_from(timeout.as_secs()).unwrap_or(libc::time_t::MAX),
+            // Below 10⁹: fits every c_long.
+            tv_nsec: timeout.subsec_nanos() as libc::c_long,
+        };
+        // SAFETY: one valid pollfd, a valid timespec, no signal mask change.
+        let rc = unsafe { libc::ppoll(&mut pollfd, 1, &timeout, std::ptr::null()) };
+        if rc < 0 {
+            let error = std::io::Error::last_os_error();
+            if error.kind() == std::io::ErrorKind::Interrupted {
+                return Ok(Woken::Interrupted);
             }
-            Err(e) => Err(ipc_error("waiting", REQUEST_READY_NAME, e)),
+            return Err(ipc_error("waiting", REQUEST_READY_NAME, error));
         }
+        if rc == 0 {
+            return Ok(Woken::TimedOut);
+        }
+        self.poll();
+        Ok(Woken::Events)
     }
 
     pub fn ready(&mut self) -> &mut Ready {
         &mut self.ready
+    }
+}
+
+/// Makes the calling thread's timed sleeps end on time: Linux lets a timer fire up to the
+/// thread's timer slack late (50 µs by default) to batch wake-ups, which would make a server
+/// that wakes shortly before an anticipated request wake after it.
+pub fn precise_timers() {
+    // SAFETY: PR_SET_TIMERSLACK takes one integer and changes only this thread's slack.
+    let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1_000 as libc::c_ulong, 0, 0, 0) };
+    if rc != 0 {
+        tracing::debug!(error = %std::io::Error::last_os_error(), "timer slack unchanged");
     }
 }

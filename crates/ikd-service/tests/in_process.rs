@@ -222,3 +222,70 @@ fn a_missing_server_is_reported_at_once() {
     assert!(matches!(err, ClientError::NoServer { .. }), "{err}");
     assert!(start.elapsed() < Duration::from_secs(2));
 }
+
+/// A request sent through the bare iceoryx2 port, with no request-ready notification (as if it
+/// were lost): only the server's periodic sweep can find it. It must be answered whether the
+/// server sleeps between requests or keeps polling (then it polls only the endpoints it expects
+/// requests from, and this one is not among them).
+#[test]
+fn a_request_whose_notification_is_lost_is_answered_by_the_sweep() {
+    use iceoryx2::prelude::*;
+    for spin in [Duration::ZERO, Duration::from_secs(60)] {
+        let ns = namespace();
+        let mut c = config(&ns, &["left", "right"]);
+        c.spin = spin;
+        c.sweep_interval = Duration::from_millis(10);
+        let _server = Running::start(c);
+        // Keeps a polling server polling, on the other endpoint.
+        let mut busy = Client::connect("right", options(&ns, WaitStrategy::Spin)).unwrap();
+        busy.step(&step_request(&Q, &DX).unwrap()).unwrap();
+        let node = NodeBuilder::new()
+            .config(ns.config())
+            .create::<ipc::Service>()
+            .unwrap();
+        let rpc = node
+            .service_builder(&ServiceName::new("ikd/left/step").unwrap())
+            .request_response::<ikd_wire::StepRequest, ikd_wire::StepResponse>()
+            .open()
+            .unwrap();
+        let port = rpc.client_builder().create().unwrap();
+        let mut req = step_request(&Q, &DX).unwrap();
+        req.seq = 7;
+        let pending = port.send_copy(req).unwrap();
+        assert_eq!(pending.number_of_server_connections(), 1);
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let response = loop {
+            if let Some(response) = pending.receive().unwrap() {
+                break *response.payload();
+            }
+            assert!(Instant::now() < deadline, "never answered (spin {spin:?})");
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        assert_eq!((response.seq, response.status), (7, status::OK));
+    }
+}
+
+/// A controller's steady rate makes the server anticipate its requests; pauses, bursts and
+/// irregular gaps must all still be answered (a request outside its expected window is found
+/// as any other).
+#[test]
+fn a_periodic_client_is_answered_through_pauses_and_irregular_gaps() {
+    let ns = namespace();
+    let server = Running::start(config(&ns, &["left"]));
+    let mut client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
+    let req = step_request(&Q, &DX).unwrap();
+    let gaps_us = [1_000; 30]
+        .into_iter()
+        .chain([
+            20_000, 1_000, 1_000, 1_000, 1_000, 0, 0, 300, 1_700, 1_000, 5_000,
+        ])
+        .chain([1_000; 10]);
+    let mut steps = 0;
+    for gap in gaps_us {
+        std::thread::sleep(Duration::from_micros(gap));
+        client.step(&req).unwrap();
+        steps += 1;
+    }
+    let reports = server.stop();
+    assert_eq!(reports[0].stats.ok(), steps);
+}

@@ -23,12 +23,16 @@ pub struct Args {
     /// The robot the IPC and many-robot runs serve.
     #[arg(long, value_name = "ROBOT", default_value = "irb2000")]
     served_robot: String,
-    /// Only these sections (comma-separated: inproc, ipc, multi); default: all.
+    /// Only these sections (comma-separated: inproc, ipc, multi, python); default: all.
     #[arg(long = "only", value_name = "SECTION", value_delimiter = ',')]
     only: Vec<String>,
     /// Length (s) of each paced IPC run and each many-robot level (default: 10, quick 0.5).
     #[arg(long, value_name = "SECONDS")]
     duration: Option<f64>,
+    /// Python interpreter with the `iceoryx2` package for the Python section (default:
+    /// target/python-venv/bin/python, which clients/python/run-tests.sh creates, if present).
+    #[arg(long, value_name = "PATH")]
+    python: Option<PathBuf>,
     /// Internal: run as one of the suite's client processes, with this job (JSON).
     #[arg(long, value_name = "JOB", hide = true)]
     client_role: Option<String>,
@@ -43,6 +47,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         other => other.map(Duration::from_secs_f64),
     };
     let robots_dir = global.robots_dir();
+    let python = ikd_bench::python::interpreter(args.python.as_deref(), &robots_dir);
     let robots = if args.robot.is_empty() {
         suite::default_robots(&robots_dir)
     } else {
@@ -57,6 +62,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         sections: Sections::parse(&args.only)?,
         exe: std::env::current_exe().context("locating the ikd executable")?,
         duration,
+        python,
     };
     let results = suite::run(&options)?;
     if global.json {

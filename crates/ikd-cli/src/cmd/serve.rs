@@ -17,9 +17,16 @@ pub struct Args {
     /// Default: one instance per profile under --robots, named as the profile.
     #[arg(long = "instance", value_name = "NAME=PROFILE")]
     instances: Vec<String>,
-    /// Keep polling this long (µs) after the last request before sleeping; 0 sleeps at once.
+    /// Keep polling an instance this long (µs) after its last request before sleeping; 0
+    /// sleeps at once. Instances anticipated as periodic (--anticipate-us) are not polled after
+    /// their requests, but before the next one.
     #[arg(long, default_value_t = 50)]
     spin_us: u64,
+    /// Anticipate periodic clients: once an instance's requests keep coming a steady period
+    /// apart (at least 4× this), sleep until this long (µs) before the next is due and poll
+    /// for it until this long after, instead of waking when it arrives; 0 turns it off.
+    #[arg(long, default_value_t = 50)]
+    anticipate_us: u64,
     /// Period (s) of the per-instance latency summary log line.
     #[arg(long, default_value_t = 10.0)]
     summary_secs: f64,
@@ -102,6 +109,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let mut config = ServeConfig::new(instances);
     config.iceoryx = ikd_client::iceoryx_config(args.iceoryx_config.as_deref())?;
     config.spin = Duration::from_micros(args.spin_us);
+    config.anticipate = Duration::from_micros(args.anticipate_us);
     config.summary_interval = Duration::from_secs_f64(args.summary_secs);
     config.cleanup_interval = Duration::from_millis(args.cleanup_ms.max(1));
     config.sweep_interval = Duration::from_millis(args.sweep_ms.max(1));

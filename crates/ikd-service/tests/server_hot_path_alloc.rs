@@ -1,0 +1,482 @@
+//! The serving loop allocates nothing per request: not `Instance::handle` alone (tests/handle.rs)
+//! but everything the server thread does while answering: iceoryx2 receive, loan and send, the
+//! request-ready drain and sleep, the response-ready wake-ups, the loop's own bookkeeping and
+//! the periodic sweep of every endpoint. An allocation there is a call into the allocator,
+//! and a possible latency spike, on every step of every robot.
+//!
+//! iceoryx2 0.10 itself allocates twice per request served (see
+//! `ICEORYX2_ALLOCATIONS_PER_REQUEST`), so the strict test is ignored until it does not;
+//! meanwhile the budget test holds everything ikd adds around iceoryx2 to zero.
+//!
+//! A real `Server` runs on its own thread in a private namespace and a real `Client` steps it
+//! from the test thread; the global allocator counts only the allocations of the thread that
+//! flagged itself as the server's. This file is its own test binary, so the allocator sees
+//! nothing else.
+
+use iceoryx2::port::client::Client as ClientPort;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, request_response};
+use ikd_client::{step_request, Client, ClientError, ClientOptions, Namespace, WaitStrategy};
+use ikd_profile::Robot;
+use ikd_service::{InstanceReport, InstanceSpec, ServeConfig, Server};
+use ikd_wire::codes::{status, wake};
+use ikd_wire::{DiscoveryRequest, DiscoveryResponse, Endpoint, StepRequest, PROTOCOL_VERSION};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::backtrace::Backtrace;
+use std::cell::Cell;
+use std::collections::BTreeMap;
+use std::path::Path as StdPath;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The allocations of one server thread. Each test has its own (the tests of this binary run
+/// in parallel, each with its own server thread).
+struct Counter {
+    allocations: AtomicU64,
+    /// Open between the two snapshots: only allocations inside the window get a backtrace.
+    window_open: AtomicBool,
+    traces: Mutex<Vec<Backtrace>>,
+}
+
+/// How many backtraces a failure shows by default: the first allocations of the window.
+const FIRST_TRACES: usize = 4;
+/// With this environment variable set, every allocation of the window is traced and a failure
+/// lists each distinct call site with its count (slow: a debugging aid, off in CI).
+const TRACE_ALL_ENV: &str = "IKD_ALLOC_TRACE_ALL";
+/// The most traces kept with `IKD_ALLOC_TRACE_ALL`.
+const MAX_TRACES: usize = 100_000;
+
+impl Counter {
+    const fn new() -> Self {
+        Self {
+            allocations: AtomicU64::new(0),
+            window_open: AtomicBool::new(false),
+            traces: Mutex::new(Vec::new()),
+        }
+    }
+
+    fn count(&self) -> u64 {
+        self.allocations.load(Ordering::SeqCst)
+    }
+
+    fn note(&self) {
+        self.allocations.fetch_add(1, Ordering::SeqCst);
+        if !self.window_open.load(Ordering::SeqCst) {
+            return;
+        }
+        CAPTURING.with(|c| c.set(true));
+        if let Ok(mut traces) = self.traces.lock() {
+            let keep = if trace_all() {
+                MAX_TRACES
+            } else {
+                FIRST_TRACES
+            };
+            if traces.len() < keep {
+                traces.push(Backtrace::force_capture());
+            }
+        }
+        CAPTURING.with(|c| c.set(false));
+    }
+
+    /// The traced allocations: each distinct backtrace once, with how often it occurred,
+    /// most frequent first.
+    fn report(&self) -> String {
+        let traces = self.traces.lock().unwrap();
+        let mut sites: BTreeMap<String, usize> = BTreeMap::new();
+        for trace in traces.iter() {
+            *sites.entry(trace.to_string()).or_default() += 1;
+        }
+        let mut sites: Vec<_> = sites.into_iter().collect();
+        sites.sort_by_key(|site| std::cmp::Reverse(site.1));
+        let hint = if trace_all() {
+            String::new()
+        } else {
+            format!(" (only the first {FIRST_TRACES} are traced; {TRACE_ALL_ENV}=1 traces all)")
+        };
+        let mut out = format!("{} traced allocations{hint}:", traces.len());
+        for (trace, n) in sites {
+            out += &format!("\n---- {n} × ----\n{trace}");
+        }
+        out
+    }
+}
+
+fn trace_all() -> bool {
+    static ALL: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ALL.get_or_init(|| std::env::var_os(TRACE_ALL_ENV).is_some())
+}
+
+/// Counts, per test, the allocations made on that test's server thread.
+struct ServerThreadCounting;
+
+thread_local! {
+    /// The counter of the server thread this is, set once at the start of that thread.
+    static SERVER_COUNTER: Cell<Option<&'static Counter>> = const { Cell::new(None) };
+    /// Set while this thread captures a backtrace, whose own allocations are not the loop's.
+    static CAPTURING: Cell<bool> = const { Cell::new(false) };
+}
+
+impl ServerThreadCounting {
+    fn note(&self) {
+        let counter = SERVER_COUNTER.try_with(Cell::get).ok().flatten();
+        let capturing = CAPTURING.try_with(Cell::get).unwrap_or(true);
+        if let (Some(counter), false) = (counter, capturing) {
+            counter.note();
+        }
+    }
+}
+
+unsafe impl GlobalAlloc for ServerThreadCounting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        self.note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        self.note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        self.note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: ServerThreadCounting = ServerThreadCounting;
+
+fn tr400() -> Arc<Robot> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/tr400/profile.toml"
+    );
+    Arc::new(Robot::from_profile(StdPath::new(path)).unwrap())
+}
+
+/// Sets the shutdown flag when dropped, so a failing test stops its server thread (the scope
+/// the thread runs in waits for it) instead of hanging.
+struct StopOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+const Q: [f64; 5] = [0.0, -0.1, 0.1, -0.1, std::f64::consts::FRAC_PI_2 - 0.4];
+const DX: [f64; 5] = [0.0, 0.0, 0.0, 0.0007, 0.0017];
+
+/// What one step sends, and what the server must answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Ok,
+    NotFinite,
+    WrongJointCount,
+}
+
+/// The request mix: mostly good steps, one in eight refused for a NaN, one in eight for a
+/// joint count the robot does not have.
+fn kind(i: usize) -> Kind {
+    match i % 8 {
+        3 => Kind::NotFinite,
+        6 => Kind::WrongJointCount,
+        _ => Kind::Ok,
+    }
+}
+
+/// One client per wait strategy, stepped in turn, so the server answers polled requests (no
+/// wake-up) as well as tagged wake-ups to sleeping and to spinning-then-sleeping clients.
+struct Clients {
+    clients: Vec<Client>,
+    /// The current joint position, moved by every OK step (a path along the scenario's
+    /// direction and back, so it stays far inside the joint ranges).
+    q: [f64; 5],
+    steps: usize,
+    ok: u64,
+    refused: u64,
+}
+
+impl Clients {
+    fn connect(ns: &Namespace) -> Self {
+        let clients = [
+            WaitStrategy::Spin,
+            WaitStrategy::Event,
+            WaitStrategy::default(),
+        ]
+        .into_iter()
+        .map(|wait| {
+            let options = ClientOptions {
+                timeout: Duration::from_secs(5),
+                wait,
+                iceoryx: Some(ns.config().clone()),
+            };
+            Client::connect("left", options).unwrap()
+        })
+        .collect();
+        Self {
+            clients,
+            q: Q,
+            steps: 0,
+            ok: 0,
+            refused: 0,
+        }
+    }
+
+    /// One step of the mix, checked: good steps succeed, bad ones get their status.
+    fn step(&mut self) {
+        let i = self.steps;
+        self.steps += 1;
+        // Blocks of 50 steps per client: each wait strategy meets the server both spinning
+        // (right after the previous request) and asleep (after the other clients' turns).
+        let client = &mut self.clients[(i / 50) % 3];
+        let sign = if (i / 400).is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        };
+        let dx = DX.map(|d| d * sign);
+        let mut req: StepRequest = step_request(&self.q, &dx).unwrap();
+        match kind(i) {
+            Kind::Ok => {
+                let resp = client.step(&req).unwrap();
+                for (qj, dqj) in self.q.iter_mut().zip(&resp.dq) {
+                    *qj += dqj;
+                }
+                self.ok += 1;
+            }
+            bad => {
+                let expected = if bad == Kind::NotFinite {
+                    req.q[2] = f64::NAN;
+                    status::NON_FINITE
+                } else {
+                    req.n_joints = 6;
+                    status::WRONG_JOINT_COUNT
+                };
+                match client.step(&req) {
+                    Err(ClientError::Rejected { status, .. }) => assert_eq!(status, expected),
+                    other => panic!("step {i}: expected status {expected}, got {other:?}"),
+                }
+                self.refused += 1;
+            }
+        }
+    }
+
+    /// A discovery request through the client library, which opens a fresh discovery
+    /// connection for each (so the server also connects a new client port).
+    fn describe(&self) {
+        let d = self.clients[0].describe().unwrap();
+        assert_eq!((d.name.as_str(), d.profile.as_str()), ("left", "tr400"));
+    }
+}
+
+/// A discovery client that keeps its port open, speaking the wire protocol directly (the
+/// client library opens a new port per request): the server answers it without connecting
+/// anything new, as it answers a step.
+struct Discovery {
+    port: ClientPort<ipc::Service, DiscoveryRequest, (), DiscoveryResponse, ()>,
+    notifier: Notifier<ipc::Service>,
+    request_id: EventId,
+    seq: u64,
+    _rpc: request_response::PortFactory<ipc::Service, DiscoveryRequest, (), DiscoveryResponse, ()>,
+    _request_ready: event::PortFactory<ipc::Service>,
+    /// Dropped last: the ports above belong to it.
+    _node: Node<ipc::Service>,
+}
+
+impl Discovery {
+    fn open(ns: &Namespace) -> Self {
+        let names = Endpoint::discovery();
+        let node = NodeBuilder::new()
+            .config(ns.config())
+            .create::<ipc::Service>()
+            .unwrap();
+        let rpc = node
+            .service_builder(&ServiceName::new(&names.rpc).unwrap())
+            .request_response::<DiscoveryRequest, DiscoveryResponse>()
+            .open()
+            .unwrap();
+        let request_ready = node
+            .service_builder(&ServiceName::new(&names.request_ready).unwrap())
+            .event()
+            .open()
+            .unwrap();
+        Self {
+            port: rpc.client_builder().create().unwrap(),
+            notifier: request_ready.notifier_builder().create().unwrap(),
+            request_id: EventId::new(names.request_id),
+            seq: 0,
+            _rpc: rpc,
+            _request_ready: request_ready,
+            _node: node,
+        }
+    }
+
+    /// Asks for the directory and polls for the answer. Unannounced (no request-ready
+    /// notification), only the server's periodic sweep can answer it.
+    fn ask(&mut self, announced: bool) {
+        self.seq += 1;
+        let pending = self
+            .port
+            .send_copy(DiscoveryRequest {
+                version: PROTOCOL_VERSION,
+                wake: wake::NONE,
+                seq: self.seq,
+                reply_tag: 0,
+            })
+            .unwrap();
+        assert_eq!(pending.number_of_server_connections(), 1);
+        if announced {
+            self.notifier
+                .notify_with_custom_event_id(self.request_id)
+                .unwrap();
+        }
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let response = loop {
+            if let Some(response) = pending.receive().unwrap() {
+                break *response.payload();
+            }
+            assert!(
+                Instant::now() < deadline,
+                "discovery {} unanswered",
+                self.seq
+            );
+            std::thread::yield_now();
+        };
+        assert_eq!(
+            (response.status, response.seq, response.n_instances),
+            (status::OK, self.seq, 1)
+        );
+    }
+}
+
+const WARM_UP_STEPS: usize = 2_000;
+const MEASURED_STEPS: usize = 12_000;
+/// Discovery requests in the window through the persistent port, spread over it; every
+/// other one unannounced, for the sweep to answer.
+const DISCOVERIES: usize = 20;
+/// Discovery requests in the window through the client library (a new connection each).
+const LIBRARY_DISCOVERIES: usize = 6;
+
+/// The configuration of a server of one TR400 instance in `ns`. Dead-node cleanup and the
+/// latency summary are periodic housekeeping, not the request path: they are pushed beyond
+/// the test. The sweep keeps its default period (every 10 ms): it runs throughout serving,
+/// so it must be allocation-free too.
+fn server_config(ns: &Namespace) -> ServeConfig {
+    let mut config = ServeConfig::new(vec![InstanceSpec {
+        name: "left".into(),
+        robot: tr400(),
+    }]);
+    config.iceoryx = Some(ns.config().clone());
+    config.cleanup_interval = Duration::from_secs(3600);
+    config.summary_interval = Duration::from_secs(3600);
+    assert_eq!(config.sweep_interval, Duration::from_millis(10));
+    config
+}
+
+/// What the server thread allocated while answering the measured mix.
+struct Window {
+    allocations: u64,
+    /// Requests the server answered in the window (steps and discoveries).
+    requests: u64,
+}
+
+/// Warms up, then counts the server thread's allocations over `MEASURED_STEPS` steps of
+/// every kind and wait strategy, `DISCOVERIES` discoveries through a persistent port and,
+/// with `library_discoveries`, as many through the client library; checks the server's own
+/// totals against what was sent.
+fn measure(label: &str, counter: &'static Counter, library_discoveries: usize) -> Window {
+    let ns = Namespace::unique(label).unwrap();
+    let config = server_config(&ns);
+    let shutdown = AtomicBool::new(false);
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        let server = scope.spawn(|| {
+            SERVER_COUNTER.with(|c| c.set(Some(counter)));
+            let server = Server::start(config);
+            let _ = ready_tx.send(server.as_ref().err().map(|e| e.to_string()));
+            server?.run(&shutdown)
+        });
+        let stop = StopOnDrop(&shutdown);
+        let started = ready_rx.recv_timeout(Duration::from_secs(20));
+        assert_eq!(started, Ok(None), "server start");
+
+        let mut clients = Clients::connect(&ns);
+        let mut discovery = Discovery::open(&ns);
+        for _ in 0..WARM_UP_STEPS {
+            clients.step();
+        }
+        discovery.ask(true);
+        discovery.ask(false);
+        clients.describe();
+
+        let before = counter.count();
+        counter.window_open.store(true, Ordering::SeqCst);
+        for i in 0..MEASURED_STEPS {
+            let every = MEASURED_STEPS / DISCOVERIES;
+            if i % every == 0 {
+                discovery.ask((i / every).is_multiple_of(2));
+            }
+            if library_discoveries > 0 && i % (MEASURED_STEPS / library_discoveries) == 0 {
+                clients.describe();
+            }
+            clients.step();
+        }
+        counter.window_open.store(false, Ordering::SeqCst);
+        let allocations = counter.count() - before;
+
+        drop(stop);
+        let reports: Vec<InstanceReport> = server.join().unwrap().unwrap();
+        assert_eq!(reports[0].stats.ok(), clients.ok);
+        assert_eq!(reports[0].stats.requests(), clients.ok + clients.refused);
+        Window {
+            allocations,
+            requests: (MEASURED_STEPS + DISCOVERIES + library_discoveries) as u64,
+        }
+    })
+}
+
+/// The claim of issue 5: nothing on the server thread allocates while it serves, whatever
+/// the request, the wait strategy or the client.
+#[test]
+#[ignore = "iceoryx2 0.10 allocates twice per request inside Server::receive (an Arc in \
+            create_active_request) and ActiveRequest::loan_uninit (an Rc in \
+            ChunkMutSharedState::new), and ~90 times when a new client port connects (each \
+            ikd_client discovery opens one); see the allocation budget test below"]
+fn the_serving_loop_allocates_nothing_per_request() {
+    static COUNTER: Counter = Counter::new();
+    let window = measure("ikdalloc", &COUNTER, LIBRARY_DISCOVERIES);
+    assert_eq!(
+        window.allocations,
+        0,
+        "the server thread allocated {} times while answering {} requests; {}",
+        window.allocations,
+        window.requests,
+        COUNTER.report()
+    );
+}
+
+/// What iceoryx2 0.10 itself allocates per request served: one `Arc` in `Server::receive`,
+/// one `Rc` in `ActiveRequest::loan_uninit`. The serving loop cannot avoid these.
+const ICEORYX2_ALLOCATIONS_PER_REQUEST: u64 = 2;
+
+/// Until iceoryx2 serves without allocating, the loop around it is held to adding nothing:
+/// the server thread allocates exactly iceoryx2's two per request, never more (an ikd-side
+/// allocation in the loop, the wake-ups, the drain or the sweep) and never fewer (then
+/// iceoryx2 stopped allocating: enable the test above).
+#[test]
+fn the_serving_loop_adds_no_allocation_to_iceoryx2s() {
+    static COUNTER: Counter = Counter::new();
+    let window = measure("ikdallocb", &COUNTER, 0);
+    assert_eq!(
+        window.allocations,
+        ICEORYX2_ALLOCATIONS_PER_REQUEST * window.requests,
+        "the server thread allocated {} times while answering {} requests; {}",
+        window.allocations,
+        window.requests,
+        COUNTER.report()
+    );
+}
