@@ -123,6 +123,26 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
         assert_eq!(m["errors"], 0, "{m}");
     }
 
+    for m in list(&results, "multi_aligned") {
+        assert_eq!(m["ticks"], "aligned", "{m}");
+        assert_eq!(m["errors"], 0, "{m}");
+    }
+
+    // The Python section runs when a Python with iceoryx2 is at hand (a venv made by
+    // clients/python/run-tests.sh), and otherwise says why not: never neither.
+    let python = list(&results, "python");
+    match results["python_skipped"].as_str() {
+        Some(why) => assert!(python.is_empty() && !why.is_empty(), "{why}"),
+        None => {
+            assert_eq!(python.len(), 3, "one row per wait mode");
+            for p in python {
+                let median = positive(&p["step"], "p50_ns");
+                assert!(positive(&p["step"], "p99_ns") >= median, "{p}");
+                positive(&p["call"], "p50_ns");
+            }
+        }
+    }
+
     assert!(!list(&results, "targets").is_empty());
     for file in ["results.json", "results.md", "latency.svg", "scaling.svg"] {
         let path = out.0.join(file);
