@@ -249,6 +249,18 @@ fn bad_arguments_exit_non_zero_with_one_line() {
     for (flags, needle) in cases {
         fails_with(&[&solve[..], flags].concat(), needle);
     }
+    // The server's timing flags are refused before anything is served.
+    // (A negative number reads as an unknown flag to clap, which then names the value.)
+    for (value, needle) in [
+        ("-5", "unexpected argument '-5'"),
+        ("abc", "--anticipate-us"),
+        ("1.5", "--anticipate-us"),
+    ] {
+        fails_with(
+            &["serve", "--instance", "a=tr400", "--anticipate-us", value],
+            needle,
+        );
+    }
 }
 
 #[test]
