@@ -1,4 +1,4 @@
-use crate::{Axis, Chain, ChainJoint, JointKind};
+use crate::{trig, Axis, Chain, ChainJoint, JointKind};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// Pose of the tip in the base frame.
@@ -147,12 +147,17 @@ impl Layout {
     }
 }
 
-/// Per-evaluation scratch for one [`Chain`]: each joint's motion, axis and origin in base
-/// coordinates, and the tip pose of the last evaluation. Sized once by [`ChainData::new`];
-/// reused every step.
+/// Per-evaluation scratch for one [`Chain`]: each joint's position, its sine and cosine, its
+/// axis and origin in base coordinates, and the tip pose of the last evaluation. Sized once by
+/// [`ChainData::new`]; reused every step.
 #[derive(Debug, Clone)]
 pub struct ChainData {
-    motions: Vec<JointMotion>,
+    /// Each link's angle or distance along its e_k, then its sine and cosine (computed for
+    /// prismatic joints too, unused): all links' together, padded to whole vector groups
+    /// (see [`crate::trig`]).
+    positions: Vec<f64>,
+    sines: Vec<f64>,
+    cosines: Vec<f64>,
     /// Each link's e_k in base coordinates (the URDF axis up to the sign in its multiplier).
     axes: Vec<Vector3<f64>>,
     origins: Vec<Vector3<f64>>,
@@ -161,9 +166,12 @@ pub struct ChainData {
 
 impl ChainData {
     pub fn new(chain: &Chain) -> Self {
-        let k = chain.joints.len();
+        let k = chain.layout.links.len();
+        let padded = k.next_multiple_of(trig::LANES);
         Self {
-            motions: vec![JointMotion::Translation(0.0); k],
+            positions: vec![0.0; padded],
+            sines: vec![0.0; padded],
+            cosines: vec![0.0; padded],
             axes: vec![Vector3::zeros(); k],
             origins: vec![Vector3::zeros(); k],
             tip: Pose::IDENTITY,
@@ -192,28 +200,32 @@ impl Chain {
     pub fn forward_kinematics(&self, q: &[f64], data: &mut ChainData) -> Pose {
         assert_eq!(q.len(), self.dof(), "q has the wrong length for this chain");
         assert_eq!(
-            data.motions.len(),
+            data.axes.len(),
             self.layout.links.len(),
             "the ChainData was made for another chain"
         );
-        // Every sine and cosine first: they depend on q alone, and out of the pose loop the
-        // library calls neither interrupt it nor make it spill the pose around them.
-        for (link, motion) in self.layout.links.iter().zip(&mut data.motions) {
-            let position = link.multiplier * q[link.variable] + link.offset;
-            *motion = if link.prismatic {
-                JointMotion::Translation(position)
-            } else {
-                let (sin, cos) = position.sin_cos();
-                JointMotion::Rotation { sin, cos }
-            };
+        // Every sine and cosine first, all at once: they depend on q alone, and out of the
+        // pose loop they neither interrupt it nor make it spill the pose around them.
+        for (link, position) in self.layout.links.iter().zip(&mut data.positions) {
+            *position = link.multiplier * q[link.variable] + link.offset;
         }
+        trig::sin_cos(&data.positions, &mut data.sines, &mut data.cosines);
         let mut frame = Pose::IDENTITY;
-        let scratch = data
-            .motions
+        let motions = data
+            .positions
             .iter()
-            .zip(&mut data.axes)
-            .zip(&mut data.origins);
-        for (link, ((&motion, axis), origin)) in self.layout.links.iter().zip(scratch) {
+            .zip(&data.sines)
+            .zip(&data.cosines)
+            .zip(&self.layout.links)
+            .map(|(((&position, &sin), &cos), link)| {
+                if link.prismatic {
+                    JointMotion::Translation(position)
+                } else {
+                    JointMotion::Rotation { sin, cos }
+                }
+            });
+        let scratch = motions.zip(&mut data.axes).zip(&mut data.origins);
+        for (link, ((motion, axis), origin)) in self.layout.links.iter().zip(scratch) {
             frame.then(&link.origin);
             *origin = frame.position;
             *axis = match link.axis {

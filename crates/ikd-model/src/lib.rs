@@ -9,6 +9,7 @@ mod chain;
 mod error;
 mod kinematics;
 mod task;
+mod trig;
 mod urdf_chain;
 
 pub use chain::{Chain, ChainJoint, JointKind, Variable};

@@ -152,32 +152,32 @@ impl Task {
     }
 
     /// Fills the m×n task Jacobian from the 6×n base-axes geometric Jacobian and the tip
-    /// rotation (base ← tip). A tool-frame row is the tool axis dotted with the block.
+    /// rotation (base ← tip). A tool-frame row is the tool axis dotted with the block. Column
+    /// by column, as both matrices are stored: each geometric column is read once.
     pub fn task_jacobian(
         &self,
         geometric: faer::MatRef<'_, f64>,
         tip_rotation: &Matrix3<f64>,
         mut out: faer::MatMut<'_, f64>,
     ) {
-        let n = geometric.ncols();
+        debug_assert_eq!(geometric.nrows(), 6);
         debug_assert_eq!(out.nrows(), self.rows());
-        debug_assert_eq!(out.ncols(), n);
-        for (row, c) in self.components.iter().enumerate() {
-            let block = c.block();
-            match c.frame {
-                Frame::Base => {
-                    for j in 0..n {
-                        out[(row, j)] = geometric[(block + c.axis_index(), j)];
+        debug_assert_eq!(out.ncols(), geometric.ncols());
+        for (j, source) in geometric.col_iter().enumerate() {
+            let mut twist = [0.0; 6];
+            twist
+                .iter_mut()
+                .zip(source.iter())
+                .for_each(|(t, g)| *t = *g);
+            for (entry, c) in out.as_mut().col_mut(j).iter_mut().zip(&self.components) {
+                let block = &twist[c.block()..c.block() + 3];
+                *entry = match c.frame {
+                    Frame::Base => block[c.axis_index()],
+                    Frame::Tool => {
+                        let axis = tip_rotation.column(c.axis_index());
+                        axis[0] * block[0] + axis[1] * block[1] + axis[2] * block[2]
                     }
-                }
-                Frame::Tool => {
-                    let axis = tip_rotation.column(c.axis_index());
-                    for j in 0..n {
-                        out[(row, j)] = axis[0] * geometric[(block, j)]
-                            + axis[1] * geometric[(block + 1, j)]
-                            + axis[2] * geometric[(block + 2, j)];
-                    }
-                }
+                };
             }
         }
     }
