@@ -188,14 +188,28 @@ fn precise_timers() {
 /// wake-up cost tens of µs on a VM, more than the wait.
 const SPIN_BELOW: Duration = Duration::from_micros(40);
 
+/// The waits a client spins rather than sleeps: [`SPIN_BELOW`], or none under a real-time
+/// policy. A real-time task's timers fire without slack and its wake-up preempts any normal
+/// task, so its sleeps end on time; and a real-time task that spins takes its CPU from every
+/// normal task (the kernel throttles it at 95 % of each second), while the send time of a
+/// request only has to be on time to well within its 1 ms deadline.
+fn spin_below() -> Duration {
+    // SAFETY: pid 0 is the calling thread; the call only reads its policy.
+    match unsafe { libc::sched_getscheduler(0) } {
+        libc::SCHED_FIFO | libc::SCHED_RR => Duration::ZERO,
+        _ => SPIN_BELOW,
+    }
+}
+
 /// Sleeps until `t` on the monotonic clock (the one `Instant` reads), with an absolute
-/// deadline, so a preemption between reading the clock and sleeping costs no extra time.
-fn sleep_until(t: Instant) {
+/// deadline, so a preemption between reading the clock and sleeping costs no extra time;
+/// waits shorter than `spin_below` are spun.
+fn sleep_until(t: Instant, spin_below: Duration) {
     let now = Instant::now();
     if t <= now {
         return;
     }
-    if t - now < SPIN_BELOW {
+    if t - now < spin_below {
         while Instant::now() < t {
             std::thread::yield_now();
         }
@@ -287,6 +301,7 @@ fn paced(job: &Job, stepped: &mut [Stepped], start: Instant, period: Duration) -
     let first = u32::try_from(late.div_ceil(period.as_nanos().max(1))).unwrap_or(u32::MAX);
     let start = start + period * first;
     let max_steps = job.max_steps.unwrap_or(usize::MAX);
+    let spin_below = spin_below();
     let mut out = outcome_for(periods as usize * stepped.len());
     'run: for k in 0..periods {
         for (s, &phase) in stepped.iter_mut().zip(&job.phases_ns) {
@@ -299,7 +314,7 @@ fn paced(job: &Job, stepped: &mut [Stepped], start: Instant, period: Duration) -
                 out.deadline_misses += 1;
                 continue;
             }
-            sleep_until(tick);
+            sleep_until(tick, spin_below);
             let sent = Instant::now();
             let result = s.step();
             if out.record(sent, result).is_some_and(|done| done > end) {

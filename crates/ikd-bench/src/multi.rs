@@ -8,6 +8,9 @@
 //! aligned ticks, every request of a period in one burst: one server thread answers a burst of
 //! N requests one after the other, so the last waits about N solves by construction (64 × ~2 µs
 //! > 100 µs here); that case is reported beside the staggered one, not judged by the targets.
+//!
+//! Every level runs in each placement, the real-time one (`rt-pinned`, SCHED_FIFO server and
+//! clients) included when the OS allows it, with that placement's server polling.
 
 use crate::client_role::{Outcome, Wait};
 use crate::placement::Placement;
@@ -35,13 +38,14 @@ pub struct Options {
 const WAIT: Wait = Wait::Hybrid { spin_us: 20 };
 
 /// What a many-robot run contains, recorded with the results.
-pub const METHOD: &str = "one `ikd serve` (default polling: 50 us poll window, 50 us anticipation) with N \
+pub const METHOD: &str = "one `ikd serve` (default polling: 50 us poll window, 50 us anticipation; \
+    under SCHED_FIFO, placement rt-pinned: 5 us and 5 us, see each row's polling) with N \
     instances of the served robot, M `ikd bench --client-role` processes (instances split round robin), \
     each stepping every one of its instances once per 1 kHz period from a common start, at the \
     instance's own tick: staggered (the N instances at 0, 1/N, 2/N, ... of the period, each client's \
     instances in consecutive slots; the main case) or aligned (every instance at the start of the \
     period; an extra row for the largest level). A client sleeps until each tick (absolute monotonic \
-    deadline, 1 us timer slack; waits under 40 us are spun) and waits hybrid. A step \
+    deadline, 1 us timer slack; waits under 40 us are spun, except under SCHED_FIFO) and waits hybrid. A step \
     misses its deadline when its response arrives after the end of its tick (one period after the \
     tick), and a step the client only reaches after that end is skipped and also counts as missed; \
     server CPU from /proc/<pid>/stat over the paced run, RSS from /proc/<pid>/status after it; flat \
@@ -51,6 +55,8 @@ pub const METHOD: &str = "one `ikd serve` (default polling: 50 us poll window, 5
 pub struct MultiResult {
     /// Where the server and the clients ran (see `placement`).
     pub placement: String,
+    /// How the server polled (`ikd serve --spin-us`, `--anticipate-us`).
+    pub polling: Polling,
     pub instances: usize,
     pub clients: usize,
     pub rate_hz: f64,
@@ -94,6 +100,17 @@ fn steps_per_s(outcomes: &[Outcome]) -> f64 {
         .sum()
 }
 
+/// The server's polling in each placement: its defaults, except under SCHED_FIFO. There a
+/// server that polls all the time (which the defaults do from 16 instances at 1 kHz up, their
+/// windows overlapping) would be throttled by the kernel after 95 % of each second and stall
+/// for the rest; short windows let it sleep between requests.
+fn polling(placement: Placement) -> Polling {
+    match placement {
+        Placement::Shared | Placement::Pinned { .. } => Polling::DEFAULT,
+        Placement::Realtime { .. } => Polling::REALTIME,
+    }
+}
+
 /// One level: `instances` served, stepped by `clients` processes ticking as `ticks` says,
 /// placed as `placement` says.
 fn level(
@@ -111,19 +128,9 @@ fn level(
         options.flat_out,
         placement.label()
     ));
-    let label = format!(
-        "multi-{instances}-{}-{}",
-        u8::from(placement != Placement::Shared),
-        ticks.label()
-    );
-    let served = Served::start(
-        launcher,
-        &label,
-        robot,
-        instances,
-        Polling::DEFAULT,
-        placement,
-    )?;
+    let label = format!("multi-{instances}-{}-{}", placement.label(), ticks.label());
+    let polling = polling(placement);
+    let served = Served::start(launcher, &label, robot, instances, polling, placement)?;
     let groups = split(served.instances(), clients);
     let plan = ClientPlan {
         wait: WAIT,
@@ -157,6 +164,7 @@ fn level(
     let elapsed = paced.iter().map(|o| o.elapsed_s).fold(0.0, f64::max);
     Ok(MultiResult {
         placement: placement.label().into(),
+        polling,
         instances,
         clients: groups.len(),
         rate_hz: options.rate_hz,

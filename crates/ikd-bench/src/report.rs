@@ -45,7 +45,7 @@ pub fn markdown(r: &Results) -> String {
     if !r.ipc.is_empty() {
         out.push_str(&ipc_table(r));
     }
-    if !r.multi.is_empty() {
+    if !r.multi.is_empty() || r.multi_realtime_skipped.is_some() {
         out.push_str(&multi_table(r));
     }
     if !r.python.is_empty() || r.python_skipped.is_some() {
@@ -88,14 +88,16 @@ fn ipc_table(r: &Results) -> String {
 fn multi_table(r: &Results) -> String {
     let mut out = String::from(
         "### Many robots, one server (round trips in µs)\n\n\
-         | placement | instances | clients | ticks | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in r.multi.iter().chain(&r.multi_aligned) {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            "| {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
             m.placement,
+            m.polling.spin_us,
+            m.polling.anticipate_us,
             m.instances,
             m.clients,
             m.ticks,
@@ -112,6 +114,10 @@ fn multi_table(r: &Results) -> String {
             m.flat_out_steps_per_s,
         );
     }
+    if let Some(why) = &r.multi_realtime_skipped {
+        let _ = writeln!(out, "| rt-pinned | skipped: {why} |{}", " |".repeat(12));
+    }
+    out.push_str("\n*server polling*: `ikd serve --spin-us` / `--anticipate-us` (µs).\n");
     if !r.multi_aligned.is_empty() {
         out.push_str(
             "\n*staggered*: the N instances tick in evenly spread slots of the period, as independent \

@@ -50,6 +50,15 @@ impl Polling {
         spin_us: 50,
         anticipate_us: 50,
     };
+
+    /// Short windows for a SCHED_FIFO server: at 64 instances × 1 kHz the defaults' windows
+    /// overlap and the server polls all the time (≈ 95 % of a core), which the kernel throttles
+    /// in a real-time task; these keep it at ≈ 75–85 % (the best of the settings tried, see
+    /// docs/performance.md).
+    pub const REALTIME: Polling = Polling {
+        spin_us: 5,
+        anticipate_us: 5,
+    };
 }
 
 /// A running server and the namespace it lives in (removed after the server is killed).
@@ -88,6 +97,7 @@ impl Served {
         let mut command = placement.server(&launcher.exe);
         command
             .arg("serve")
+            .args(placement.server_options())
             .arg("--spin-us")
             .arg(polling.spin_us.to_string())
             .arg("--anticipate-us")

@@ -87,6 +87,8 @@ pub struct Results {
     pub multi: Vec<MultiResult>,
     /// The largest many-robot level again with aligned ticks (every request in one burst).
     pub multi_aligned: Vec<MultiResult>,
+    /// Why the many-robot section, selected, has no real-time (`rt-pinned`) rows.
+    pub multi_realtime_skipped: Option<String>,
     /// The Python client's round trips, per wait mode.
     pub python: Vec<PythonResult>,
     /// Why the Python section, selected, did not run (no interpreter with `iceoryx2`).
@@ -179,6 +181,18 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
     let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
     let (mut python, mut python_skipped) = (Vec::new(), None);
     let placements = Placement::available();
+    // Real-time scheduling only for the many-robot section, whose target it is for.
+    let (realtime, multi_realtime_skipped) = match options.sections.multi {
+        false => (None, None),
+        true => match Placement::realtime() {
+            Ok(placement) => (Some(placement), None),
+            Err(why) => {
+                progress(format!("multi: real-time rows skipped: {why}"));
+                (None, Some(why))
+            }
+        },
+    };
+    let multi_placements: Vec<Placement> = placements.iter().copied().chain(realtime).collect();
     if options.sections.ipc || options.sections.multi || options.sections.python {
         let robot = robots::load(&options.served_robot, &options.robots_dir)?;
         let launcher = Launcher {
@@ -190,7 +204,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             ipc = ipc::run(&launcher, &robot, plan.ipc, &placements)?;
         }
         if options.sections.multi {
-            (multi, multi_aligned) = multi::run(&launcher, &robot, &plan.multi, &placements)?;
+            (multi, multi_aligned) = multi::run(&launcher, &robot, &plan.multi, &multi_placements)?;
         }
         if options.sections.python {
             let python_exe = options.python.as_deref();
@@ -213,7 +227,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             "ipc": ipc::METHOD,
             "multi": multi::METHOD,
             "python": python::METHOD,
-            "placement": placements
+            "placement": multi_placements
                 .iter()
                 .map(|p| (p.label(), p.describe()))
                 .collect::<std::collections::BTreeMap<_, _>>(),
@@ -223,6 +237,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         ipc,
         multi,
         multi_aligned,
+        multi_realtime_skipped,
         python,
         python_skipped,
         files: Vec::new(),

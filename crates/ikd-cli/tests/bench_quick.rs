@@ -112,7 +112,18 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
             .collect();
         assert_eq!(levels, [1, 4, 16, 64], "{placement}");
     }
+    // The real-time rows run where the OS allows SCHED_FIFO (and two CPUs are at hand), and
+    // otherwise say why not: never neither.
+    match results["multi_realtime_skipped"].as_str() {
+        Some(why) => assert!(!why.is_empty() && !placements.contains(&"rt-pinned")),
+        None => assert!(placements.contains(&"rt-pinned"), "{placements:?}"),
+    }
+    let md = std::fs::read_to_string(out.0.join("results.md")).unwrap();
+    assert!(md.contains("| rt-pinned |"), "no real-time row or reason");
     for m in multi {
+        for key in ["spin_us", "anticipate_us"] {
+            assert!(m["polling"][key].is_u64(), "{m}");
+        }
         positive(m, "clients");
         positive(m, "rate_hz");
         positive(m, "achieved_hz");
@@ -123,7 +134,16 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
         assert_eq!(m["errors"], 0, "{m}");
     }
 
-    for m in list(&results, "multi_aligned") {
+    let aligned = list(&results, "multi_aligned");
+    let aligned_placements: Vec<&str> = aligned
+        .iter()
+        .map(|m| m["placement"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        aligned_placements, placements,
+        "one aligned row per placement"
+    );
+    for m in aligned {
         assert_eq!(m["ticks"], "aligned", "{m}");
         assert_eq!(m["errors"], 0, "{m}");
     }

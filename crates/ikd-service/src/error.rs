@@ -1,3 +1,4 @@
+use crate::RealtimeError;
 use ikd_wire::NameError;
 
 /// Why a server could not start or stopped serving.
@@ -15,6 +16,8 @@ pub enum ServeError {
         "instance '{instance}' is already served by another process ({service} allows one server)"
     )]
     AlreadyServed { instance: String, service: String },
+    #[error(transparent)]
+    Realtime(#[from] RealtimeError),
     #[error("{what} failed for {service}: {error}")]
     Ipc {
         what: &'static str,

@@ -17,6 +17,7 @@ use crate::cadence::{Cadence, Watch};
 use crate::convert::instance_info;
 use crate::endpoint::{Owner, ServedEndpoint};
 use crate::instance::Instance;
+use crate::realtime::Realtime;
 use crate::stats::Stats;
 use crate::wakeup::{precise_timers, Ready, RequestReady, Woken};
 use crate::ServeError;
@@ -30,6 +31,7 @@ use ikd_wire::{
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::thread::ThreadId;
 use std::time::{Duration, Instant};
 
 const _: () = assert!(ikd_solver::MAX_JOINTS == ikd_wire::MAX_JOINTS);
@@ -109,6 +111,10 @@ pub struct ServeConfig {
     /// Period of the per-instance latency summary log line.
     pub summary_interval: Duration,
     pub limits: Limits,
+    /// Real-time scheduling of the serving thread (none by default). With a priority, keep
+    /// `spin` and `anticipate` short: a real-time thread that polls nearly all the time is
+    /// throttled by the kernel (see `crate::realtime`).
+    pub realtime: Realtime,
 }
 
 impl ServeConfig {
@@ -125,6 +131,7 @@ impl ServeConfig {
             sweep_interval: Duration::from_millis(10),
             summary_interval: Duration::from_secs(10),
             limits: Limits::default(),
+            realtime: Realtime::default(),
         }
     }
 }
@@ -187,6 +194,9 @@ pub struct Server {
     cleanup_interval: Duration,
     sweep_interval: Duration,
     summary_interval: Duration,
+    realtime: Realtime,
+    /// The thread `realtime` was applied to.
+    started_on: ThreadId,
 }
 
 fn check_names(instances: &[InstanceSpec]) -> Result<Vec<Endpoint>, ServeError> {
@@ -219,8 +229,16 @@ fn termination_requested() -> bool {
 impl Server {
     /// Creates the node, every instance's services and the discovery endpoint. Fails if any
     /// instance is already served elsewhere, naming it; nothing is served then.
+    ///
+    /// The real-time settings are applied first, to the calling thread (the serving thread,
+    /// unless [`Server::run`] is called on another, which then applies them again), so a value
+    /// the OS refuses fails here, before any service exists.
     pub fn start(config: ServeConfig) -> Result<Self, ServeError> {
         let endpoints = check_names(&config.instances)?;
+        config.realtime.apply()?;
+        if config.realtime.is_set() {
+            tracing::info!(realtime = ?config.realtime, "real-time settings applied");
+        }
         let limits = config.limits;
         let mut iceoryx = config
             .iceoryx
@@ -307,12 +325,17 @@ impl Server {
             cleanup_interval: config.cleanup_interval,
             sweep_interval: config.sweep_interval,
             summary_interval: config.summary_interval,
+            realtime: config.realtime,
+            started_on: std::thread::current().id(),
         })
     }
 
     /// Serves until `shutdown` is set or SIGINT/SIGTERM arrives, then returns each instance's
     /// totals. Nothing a client sends ends this loop.
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
+        if std::thread::current().id() != self.started_on {
+            self.realtime.apply()?;
+        }
         precise_timers();
         let start = Instant::now();
         let mut next_drain = start;

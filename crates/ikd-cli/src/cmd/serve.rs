@@ -3,7 +3,7 @@ use crate::Global;
 use anyhow::{bail, Context};
 use ikd_model::ChainSpec;
 use ikd_profile::Robot;
-use ikd_service::{InstanceSpec, Limits, ServeConfig};
+use ikd_service::{InstanceSpec, Limits, Realtime, ServeConfig};
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -44,6 +44,36 @@ pub struct Args {
     /// default: $IKD_ICEORYX_CONFIG, else iceoryx2's own lookup).
     #[arg(long, value_name = "FILE")]
     iceoryx_config: Option<PathBuf>,
+    #[command(flatten)]
+    realtime: RealtimeArgs,
+}
+
+/// Real-time scheduling of the serving thread, applied before anything is served.
+#[derive(clap::Args)]
+struct RealtimeArgs {
+    /// Serve under SCHED_FIFO at this priority (1..=99; needs root, CAP_SYS_NICE or an rtprio
+    /// limit). Keep --spin-us and --anticipate-us short then: the kernel throttles a real-time
+    /// thread that runs more than 95 % of each second (sched_rt_runtime_us).
+    #[arg(long, value_name = "N", allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u8).range(1..=99))]
+    rt_priority: Option<u8>,
+    /// Pin the serving thread to this CPU (one the process may run on).
+    #[arg(long, value_name = "CPU", allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u16).range(0..))]
+    cpu: Option<u16>,
+    /// Lock the server's memory in RAM (mlockall of current and future pages).
+    #[arg(long)]
+    lock_memory: bool,
+}
+
+impl RealtimeArgs {
+    fn settings(&self) -> Realtime {
+        Realtime {
+            priority: self.rt_priority,
+            cpu: self.cpu.map(usize::from),
+            lock_memory: self.lock_memory,
+        }
+    }
 }
 
 /// `NAME=PROFILE` pairs, or every profile under its own name.
@@ -114,6 +144,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     config.cleanup_interval = Duration::from_millis(args.cleanup_ms.max(1));
     config.sweep_interval = Duration::from_millis(args.sweep_ms.max(1));
     config.limits.max_clients = args.max_clients;
+    config.realtime = args.realtime.settings();
     // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
     let never = AtomicBool::new(false);
     ikd_service::serve(config, &never)?;

@@ -92,7 +92,13 @@ impl Sandbox {
 
     /// Starts `ikd serve` without waiting.
     pub fn spawn_serve(&self, instances: &[&str]) -> Server {
+        self.spawn_serve_with(instances, &[])
+    }
+
+    /// Starts `ikd serve` with further `options`, without waiting.
+    pub fn spawn_serve_with(&self, instances: &[&str], options: &[&str]) -> Server {
         let mut args = vec!["serve", "--summary-secs", "1"];
+        args.extend(options);
         for spec in instances {
             args.extend(["--instance", spec]);
         }
