@@ -90,6 +90,8 @@ pub struct Outcome {
     /// Steps that completed after the end of their tick (rate runs only), plus the steps
     /// skipped because the loop reached them a whole period after their tick began.
     pub deadline_misses: u64,
+    /// Of those, the skipped steps (never sent).
+    pub skipped: u64,
     /// Wall time of the timed run (s).
     pub elapsed_s: f64,
 }
@@ -312,6 +314,7 @@ fn paced(job: &Job, stepped: &mut [Stepped], start: Instant, period: Duration) -
             let end = tick + period;
             if Instant::now() >= end {
                 out.deadline_misses += 1;
+                out.skipped += 1;
                 continue;
             }
             sleep_until(tick, spin_below);

@@ -66,6 +66,10 @@ pub struct MultiResult {
     /// Completed steps per instance per second, averaged over the instances.
     pub achieved_hz: f64,
     pub deadline_misses: u64,
+    /// Ticks of the paced run, every instance's together: completed steps, failed ones and the
+    /// skipped ones (the denominator of the misses).
+    pub scheduled: u64,
+    /// Completed steps of the paced run.
     pub steps: u64,
     pub errors: u64,
     /// Round trip percentiles over every step of every instance.
@@ -172,6 +176,7 @@ fn level(
         duration_s: elapsed,
         achieved_hz: steps_per_s(&paced) / instances as f64,
         deadline_misses: paced.iter().map(|o| o.deadline_misses).sum(),
+        scheduled: steps + paced.iter().map(|o| o.errors + o.skipped).sum::<u64>(),
         steps,
         errors: paced.iter().chain(&flat).map(|o| o.errors).sum(),
         p50_ns: rtt.p50_ns,

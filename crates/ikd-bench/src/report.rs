@@ -88,7 +88,7 @@ fn ipc_table(r: &Results) -> String {
 fn multi_table(r: &Results) -> String {
     let mut out = String::from(
         "### Many robots, one server (round trips in µs)\n\n\
-         | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses (of ticks) | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in r.multi.iter().chain(&r.multi_aligned) {
@@ -104,7 +104,7 @@ fn multi_table(r: &Results) -> String {
             m.rate_hz,
             m.achieved_hz,
             m.deadline_misses,
-            m.steps,
+            m.scheduled,
             us(m.p50_ns),
             us(m.p99_ns),
             us(m.p999_ns),

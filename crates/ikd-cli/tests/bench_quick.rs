@@ -132,6 +132,10 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
         positive(m, "flat_out_steps_per_s");
         assert!(m["deadline_misses"].is_u64(), "{m}");
         assert_eq!(m["errors"], 0, "{m}");
+        // Misses are counted against every scheduled tick, completed or skipped.
+        let (scheduled, steps) = (m["scheduled"].as_u64(), m["steps"].as_u64());
+        assert!(scheduled >= steps && steps > Some(0), "{m}");
+        assert!(scheduled >= m["deadline_misses"].as_u64(), "{m}");
     }
 
     let aligned = list(&results, "multi_aligned");
