@@ -16,11 +16,22 @@
 //! SVD allows (error ≲ k·ε·σ₁, as for faer's bidiagonal SVD).
 //!
 //! The sizes are tiny (k ≤ 6, L ≤ 16), so the kernel works on fixed-size arrays whose lengths
-//! are compile-time constants (L padded with zero rows to 6, 8 or 16): every inner loop unrolls
-//! into straight vector code (SSE2, or AVX on a CPU that has it, with the same results), which
-//! is most of the speed at this size. What is left is latency: each round of a sweep waits on
-//! the one before (dot products, a division, the rotations), so a sweep handles the independent
-//! pairs of a round together and small angles avoid square roots.
+//! are compile-time constants (L padded with zero rows to 6, 8 or 16, k to 6 where that costs
+//! nothing): every inner loop unrolls into straight vector code, which is most of the speed at
+//! this size. What is left is latency: each round of a sweep waits on the one before (dot
+//! products, a division, the rotations), so a sweep handles the independent pairs of a round
+//! together and small angles avoid square roots.
+//!
+//! The kernel is compiled three times and the CPU picks one when the kernel is made
+//! ([`Build`]): portable (baseline SSE2), AVX (the same operations in wider registers, so the
+//! same bits), and AVX2 + FMA, where every `a·b + c` of the dot products, the matrix products
+//! and the rotations is fused. Fusing shortens the dependent chains of a sweep and halves the
+//! instructions of the products (≈ 50 ns of an IRB 2000 decomposition), but it rounds once where
+//! the others round twice, so the FMA build's bits differ from the portable one's. Each is as
+//! accurate as the other (the error bounds above count roundings, and fusing only removes
+//! some), and each is checked on its own: the tests that compare the warm SVD with faer run the
+//! build this CPU selects and the portable build, and the two builds agree to rounding
+//! (`fma_and_portable_builds_agree_to_rounding`).
 
 use faer::{Col, Mat, MatRef};
 
@@ -143,6 +154,12 @@ impl Jacobi {
     pub(crate) fn singular_values(&self) -> &[f64] {
         on_kernel!(self, kernel => &kernel.norms[..kernel.k])
     }
+
+    /// Runs `build` from now on instead of the detected one. Only ever to a build the CPU has
+    /// (the portable one always is): the tests check each build on its own.
+    pub(crate) fn set_build(&mut self, build: Build) {
+        on_kernel!(self, kernel => kernel.build = build)
+    }
 }
 
 /// The Jacobi SVD with the long side padded to `L` (even; rows beyond the real L are zero,
@@ -171,16 +188,46 @@ pub(crate) struct Kernel<const L: usize> {
     loaded: bool,
     /// ‖bⱼ‖² during the sweeps, σⱼ after a solve.
     norms: [f64; MAX_SHORT],
-    /// The pairs (i < j) of a sweep as the rounds of a round-robin tournament, `round_len`
-    /// pairs in each of the first `round_count` rounds: the pairs of a round share no column,
-    /// so their rotations are independent and a sweep handles a round at a time (see
-    /// [`Kernel::sweep_until_orthogonal`]).
+    /// The pairs (i < j) of a sweep as the rounds of a round-robin tournament, the first
+    /// `round_count` rounds: the pairs of a round share no column, so their rotations are
+    /// independent and a sweep handles a round at a time (see
+    /// [`Kernel::sweep_until_orthogonal`]). Every round has `MAX_ROUND` pairs, so that its loops
+    /// have a constant length; below k = 6 the missing ones are `(MAX_SHORT − 1, MAX_SHORT − 1)`,
+    /// a zero column, which the sweeps never rotate (its norm is not above `negligible`).
     rounds: [[(usize, usize); MAX_ROUND]; MAX_SHORT],
     round_count: usize,
-    round_len: usize,
-    /// Whether to run the AVX build of the kernel ([`Kernel::solve_dispatched`]).
+    /// Which compilation of the kernel runs ([`Kernel::solve_dispatched`]).
+    build: Build,
+}
+
+/// The compilations of the kernel, each selected only on a CPU that has its features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Build {
+    /// Baseline x86-64 (SSE2), or whatever the target architecture has.
+    Portable,
+    /// AVX: the portable arithmetic, bit for bit, in 4-wide registers.
     #[cfg(target_arch = "x86_64")]
-    avx: bool,
+    Avx,
+    /// AVX2 + FMA: fused multiply–adds (one rounding instead of two), see the module comment.
+    #[cfg(target_arch = "x86_64")]
+    Fma,
+}
+
+impl Build {
+    /// The fastest build this CPU (and OS) supports.
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected;
+            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                return Build::Fma;
+            }
+            if is_x86_feature_detected!("avx") {
+                return Build::Avx;
+            }
+        }
+        Build::Portable
+    }
 }
 
 /// k ≤ 6 columns of k ≤ 6 (zero-padded) entries.
@@ -194,7 +241,7 @@ impl<const L: usize> Kernel<L> {
         for (j, column) in q.iter_mut().enumerate().take(k) {
             column[j] = 1.0;
         }
-        let (rounds, round_count, round_len) = round_robin(k);
+        let (rounds, round_count) = round_robin(k);
         Self {
             transposed: rows <= cols,
             rows: rows.max(cols),
@@ -209,9 +256,7 @@ impl<const L: usize> Kernel<L> {
             norms: [0.0; MAX_SHORT],
             rounds,
             round_count,
-            round_len,
-            #[cfg(target_arch = "x86_64")]
-            avx: std::arch::is_x86_feature_detected!("avx"),
+            build: Build::detect(),
         }
     }
 
@@ -288,36 +333,48 @@ impl<const L: usize> Kernel<L> {
         unchanged
     }
 
-    /// [`Kernel::solve`] compiled for AVX where the CPU has it, else for the baseline (SSE2).
-    /// AVX's 4-wide registers take a column of six in two instructions instead of three; the
-    /// arithmetic is the same operations in the same order (no FMA, no reassociation: Rust
-    /// vectorises only what keeps the exact result), so both give the same bits.
+    /// [`Kernel::solve`] in the build selected for this CPU ([`Build`]).
     fn solve_dispatched(&mut self, max_sweeps: u32) -> Outcome {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx {
-            // SAFETY: `avx` is only true where `is_x86_feature_detected!("avx")` said that the
-            // CPU (and the OS) support AVX, the one requirement of `solve_avx`.
-            return unsafe { self.solve_avx(max_sweeps) };
+        match self.build {
+            Build::Portable => self.solve::<false>(max_sweeps),
+            // SAFETY: `Build::detect` chose `Avx` only where `is_x86_feature_detected!("avx")`
+            // said that the CPU (and the OS) support AVX, the one requirement of `solve_avx`
+            // (and `set_build` is only given builds the CPU has).
+            #[cfg(target_arch = "x86_64")]
+            Build::Avx => unsafe { self.solve_avx(max_sweeps) },
+            // SAFETY: likewise for AVX2 and FMA, the requirements of `solve_fma`.
+            #[cfg(target_arch = "x86_64")]
+            Build::Fma => unsafe { self.solve_fma(max_sweeps) },
         }
-        self.solve(max_sweeps)
     }
 
     /// [`Kernel::solve`] with AVX enabled: everything it calls is `#[inline(always)]`, so the
-    /// whole kernel is compiled for AVX here.
+    /// whole kernel is compiled for AVX here. AVX's 4-wide registers take a column of six in
+    /// two instructions instead of three; the arithmetic is the same operations in the same
+    /// order (Rust neither fuses nor reassociates floating-point operations on its own), so the
+    /// portable and the AVX build give the same bits.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn solve_avx(&mut self, max_sweeps: u32) -> Outcome {
-        self.solve(max_sweeps)
+        self.solve::<false>(max_sweeps)
     }
 
-    /// The SVD of the loaded G from the current warm start in at most `max_sweeps` sweeps. On
-    /// `Unconverged` the state is garbage and must be re-seeded.
+    /// [`Kernel::solve`] with AVX2 and FMA enabled and its multiply–adds fused ([`mul_add`]).
+    /// (AVX-512 with a column of six or eight in one register was slower: ≈ 100 ns more.)
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    fn solve_fma(&mut self, max_sweeps: u32) -> Outcome {
+        self.solve::<true>(max_sweeps)
+    }
+
+    /// The SVD of the loaded G from the current warm start in at most `max_sweeps` sweeps, its
+    /// multiply–adds fused if `FMA`. On `Unconverged` the state is garbage and must be re-seeded.
     #[inline(always)]
-    fn solve(&mut self, max_sweeps: u32) -> Outcome {
+    fn solve<const FMA: bool>(&mut self, max_sweeps: u32) -> Outcome {
         let k = self.k;
         // ‖G‖²_F, also the test for NaN, ∞ and entries beyond ~1e154 (their squares overflow;
         // faer scales for itself), with independent dot products instead of a chain of max.
-        let mut frobenius = self.frobenius();
+        let mut frobenius = self.frobenius::<FMA>();
         if !frobenius.is_finite() {
             return Outcome::Unconverged;
         }
@@ -333,21 +390,21 @@ impl<const L: usize> Kernel<L> {
             for column in &mut self.g[..k] {
                 column.iter_mut().for_each(|x| *x *= scale);
             }
-            frobenius = self.frobenius();
+            frobenius = self.frobenius::<FMA>();
         }
         // Squared: compared with ‖bⱼ‖², identically in the sweeps and below.
         let negligible = NEGLIGIBLE * NEGLIGIBLE * self.rows as f64 * frobenius;
-        self.extrapolate();
+        self.extrapolate::<FMA>();
         // Rotations and the extrapolation round: a Q carried over thousands of steps would
         // drift away from orthogonal (and B = G Q away from G's singular values) without this.
-        self.reorthogonalize_q();
+        self.reorthogonalize_q::<FMA>();
         for (b, q) in self.b.iter_mut().zip(&self.qs[self.current]).take(k) {
             *b = [0.0; L];
             for (g, qij) in self.g.iter().zip(q).take(k) {
-                axpy(*qij, g, b);
+                axpy::<FMA, L>(*qij, g, b);
             }
         }
-        let Some(sweeps) = self.sweep_until_orthogonal(max_sweeps, negligible) else {
+        let Some(sweeps) = self.sweep_until_orthogonal::<FMA>(max_sweeps, negligible) else {
             self.has_previous = false;
             return Outcome::Unconverged;
         };
@@ -360,7 +417,7 @@ impl<const L: usize> Kernel<L> {
             let square = self.norms[j];
             let sigma = square.sqrt();
             if square <= negligible {
-                self.complete(j);
+                self.complete::<FMA>(j);
             } else {
                 let inverse = 1.0 / sigma;
                 self.b[j].iter_mut().for_each(|x| *x *= inverse);
@@ -376,7 +433,7 @@ impl<const L: usize> Kernel<L> {
     /// after a cold start (no Q_{k−1}), nor after a jump ([`SMOOTH_SWEEPS`]) or a swap
     /// ([`SMOOTH_STEP`]).
     #[inline(always)]
-    fn extrapolate(&mut self) {
+    fn extrapolate<const FMA: bool>(&mut self) {
         let k = self.k;
         let (first, second) = self.qs.split_at_mut(1);
         let (current, older) = if self.current == 0 {
@@ -388,7 +445,7 @@ impl<const L: usize> Kernel<L> {
             let mut rotation: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
             for (r, q) in rotation.iter_mut().zip(current).take(k) {
                 for (rij, p) in r.iter_mut().zip(older.iter()).take(k) {
-                    *rij = dot(p, q);
+                    *rij = dot::<FMA, MAX_SHORT>(p, q);
                 }
             }
             if (0..k).all(|j| rotation[j][j] >= SMOOTH_STEP) {
@@ -396,7 +453,7 @@ impl<const L: usize> Kernel<L> {
                 for (q, r) in older.iter_mut().zip(&rotation).take(k) {
                     *q = [0.0; MAX_SHORT];
                     for (c, rij) in current.iter().zip(r).take(k) {
-                        axpy(*rij, c, q);
+                        axpy::<FMA, MAX_SHORT>(*rij, c, q);
                     }
                 }
                 self.current = 1 - self.current;
@@ -411,32 +468,33 @@ impl<const L: usize> Kernel<L> {
     /// One Björck (Newton–Schulz) step on Q: with QᵀQ = I + E, Q ← Q (I − E/2) has
     /// QᵀQ = I + O(E²). Q is orthogonal to rounding (E ~ 1e-15), so one step leaves it
     /// orthonormal to ~ε; unlike Gram–Schmidt its dot products are independent of each other,
-    /// with no chain of square roots and divisions. In place: a column updated before it is
-    /// used differs by O(E), which changes the result by O(E²).
+    /// with no chain of square roots and divisions, and every column is corrected from the
+    /// uncorrected Q, so that the columns' updates do not wait on each other either. Over all
+    /// `MAX_SHORT` columns whatever k, for loops of constant length: a zero column beyond k has
+    /// Eⱼⱼ = −1 and stays zero, and adds nothing to the others.
     #[inline(always)]
-    fn reorthogonalize_q(&mut self) {
-        let k = self.k;
+    fn reorthogonalize_q<const FMA: bool>(&mut self) {
         let q = &mut self.qs[self.current];
         let mut e: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
-        for j in 0..k {
+        for j in 0..MAX_SHORT {
             for i in 0..=j {
-                let eij = dot(&q[i], &q[j]) - if i == j { 1.0 } else { 0.0 };
+                let eij = dot::<FMA, MAX_SHORT>(&q[i], &q[j]) - if i == j { 1.0 } else { 0.0 };
                 e[j][i] = eij;
                 e[i][j] = eij;
             }
         }
-        for (j, ej) in e.iter().enumerate().take(k) {
-            for (i, eij) in ej.iter().enumerate().take(k) {
-                let qi = q[i];
-                axpy(-0.5 * eij, &qi, &mut q[j]);
+        let original = *q;
+        for (j, ej) in e.iter().enumerate() {
+            for (i, eij) in ej.iter().enumerate() {
+                axpy::<FMA, MAX_SHORT>(-0.5 * eij, &original[i], &mut q[j]);
             }
         }
     }
 
     /// ‖G‖²_F.
     #[inline(always)]
-    fn frobenius(&self) -> f64 {
-        self.g[..self.k].iter().map(|g| dot(g, g)).sum()
+    fn frobenius<const FMA: bool>(&self) -> f64 {
+        self.g[..self.k].iter().map(|g| dot::<FMA, L>(g, g)).sum()
     }
 
     /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q; columns
@@ -450,23 +508,27 @@ impl<const L: usize> Kernel<L> {
     /// square roots and two divisions, each waiting on the last) of the round's pairs are
     /// independent of each other and overlap in the CPU, instead of each waiting for the
     /// previous pair's rotation: the sweeps are latency-bound, not arithmetic-bound, at k ≤ 6.
+    /// (Each pair's angle and rotation in one pass was no faster at the median and put ≈ 1 % of
+    /// `ikd bench`'s IRB 2000 steps at 2.2 µs: the step's p99 went from 1.3–1.9 to 2.1–2.2 µs.)
     #[inline(always)]
-    fn sweep_until_orthogonal(&mut self, max_sweeps: u32, negligible: f64) -> Option<u32> {
+    fn sweep_until_orthogonal<const FMA: bool>(
+        &mut self,
+        max_sweeps: u32,
+        negligible: f64,
+    ) -> Option<u32> {
         let k = self.k;
         // Squared, compared with γ²/(αβ): no square roots on the test.
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
-        let len = self.round_len;
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
             for (norm, b) in self.norms.iter_mut().zip(&self.b).take(k) {
-                *norm = dot(b, b);
+                *norm = dot::<FMA, L>(b, b);
             }
             let mut rotated = false;
             for round in &self.rounds[..self.round_count] {
-                let round = &round[..len];
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
-                    *gamma = dot(&self.b[i], &self.b[j]);
+                    *gamma = dot::<FMA, L>(&self.b[i], &self.b[j]);
                 }
                 // (tan θ, cos θ) of each pair, None for a pair left alone.
                 let mut angles = [None; MAX_ROUND];
@@ -475,15 +537,15 @@ impl<const L: usize> Kernel<L> {
                     // A negligible column (or a zero one) has nothing to orthogonalise.
                     let orthogonal = gamma * gamma <= tolerance * alpha * beta;
                     if alpha > negligible && beta > negligible && !orthogonal {
-                        *angle = Some(rotation(beta - alpha, gamma));
+                        *angle = Some(rotation::<FMA>(beta - alpha, gamma));
                     }
                 }
                 for ((angle, &gamma), &(i, j)) in angles.iter().zip(&gammas).zip(round) {
                     let Some((t, c)) = *angle else { continue };
                     let (bi, bj) = pair_mut(&mut self.b, i, j);
-                    rotate(bi, bj, c, c * t);
+                    rotate::<FMA, L>(bi, bj, c, c * t);
                     let (qi, qj) = pair_mut(&mut self.qs[self.current], i, j);
-                    rotate(qi, qj, c, c * t);
+                    rotate::<FMA, MAX_SHORT>(qi, qj, c, c * t);
                     self.norms[i] -= t * gamma;
                     self.norms[j] += t * gamma;
                     rotated = true;
@@ -520,7 +582,7 @@ impl<const L: usize> Kernel<L> {
     /// orthonormal: the basis vector with the largest component outside their span, projected
     /// out twice (classical Gram–Schmidt twice is orthogonal to rounding).
     #[inline(always)]
-    fn complete(&mut self, j: usize) {
+    fn complete<const FMA: bool>(&mut self, j: usize) {
         let (done, rest) = self.b.split_at_mut(j);
         let pj = &mut rest[0];
         let mut best = (0, f64::NEG_INFINITY);
@@ -534,10 +596,10 @@ impl<const L: usize> Kernel<L> {
         pj[best.0] = 1.0;
         for _ in 0..2 {
             for p in done.iter() {
-                axpy(-dot(p, pj), p, pj);
+                axpy::<FMA, L>(-dot::<FMA, L>(p, pj), p, pj);
             }
         }
-        let inverse = 1.0 / dot(pj, pj).sqrt();
+        let inverse = 1.0 / dot::<FMA, L>(pj, pj).sqrt();
         pj.iter_mut().for_each(|x| *x *= inverse);
     }
 }
@@ -554,17 +616,18 @@ const SMALL_ANGLE: f64 = 2e-3;
 ///
 /// With r = √(d² + 4γ²) and w = |d| + r: tan θ = 2γ sign(d) / w and cos θ = √(w / 2r), two
 /// square roots and two divisions, each waiting on the one before. For a small angle the series
-/// in x = τ², tan θ = τ/2 (1 − x/4 + x²/8) and cos θ = 1 − x/8 + 11x²/128, need only the
-/// division τ = 2γ/d; cos θ is computed from τ, not from tan θ, so that both polynomials
-/// start together. Both are accurate to rounding, so the rotation stays orthogonal to rounding
-/// (cos²θ (1 + tan²θ) = 1), which is what keeps B's columns and Q orthonormal.
+/// in x = τ², tan θ = τ/2 (1 − x/4 + x²/8) and cos θ = 1 − x/8 + 11x²/128 (in Horner form,
+/// two multiply–adds each), need only the division τ = 2γ/d; cos θ is computed from τ, not
+/// from tan θ, so that both polynomials start together. Both are accurate to rounding, so the
+/// rotation stays orthogonal to rounding (cos²θ (1 + tan²θ) = 1), which is what keeps B's
+/// columns and Q orthonormal.
 #[inline(always)]
-fn rotation(d: f64, gamma: f64) -> (f64, f64) {
+fn rotation<const FMA: bool>(d: f64, gamma: f64) -> (f64, f64) {
     if 2.0 * gamma.abs() < SMALL_ANGLE * d.abs() {
         let tau = 2.0 * gamma / d;
         let x = tau * tau;
-        let t = 0.5 * tau * (1.0 - 0.25 * x + 0.125 * (x * x));
-        let c = 1.0 - 0.125 * x + (11.0 / 128.0) * (x * x);
+        let t = (0.5 * tau) * mul_add::<FMA>(x, mul_add::<FMA>(x, 0.125, -0.25), 1.0);
+        let c = mul_add::<FMA>(x, mul_add::<FMA>(x, 11.0 / 128.0, -0.125), 1.0);
         (t, c)
     } else {
         let r = (d * d + 4.0 * gamma * gamma).sqrt();
@@ -586,14 +649,16 @@ fn power_of_two_scale(largest: f64) -> (f64, f64) {
 
 /// All pairs (i < j) of `k` columns as the rounds of a round-robin tournament (the circle
 /// method; an odd k gets a bye each round): within a round no two pairs share a column.
-/// Returns the rounds, their number and the pairs in each (the same for every round: k/2).
-fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize, usize) {
+/// Returns the rounds and their number; each round is padded to `MAX_ROUND` pairs with
+/// `(MAX_SHORT − 1, MAX_SHORT − 1)`, a column beyond k (so only for k < `MAX_SHORT`), which is
+/// zero and never rotated.
+fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize) {
     let players = k.next_multiple_of(2);
     let mut circle = [0; MAX_SHORT];
     for (p, c) in circle.iter_mut().enumerate() {
         *c = p;
     }
-    let mut rounds = [[(0, 0); MAX_ROUND]; MAX_SHORT];
+    let mut rounds = [[(MAX_SHORT - 1, MAX_SHORT - 1); MAX_ROUND]; MAX_SHORT];
     for round in rounds.iter_mut().take(players.saturating_sub(1)) {
         let mut count = 0;
         for p in 0..players / 2 {
@@ -605,7 +670,7 @@ fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize, us
         }
         circle[1..players].rotate_right(1);
     }
-    (rounds, players.saturating_sub(1), k / 2)
+    (rounds, players.saturating_sub(1))
 }
 
 /// Columns `i < j` of `columns`, both mutable.
@@ -618,28 +683,42 @@ fn pair_mut<T>(columns: &mut [T], i: usize, j: usize) -> (&mut T, &mut T) {
 /// Dot product with two accumulators (N is even), so that the additions do not wait on each
 /// other; N is a constant, so the loop unrolls.
 #[inline(always)]
-fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
+fn dot<const FMA: bool, const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
     let mut acc = [0.0; 2];
     for (a, b) in x.chunks_exact(2).zip(y.chunks_exact(2)) {
-        acc[0] += a[0] * b[0];
-        acc[1] += a[1] * b[1];
+        acc[0] = mul_add::<FMA>(a[0], b[0], acc[0]);
+        acc[1] = mul_add::<FMA>(a[1], b[1], acc[1]);
     }
     acc[0] + acc[1]
 }
 
+/// `a b + c`: fused (one rounding) in the FMA build, two roundings otherwise. With `FMA` it
+/// belongs inside [`Kernel::solve_fma`], where it is one instruction (elsewhere, as in a test,
+/// `mul_add` is a call into libm: correct, but slow).
+#[inline(always)]
+fn mul_add<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
 /// `y ← y + a x`.
 #[inline(always)]
-fn axpy<const N: usize>(a: f64, x: &[f64; N], y: &mut [f64; N]) {
-    y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += a * xi);
+fn axpy<const FMA: bool, const N: usize>(a: f64, x: &[f64; N], y: &mut [f64; N]) {
+    y.iter_mut()
+        .zip(x)
+        .for_each(|(yi, xi)| *yi = mul_add::<FMA>(a, *xi, *yi));
 }
 
 /// `(x, y) ← (c x − s y, s x + c y)`.
 #[inline(always)]
-fn rotate<const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
+fn rotate<const FMA: bool, const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
     for (xi, yi) in x.iter_mut().zip(y.iter_mut()) {
         let (a, b) = (*xi, *yi);
-        *xi = c * a - s * b;
-        *yi = s * a + c * b;
+        *xi = mul_add::<FMA>(c, a, -(s * b));
+        *yi = mul_add::<FMA>(s, a, c * b);
     }
 }
 
@@ -647,65 +726,119 @@ fn rotate<const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
 mod tests {
     use super::*;
 
-    /// The small-angle series against the closed form, up to the threshold: the same angle to
-    /// rounding, and an orthogonal rotation (cos²θ (1 + tan²θ) = 1).
+    /// The small-angle series against the closed form, up to the threshold and down to tiny
+    /// angles, in both builds: the same angle to rounding, and an orthogonal rotation
+    /// (cos²θ (1 + tan²θ) = 1).
     #[test]
     fn small_angle_series_are_exact_to_rounding() {
         let eps = f64::EPSILON;
-        for i in 0..=1000 {
-            let tau = SMALL_ANGLE * (f64::from(i) / 1000.0) * 0.999_999;
+        let linear = (0..=1000).map(|i| SMALL_ANGLE * (f64::from(i) / 1000.0) * 0.999_999);
+        let tiny = (8..=20).map(|e| 10f64.powi(-e) * 0.999_999);
+        for tau in linear.chain(tiny) {
             for tau in [tau, -tau] {
                 // d = 1, γ = τ/2.
-                let (t, c) = rotation(1.0, 0.5 * tau);
-                let r = (1.0 + tau * tau).sqrt();
-                let (exact_t, exact_c) = (tau / (1.0 + r), ((1.0 + r) / (2.0 * r)).sqrt());
-                assert!(
-                    (t - exact_t).abs() <= 2.0 * eps * exact_t.abs(),
-                    "τ = {tau:e}"
-                );
-                assert!((c - exact_c).abs() <= 2.0 * eps, "τ = {tau:e}");
-                assert!(
-                    (c * c * (1.0 + t * t) - 1.0).abs() <= 4.0 * eps,
-                    "τ = {tau:e}"
-                );
+                for (t, c) in [
+                    rotation::<false>(1.0, 0.5 * tau),
+                    rotation::<true>(1.0, 0.5 * tau),
+                ] {
+                    let r = (1.0 + tau * tau).sqrt();
+                    let (exact_t, exact_c) = (tau / (1.0 + r), ((1.0 + r) / (2.0 * r)).sqrt());
+                    assert!(
+                        (t - exact_t).abs() <= 2.0 * eps * exact_t.abs(),
+                        "τ = {tau:e}"
+                    );
+                    assert!((c - exact_c).abs() <= 2.0 * eps, "τ = {tau:e}");
+                    assert!(
+                        (c * c * (1.0 + t * t) - 1.0).abs() <= 4.0 * eps,
+                        "τ = {tau:e}"
+                    );
+                }
             }
         }
     }
 
-    /// The AVX build of the kernel computes the same bits as the portable one, along a smooth
-    /// path of every kernel size (so the portable build, which this machine would not run
-    /// otherwise, is checked by every test that checks the AVX one).
+    /// Every kernel size, wide and tall.
+    const SHAPES: [(usize, usize); 7] = [(6, 6), (5, 5), (3, 12), (6, 7), (7, 6), (16, 6), (2, 2)];
+
+    /// One step's outcome and factors (U, σ, V).
+    type Step = (Outcome, Mat<f64>, Col<f64>, Mat<f64>);
+
+    /// The kernel in `build` along a smooth path of m×n matrices, one of whose rows is small
+    /// (a spread of singular values), from a cold start.
+    fn smooth_path(m: usize, n: usize, build: Build) -> Vec<Step> {
+        let mut jacobi = Jacobi::new(m, n).unwrap();
+        jacobi.set_build(build);
+        let k = m.min(n);
+        (0..100)
+            .map(|step| {
+                let t = 0.01 * f64::from(step);
+                let a = Mat::from_fn(m, n, |r, c| {
+                    ((1.3 * r as f64 + 0.7 * c as f64 + t).sin() + 0.1 * (r * c) as f64)
+                        * if r == 0 { 1e-3 } else { 1.0 }
+                });
+                jacobi.load(a.as_ref());
+                let outcome = jacobi.solve(if step == 0 { 40 } else { 6 });
+                assert!(
+                    matches!(outcome, Outcome::Converged(_)),
+                    "{m}×{n} {build:?}"
+                );
+                let (mut u, mut s, mut v) = (Mat::zeros(m, k), Col::zeros(k), Mat::zeros(n, k));
+                jacobi.write(&mut u, &mut s, &mut v);
+                (outcome, u, s, v)
+            })
+            .collect()
+    }
+
+    /// The AVX build of the kernel computes the same bits as the portable one, so every check
+    /// of either holds for both.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx_and_portable_builds_agree_bit_for_bit() {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
-        for (m, n) in [(6, 6), (5, 5), (3, 12), (6, 7), (7, 6), (16, 6), (2, 2)] {
-            let mut avx = Jacobi::new(m, n).unwrap();
-            let mut portable = avx.clone();
-            on_kernel!(&mut portable, kernel => kernel.avx = false);
-            let (k, mut factors) = (m.min(n), Vec::new());
-            for jacobi in [&mut avx, &mut portable] {
-                let mut outcomes = Vec::new();
-                for step in 0..100 {
-                    let t = 0.01 * f64::from(step);
-                    let a = Mat::from_fn(m, n, |r, c| {
-                        ((1.3 * r as f64 + 0.7 * c as f64 + t).sin() + 0.1 * (r * c) as f64)
-                            * if r == 0 { 1e-3 } else { 1.0 }
-                    });
-                    jacobi.load(a.as_ref());
-                    let outcome = jacobi.solve(if step == 0 { 40 } else { 6 });
-                    let (mut u, mut s, mut v) = (Mat::zeros(m, k), Col::zeros(k), Mat::zeros(n, k));
-                    jacobi.write(&mut u, &mut s, &mut v);
-                    outcomes.push((outcome, u, s, v));
+        for (m, n) in SHAPES {
+            assert!(
+                smooth_path(m, n, Build::Avx) == smooth_path(m, n, Build::Portable),
+                "{m}×{n}"
+            );
+        }
+    }
+
+    /// The FMA build rounds differently, so it is not the portable one's bits, but it is the
+    /// same decomposition to rounding: σ to 1e-14·σ₁ (≈ 50 ε) and the singular vectors of
+    /// separated singular values (relative gap ≥ 1e-2) to 1e-12, up to sign. (Each build is
+    /// also checked against faer on its own, in tests/svd_warm.rs.)
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn fma_and_portable_builds_agree_to_rounding() {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            return;
+        }
+        for (m, n) in SHAPES {
+            let fused = smooth_path(m, n, Build::Fma);
+            let portable = smooth_path(m, n, Build::Portable);
+            for (step, (f, p)) in fused.iter().zip(&portable).enumerate() {
+                let (s, sp) = (&f.2, &p.2);
+                let k = s.nrows();
+                for i in 0..k {
+                    let context = format!("{m}×{n} step {step} σ{i}");
+                    assert!((s[i] - sp[i]).abs() <= 1e-14 * sp[0], "{context}");
+                    let gap = (0..k)
+                        .filter(|&j| j != i)
+                        .map(|j| (sp[i] - sp[j]).abs())
+                        .fold(f64::INFINITY, f64::min);
+                    if gap < 1e-2 * sp[0] {
+                        continue;
+                    }
+                    for (x, y) in [(&f.1, &p.1), (&f.3, &p.3)] {
+                        let cosine = (x.col(i).transpose() * y.col(i)).abs();
+                        assert!(cosine >= 1.0 - 1e-12, "{context}: |cos| = {cosine}");
+                    }
                 }
-                factors.push(outcomes);
             }
-            assert!(factors[0] == factors[1], "{m}×{n}");
-            assert!(factors[0]
-                .iter()
-                .all(|f| matches!(f.0, Outcome::Converged(_))));
         }
     }
 }

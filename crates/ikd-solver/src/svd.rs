@@ -1,7 +1,7 @@
 //! A reusable, allocation-free thin SVD of an m×n matrix: faer's bidiagonal SVD, or the
 //! warm-started Jacobi SVD of [`crate::jacobi`] with faer as its cold start and fallback.
 
-use crate::jacobi::{Jacobi, Outcome};
+use crate::jacobi::{Build, Jacobi, Outcome};
 use dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors, SvdError};
 use faer::{Col, ColRef, Mat, MatRef, Par};
@@ -125,6 +125,16 @@ impl Svd {
 
     pub fn stats(&self) -> SvdStats {
         self.stats
+    }
+
+    /// Makes the warm method run the portable (baseline) build of its kernel instead of the
+    /// one this CPU selects (with FMA, where it has it: other bits, see `jacobi`), so that
+    /// tests can check both builds against faer on one machine. Not for anything else.
+    #[doc(hidden)]
+    pub fn use_portable_kernel(&mut self) {
+        if let Some(jacobi) = self.jacobi.as_mut() {
+            jacobi.set_build(Build::Portable);
+        }
     }
 
     /// Decomposes `a` (m×n as given to [`Svd::new`]). With the warm method, the same matrix as

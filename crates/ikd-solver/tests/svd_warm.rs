@@ -95,6 +95,15 @@ fn random_matrix(m: usize, n: usize, rng: &mut ChaCha8Rng) -> Mat<f64> {
     Mat::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0))
 }
 
+/// The warm SVD in both builds of its kernel that matter on this CPU: the one it selects (with
+/// FMA where it has it, other bits than the portable build's) and the portable one. Each is
+/// checked against faer on its own.
+fn warm_svds(m: usize, n: usize) -> [Svd; 2] {
+    let mut portable = Svd::new(m, n, SvdMethod::Warm);
+    portable.use_portable_kernel();
+    [Svd::new(m, n, SvdMethod::Warm), portable]
+}
+
 /// Every shape the warm kernel takes: min(m, n) ≤ 6, max(m, n) ≤ 16, wide and tall.
 fn shapes() -> Vec<(usize, usize)> {
     let mut shapes = Vec::new();
@@ -113,28 +122,29 @@ fn shapes() -> Vec<(usize, usize)> {
 fn warm_equals_faer_along_smooth_paths_of_every_shape() {
     let mut rng = rng(11);
     for (m, n) in shapes() {
-        let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut faer = Svd::new(m, n, SvdMethod::Faer);
-        // A(t) = A₀ + t A₁ + t² A₂: singular values and vectors move smoothly, and cross.
-        let [a0, a1, a2] = [(); 3].map(|_| random_matrix(m, n, &mut rng));
-        for step in 0..200 {
-            let t = step as f64 * 0.01;
-            let a = &a0 + &a1 * t + &a2 * (t * t);
-            compare(
-                &mut warm,
-                &mut faer,
-                a.as_ref(),
-                &format!("{m}×{n} step {step}"),
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            // A(t) = A₀ + t A₁ + t² A₂: singular values and vectors move smoothly, and cross.
+            let [a0, a1, a2] = [(); 3].map(|_| random_matrix(m, n, &mut rng));
+            for step in 0..200 {
+                let t = step as f64 * 0.01;
+                let a = &a0 + &a1 * t + &a2 * (t * t);
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    a.as_ref(),
+                    &format!("{m}×{n} step {step}"),
+                );
+            }
+            let stats = warm.stats();
+            assert_eq!(stats.cold, 1, "{m}×{n}: {stats:?}");
+            assert_eq!(stats.fallbacks, 0, "{m}×{n}: {stats:?}");
+            assert!(
+                stats.sweeps <= 5 * stats.warm,
+                "{m}×{n}: {:.2} sweeps per step",
+                stats.sweeps as f64 / stats.warm as f64
             );
         }
-        let stats = warm.stats();
-        assert_eq!(stats.cold, 1, "{m}×{n}: {stats:?}");
-        assert_eq!(stats.fallbacks, 0, "{m}×{n}: {stats:?}");
-        assert!(
-            stats.sweeps <= 5 * stats.warm,
-            "{m}×{n}: {:.2} sweeps per step",
-            stats.sweeps as f64 / stats.warm as f64
-        );
     }
 }
 
@@ -161,55 +171,56 @@ fn rank_deficient_zero_and_repeated_singular_values() {
         (5, 3),
     ] {
         let k = m.min(n);
-        let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut faer = Svd::new(m, n, SvdMethod::Faer);
-        let mut cases: Vec<(String, Mat<f64>)> = vec![
-            ("zero".into(), Mat::zeros(m, n)),
-            (
-                "identity-like".into(),
-                Mat::from_fn(m, n, |r, c| f64::from(u8::from(r == c))),
-            ),
-        ];
-        for zeros in 1..k {
-            let mut sigma: Vec<f64> = (0..k).map(|i| 2.0 - i as f64 * 0.1).collect();
-            sigma[k - zeros..].fill(0.0);
-            cases.push((
-                format!("rank {}", k - zeros),
-                with_singular_values(m, n, &sigma, &mut rng),
-            ));
-        }
-        cases.push((
-            "all σ equal".into(),
-            with_singular_values(m, n, &vec![1.5; k], &mut rng),
-        ));
-        let mut pairs: Vec<f64> = (0..k).map(|i| 3.0 - (i / 2) as f64).collect();
-        pairs.sort_by(|a, b| b.total_cmp(a));
-        cases.push((
-            "σ in equal pairs".into(),
-            with_singular_values(m, n, &pairs, &mut rng),
-        ));
-        let mut zero_row = random_matrix(m, n, &mut rng);
-        zero_row.row_mut(0).fill(0.0);
-        cases.push(("zero row".into(), zero_row));
-        let mut zero_col = random_matrix(m, n, &mut rng);
-        zero_col.col_mut(n - 1).fill(0.0);
-        cases.push(("zero column".into(), zero_col));
-        // Each case is reached from the previous one (a jump) and then held and perturbed by
-        // a tiny smooth drift, so that the warm start meets it from a close neighbour.
-        let drift = random_matrix(m, n, &mut rng);
-        for (name, a) in &cases {
-            for step in 0..5 {
-                let moved = a + &drift * (1e-9 * step as f64);
-                let a = if step == 4 { a.clone() } else { moved };
-                compare(
-                    &mut warm,
-                    &mut faer,
-                    a.as_ref(),
-                    &format!("{m}×{n} {name} #{step}"),
-                );
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            let mut cases: Vec<(String, Mat<f64>)> = vec![
+                ("zero".into(), Mat::zeros(m, n)),
+                (
+                    "identity-like".into(),
+                    Mat::from_fn(m, n, |r, c| f64::from(u8::from(r == c))),
+                ),
+            ];
+            for zeros in 1..k {
+                let mut sigma: Vec<f64> = (0..k).map(|i| 2.0 - i as f64 * 0.1).collect();
+                sigma[k - zeros..].fill(0.0);
+                cases.push((
+                    format!("rank {}", k - zeros),
+                    with_singular_values(m, n, &sigma, &mut rng),
+                ));
             }
+            cases.push((
+                "all σ equal".into(),
+                with_singular_values(m, n, &vec![1.5; k], &mut rng),
+            ));
+            let mut pairs: Vec<f64> = (0..k).map(|i| 3.0 - (i / 2) as f64).collect();
+            pairs.sort_by(|a, b| b.total_cmp(a));
+            cases.push((
+                "σ in equal pairs".into(),
+                with_singular_values(m, n, &pairs, &mut rng),
+            ));
+            let mut zero_row = random_matrix(m, n, &mut rng);
+            zero_row.row_mut(0).fill(0.0);
+            cases.push(("zero row".into(), zero_row));
+            let mut zero_col = random_matrix(m, n, &mut rng);
+            zero_col.col_mut(n - 1).fill(0.0);
+            cases.push(("zero column".into(), zero_col));
+            // Each case is reached from the previous one (a jump) and then held and perturbed by
+            // a tiny smooth drift, so that the warm start meets it from a close neighbour.
+            let drift = random_matrix(m, n, &mut rng);
+            for (name, a) in &cases {
+                for step in 0..5 {
+                    let moved = a + &drift * (1e-9 * step as f64);
+                    let a = if step == 4 { a.clone() } else { moved };
+                    compare(
+                        &mut warm,
+                        &mut faer,
+                        a.as_ref(),
+                        &format!("{m}×{n} {name} #{step}"),
+                    );
+                }
+            }
+            assert!(warm.stats().warm > 0, "{m}×{n}: {:?}", warm.stats());
         }
-        assert!(warm.stats().warm > 0, "{m}×{n}: {:?}", warm.stats());
     }
 }
 
@@ -220,38 +231,39 @@ fn crossing_singular_values_swap_their_vectors() {
         let k = m.min(n);
         let u = random_matrix(m, m, &mut rng).qr().compute_Q();
         let v = random_matrix(n, n, &mut rng).qr().compute_Q();
-        let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut faer = Svd::new(m, n, SvdMethod::Faer);
-        // σ₁(t) falls from 3 to 1 while σ₂(t) rises from 1 to 3: they cross at t = 1/2, where
-        // the vectors of the two largest singular values must swap places.
-        let mut first_u = None;
-        for step in 0..=100 {
-            let t = step as f64 / 100.0;
-            let mut sigma: Vec<f64> = (0..k).map(|i| 0.5 - 0.05 * i as f64).collect();
-            sigma[0] = 3.0 - 2.0 * t;
-            sigma[1] = 1.0 + 2.0 * t;
-            let s = Mat::from_fn(k, k, |i, j| if i == j { sigma[i] } else { 0.0 });
-            let a = u.subcols(0, k) * s * v.subcols(0, k).transpose();
-            compare(
-                &mut warm,
-                &mut faer,
-                a.as_ref(),
-                &format!("{m}×{n} t = {t}"),
-            );
-            let u1 = warm.u().col(0).to_owned();
-            if step == 0 {
-                first_u = Some(u1);
-            } else if step == 100 {
-                // The final top vector is the initial second one, not the initial top one.
-                let first = first_u.as_ref().unwrap();
-                assert!(
-                    (first.transpose() * &u1).abs() < 1e-10,
-                    "{m}×{n}: top vector did not swap"
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            // σ₁(t) falls from 3 to 1 while σ₂(t) rises from 1 to 3: they cross at t = 1/2, where
+            // the vectors of the two largest singular values must swap places.
+            let mut first_u = None;
+            for step in 0..=100 {
+                let t = step as f64 / 100.0;
+                let mut sigma: Vec<f64> = (0..k).map(|i| 0.5 - 0.05 * i as f64).collect();
+                sigma[0] = 3.0 - 2.0 * t;
+                sigma[1] = 1.0 + 2.0 * t;
+                let s = Mat::from_fn(k, k, |i, j| if i == j { sigma[i] } else { 0.0 });
+                let a = u.subcols(0, k) * s * v.subcols(0, k).transpose();
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    a.as_ref(),
+                    &format!("{m}×{n} t = {t}"),
                 );
-                assert!((u.col(1).transpose() * &u1).abs() > 1.0 - 1e-10);
+                let u1 = warm.u().col(0).to_owned();
+                if step == 0 {
+                    first_u = Some(u1);
+                } else if step == 100 {
+                    // The final top vector is the initial second one, not the initial top one.
+                    let first = first_u.as_ref().unwrap();
+                    assert!(
+                        (first.transpose() * &u1).abs() < 1e-10,
+                        "{m}×{n}: top vector did not swap"
+                    );
+                    assert!((u.col(1).transpose() * &u1).abs() > 1.0 - 1e-10);
+                }
             }
+            assert_eq!(warm.stats().fallbacks, 0, "{m}×{n}: {:?}", warm.stats());
         }
-        assert_eq!(warm.stats().fallbacks, 0, "{m}×{n}: {:?}", warm.stats());
     }
 }
 
@@ -259,36 +271,37 @@ fn crossing_singular_values_swap_their_vectors() {
 fn sign_flips_and_permutations_between_steps() {
     let mut rng = rng(14);
     for (m, n) in [(5, 5), (6, 6), (6, 7), (7, 6), (3, 12)] {
-        let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut faer = Svd::new(m, n, SvdMethod::Faer);
-        let a = random_matrix(m, n, &mut rng);
-        let drift = random_matrix(m, n, &mut rng);
-        for step in 0..60 {
-            let mut b = &a + &drift * (0.002 * step as f64);
-            match step % 4 {
-                // −A: every singular vector pair changes sign.
-                1 => b = -b,
-                // Rows swapped (U's rows permuted) or columns swapped (V's rows permuted).
-                2 => {
-                    let first = b.row(0).to_owned();
-                    let last = b.row(m - 1).to_owned();
-                    b.row_mut(0).copy_from(&last);
-                    b.row_mut(m - 1).copy_from(&first);
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            let a = random_matrix(m, n, &mut rng);
+            let drift = random_matrix(m, n, &mut rng);
+            for step in 0..60 {
+                let mut b = &a + &drift * (0.002 * step as f64);
+                match step % 4 {
+                    // −A: every singular vector pair changes sign.
+                    1 => b = -b,
+                    // Rows swapped (U's rows permuted) or columns swapped (V's rows permuted).
+                    2 => {
+                        let first = b.row(0).to_owned();
+                        let last = b.row(m - 1).to_owned();
+                        b.row_mut(0).copy_from(&last);
+                        b.row_mut(m - 1).copy_from(&first);
+                    }
+                    3 => {
+                        let first = b.col(0).to_owned();
+                        let last = b.col(n - 1).to_owned();
+                        b.col_mut(0).copy_from(&last);
+                        b.col_mut(n - 1).copy_from(&first);
+                    }
+                    _ => {}
                 }
-                3 => {
-                    let first = b.col(0).to_owned();
-                    let last = b.col(n - 1).to_owned();
-                    b.col_mut(0).copy_from(&last);
-                    b.col_mut(n - 1).copy_from(&first);
-                }
-                _ => {}
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    b.as_ref(),
+                    &format!("{m}×{n} step {step}"),
+                );
             }
-            compare(
-                &mut warm,
-                &mut faer,
-                b.as_ref(),
-                &format!("{m}×{n} step {step}"),
-            );
         }
     }
 }
@@ -298,26 +311,28 @@ fn jumps_are_exact_and_fall_back_when_the_sweep_bound_is_reached() {
     let mut rng = rng(15);
     let mut total = SvdStats::default();
     for (m, n) in [(5, 5), (6, 6), (6, 7), (6, 16), (16, 6)] {
-        let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut faer = Svd::new(m, n, SvdMethod::Faer);
-        for step in 0..300 {
-            // Ill-conditioned random matrices, a new one every step.
-            let scales: Vec<f64> = (0..m)
-                .map(|_| 10f64.powf(rng.random_range(-6.0..0.0)))
-                .collect();
-            let a = Mat::from_fn(m, n, |r, _| scales[r] * rng.random_range(-1.0..1.0));
-            compare(
-                &mut warm,
-                &mut faer,
-                a.as_ref(),
-                &format!("{m}×{n} jump {step}"),
-            );
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            for step in 0..300 {
+                // Ill-conditioned random matrices, a new one every step.
+                let scales: Vec<f64> = (0..m)
+                    .map(|_| 10f64.powf(rng.random_range(-6.0..0.0)))
+                    .collect();
+                let a = Mat::from_fn(m, n, |r, _| scales[r] * rng.random_range(-1.0..1.0));
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    a.as_ref(),
+                    &format!("{m}×{n} jump {step}"),
+                );
+            }
+            total = total + warm.stats();
         }
-        total = total + warm.stats();
     }
-    // Each jump either converges within the sweep bound (and was checked above) or falls back.
-    assert_eq!(total.cold, 5);
-    assert_eq!(total.warm + total.fallbacks, 5 * 299);
+    // Each jump either converges within the sweep bound (and was checked above) or falls back;
+    // five shapes, two builds.
+    assert_eq!(total.cold, 2 * 5);
+    assert_eq!(total.warm + total.fallbacks, 2 * 5 * 299);
     assert!(total.fallbacks > 0, "{total:?}");
 }
 
@@ -329,18 +344,19 @@ fn extreme_scales() {
         let drift = random_matrix(m, n, &mut rng);
         // (Not beyond: at 1e-300 faer's own result loses its accuracy to subnormal numbers.)
         for scale in [1e-150, 1e-20, 1e20, 1e150] {
-            let mut warm = Svd::new(m, n, SvdMethod::Warm);
-            let mut faer = Svd::new(m, n, SvdMethod::Faer);
-            for step in 0..10 {
-                let b = (&a + &drift * (0.01 * step as f64)) * scale;
-                compare(
-                    &mut warm,
-                    &mut faer,
-                    b.as_ref(),
-                    &format!("{m}×{n} ×{scale:e}"),
-                );
+            for mut warm in warm_svds(m, n) {
+                let mut faer = Svd::new(m, n, SvdMethod::Faer);
+                for step in 0..10 {
+                    let b = (&a + &drift * (0.01 * step as f64)) * scale;
+                    compare(
+                        &mut warm,
+                        &mut faer,
+                        b.as_ref(),
+                        &format!("{m}×{n} ×{scale:e}"),
+                    );
+                }
+                assert_eq!(warm.stats().fallbacks, 0, "×{scale:e}: {:?}", warm.stats());
             }
-            assert_eq!(warm.stats().fallbacks, 0, "×{scale:e}: {:?}", warm.stats());
         }
         // Entries near overflow: the kernel declines them and the answer is faer's, here its
         // NoConvergence error (faer does not take such matrices either).
@@ -690,44 +706,45 @@ fn factors_stay_orthonormal_over_long_runs() {
         let mut data = ChainData::new(solver.chain());
         let mut geometric = Mat::zeros(6, n);
         let mut jacobian = Mat::zeros(m, n);
-        let mut warm = Svd::new(m, n, SvdMethod::Warm);
-        let mut faer = Svd::new(m, n, SvdMethod::Faer);
-        let mut worst = 0.0f64;
-        for step in 0..per_robot {
-            if rng.random_bool(path.jump_probability) {
-                path.redraw_centre(solver, &mut rng);
-                jumps += 1;
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            let mut worst = 0.0f64;
+            for step in 0..per_robot {
+                if rng.random_bool(path.jump_probability) {
+                    path.redraw_centre(solver, &mut rng);
+                    jumps += 1;
+                }
+                let q = path.at(step, 0.01);
+                solver.chain().jacobian(&q, &mut data, geometric.as_mut());
+                let rotation = data.tip_pose().rotation;
+                solver
+                    .task()
+                    .task_jacobian(geometric.as_ref(), &rotation, jacobian.as_mut());
+                let context = format!("{} step {step} q {q:?}", robot.name());
+                if step % 1000 == 0 {
+                    compare(&mut warm, &mut faer, jacobian.as_ref(), &context);
+                } else {
+                    warm.compute(jacobian.as_ref()).unwrap();
+                }
+                let defect = orthonormality_defect(warm.u()).max(orthonormality_defect(warm.v()));
+                assert!(
+                    defect <= FACTOR_TOLERANCE,
+                    "{context}: |XᵀX − I| = {defect:e}"
+                );
+                worst = worst.max(defect);
             }
-            let q = path.at(step, 0.01);
-            solver.chain().jacobian(&q, &mut data, geometric.as_mut());
-            let rotation = data.tip_pose().rotation;
-            solver
-                .task()
-                .task_jacobian(geometric.as_ref(), &rotation, jacobian.as_mut());
-            let context = format!("{} step {step} q {q:?}", robot.name());
-            if step % 1000 == 0 {
-                compare(&mut warm, &mut faer, jacobian.as_ref(), &context);
-            } else {
-                warm.compute(jacobian.as_ref()).unwrap();
-            }
-            let defect = orthonormality_defect(warm.u()).max(orthonormality_defect(warm.v()));
+            let stats = warm.stats();
             assert!(
-                defect <= FACTOR_TOLERANCE,
-                "{context}: |XᵀX − I| = {defect:e}"
+                stats.warm > per_robot as u64 * 9 / 10,
+                "{}: {stats:?}",
+                robot.name()
             );
-            worst = worst.max(defect);
+            println!(
+                "{}: {per_robot} steps, largest |UᵀU − I|, |VᵀV − I| = {:.1} ε; {stats:?}",
+                robot.name(),
+                worst / f64::EPSILON
+            );
         }
-        let stats = warm.stats();
-        assert!(
-            stats.warm > per_robot as u64 * 9 / 10,
-            "{}: {stats:?}",
-            robot.name()
-        );
-        println!(
-            "{}: {per_robot} steps, largest |UᵀU − I|, |VᵀV − I| = {:.1} ε; {stats:?}",
-            robot.name(),
-            worst / f64::EPSILON
-        );
     }
     assert!(jumps > 0, "the runs are to include jumps");
 }
