@@ -4,18 +4,16 @@
 //! robot in a namespace of its own. The section is optional: without such a Python it is
 //! skipped, and the results say why.
 
-use crate::interrupt;
 use crate::placement::Placement;
 use crate::process::Guarded;
-use crate::served::{robot_file, Launcher};
+use crate::served::{Launcher, Polling, Served};
 use crate::stats::Summary;
-use anyhow::{bail, Context};
-use ikd_client::{Client, ClientOptions, Namespace};
+use anyhow::Context;
 use ikd_profile::Robot;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 pub const METHOD: &str = "clients/python/examples/latency.py against one `ikd serve` instance \
     of the served robot (default polling, shared placement), one Python process per wait mode: \
@@ -29,10 +27,6 @@ const WAITS: [&str; 3] = ["hybrid", "spin", "event"];
 const IMPORTS: &str = "import iceoryx2, numpy, ikd";
 /// Longest wait for the interpreter to import them.
 const IMPORT_TIMEOUT: Duration = Duration::from_secs(60);
-/// Longest wait for the server to serve its instance.
-const SERVER_READY: Duration = Duration::from_secs(30);
-/// The instance the Python client steps.
-const INSTANCE: &str = "py";
 
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
@@ -130,8 +124,14 @@ pub fn run(
         )));
     }
 
-    let namespace = Namespace::unique("ikdbenchpy").context("creating an iceoryx2 namespace")?;
-    let _server = serve(launcher, robot, &namespace)?;
+    let served = Served::start(
+        launcher,
+        "python",
+        robot,
+        1,
+        Polling::DEFAULT,
+        Placement::Shared,
+    )?;
     let mut results = Vec::new();
     for wait in WAITS {
         crate::progress(format!("python: {wait}"));
@@ -139,9 +139,9 @@ pub fn run(
         let mut job = command();
         job.arg(&script)
             .arg("--instance")
-            .arg(INSTANCE)
+            .arg(&served.instances()[0])
             .arg("--config")
-            .arg(namespace.config_file())
+            .arg(served.config_file())
             .arg("--steps")
             .arg(options.steps.to_string())
             .arg("--warmup")
@@ -175,34 +175,6 @@ fn parse(json: &str) -> anyhow::Result<PythonResult> {
         call: Summary::of(&mut s.call_ns),
         solve: Summary::of(&mut s.solve_ns),
     })
-}
-
-/// `ikd serve` with the one instance the Python client steps, in `namespace`, once it serves.
-fn serve(launcher: &Launcher, robot: &Robot, namespace: &Namespace) -> anyhow::Result<Guarded> {
-    let mut command = Placement::Shared.server(&launcher.exe);
-    command
-        .arg("serve")
-        .arg("--iceoryx-config")
-        .arg(namespace.config_file())
-        .arg("--robots")
-        .arg(&launcher.robots_dir)
-        .arg("--instance")
-        .arg(format!("{INSTANCE}={}", robot_file(robot).display()));
-    let log = launcher.work_dir.join("server-python.log");
-    let mut server = Guarded::spawn("server 'python'", command, &log)?;
-    let options = ClientOptions {
-        iceoryx: Some(namespace.config().clone()),
-        ..ClientOptions::default()
-    };
-    let deadline = Instant::now() + SERVER_READY;
-    while let Err(e) = Client::connect(INSTANCE, options.clone()) {
-        server.check_running()?;
-        if Instant::now() >= deadline {
-            bail!("{} never served '{INSTANCE}': {e}", server.name());
-        }
-        interrupt::sleep(Duration::from_millis(20))?;
-    }
-    Ok(server)
 }
 
 #[cfg(test)]

@@ -158,6 +158,11 @@ impl Served {
         &self.instances
     }
 
+    /// The iceoryx2 config file of the server's namespace, which clients must use.
+    pub fn config_file(&self) -> &Path {
+        self.namespace.config_file()
+    }
+
     /// Runs one client process per entry of `groups` (the instances each steps), all starting
     /// their timed run together `start_in` from now; `on_start` runs at that moment (to open
     /// a CPU window). With staggered ticks, the n instances of the groups, taken group after
