@@ -124,7 +124,7 @@ const RATE_HZ: f64 = 1_000.0;
 impl Plan {
     fn new(quick: bool, duration: Option<Duration>) -> Self {
         let (steps, passes, rtts, paced, level, flat, start_in) = if quick {
-            (1_000, 1, 3_000, 0.5, 0.5, 0.25, 0.3)
+            (1_000, 1, 3_000, 0.25, 0.25, 0.1, 0.15)
         } else {
             (20_000, 3, 100_000, 10.0, 10.0, 3.0, 2.0)
         };
