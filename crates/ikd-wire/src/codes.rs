@@ -1,7 +1,7 @@
 //! The numeric codes carried in `u32`/`u8` fields. Plain constants rather than Rust enums: a
 //! foreign client may write any number, and the server must be able to read (and refuse) it.
 
-/// `StepResponse::status` / `DiscoveryResponse::status`.
+/// `StepResponse::status` / `AttachResponse::status` / `DiscoveryResponse::status`.
 pub mod status {
     /// The step was computed; every result field is valid.
     pub const OK: u32 = 0;
@@ -22,9 +22,15 @@ pub mod status {
     pub const UNKNOWN_MODE: u32 = 7;
     /// The solver failed on valid input (e.g. a non-converging SVD); `detail` says why.
     pub const INTERNAL: u32 = 8;
+    /// (Attach) the instance already serves as many clients as it allows
+    /// (`ikd serve --max-clients`).
+    pub const TOO_MANY_CLIENTS: u32 = 9;
+    /// (Attach) the server could not open the client's boards (missing, or created with
+    /// another layout or other limits); `detail` says why.
+    pub const NO_BOARDS: u32 = 10;
 
     /// Every status with its name, in code order.
-    pub const ALL: [(u32, &str); 9] = [
+    pub const ALL: [(u32, &str); 11] = [
         (OK, "ok"),
         (BAD_VERSION, "bad_version"),
         (WRONG_JOINT_COUNT, "wrong_joint_count"),
@@ -34,6 +40,8 @@ pub mod status {
         (OUT_OF_RANGE, "out_of_range"),
         (UNKNOWN_MODE, "unknown_mode"),
         (INTERNAL, "internal"),
+        (TOO_MANY_CLIENTS, "too_many_clients"),
+        (NO_BOARDS, "no_boards"),
     ];
 
     /// The name of a status code (`"unknown"` for a code this version does not define).
@@ -85,10 +93,10 @@ pub mod flags {
     pub const CLIPPED: u32 = 1 << 2;
 }
 
-/// `StepRequest::wake` / `DiscoveryRequest::wake`: how the server tells a waiting client that
-/// its response is ready.
+/// `StepRequest::wake` / `AttachRequest::wake` / `DiscoveryRequest::wake`: how the server
+/// tells a waiting client that its response is ready.
 pub mod wake {
-    /// No notification: the client polls its pending response.
+    /// No notification: the client polls its reply board (or pending response).
     pub const NONE: u32 = 0;
     /// Notify only the response-ready listener named [`crate::listener_name`]`(reply_tag)`.
     pub const TAGGED: u32 = 1;

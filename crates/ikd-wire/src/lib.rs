@@ -6,23 +6,28 @@
 //! Every type is `#[repr(C)]` with explicit padding and holds only integers and `f64`s: any
 //! bit pattern a foreign client writes is a valid value, which the server then checks.
 
+mod attach;
 pub mod codes;
 mod discovery;
 mod names;
 mod step;
 mod text;
 
+pub use attach::{AttachRequest, AttachResponse};
 pub use discovery::{DiscoveryRequest, DiscoveryResponse, InstanceInfo, MAX_INSTANCES, NAME_LEN};
 pub use names::{
-    fnv1a32, listener_name, step_request_id, Endpoint, NameError, DISCOVERY_NAME,
+    fnv1a32, listener_name, step_request_id, Boards, Endpoint, NameError, BOARD_KEY,
+    BOARD_MAX_NODES, BOARD_MAX_READERS, DISCOVERY_NAME,
     DISCOVERY_REQUEST_ID, LISTENER_NAME_PREFIX, MAX_INSTANCE_NAME, MAX_REQUEST_ID,
     REQUEST_READY_NAME, STEP_REQUEST_IDS,
 };
 pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 
-/// Version of the payload layouts; a request carrying another version is refused with
-/// [`codes::status::BAD_VERSION`]. The iceoryx2 type names carry it too (`..._v1`).
-pub const PROTOCOL_VERSION: u32 = 1;
+/// Version of the protocol (services and payload layouts); a request carrying another version
+/// is refused with [`codes::status::BAD_VERSION`]. The iceoryx2 type names carry it too
+/// (`..._v2`). Version 1 sent steps over request-response; version 2 sends them on
+/// blackboards (see [`Boards`]).
+pub const PROTOCOL_VERSION: u32 = 2;
 /// Joint capacity of a request or response (the solver's limit; the service asserts they agree).
 pub const MAX_JOINTS: usize = 16;
 /// Task-row capacity (the full twist).

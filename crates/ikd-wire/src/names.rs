@@ -12,7 +12,7 @@ pub const DISCOVERY_NAME: &str = "ikd/discovery";
 pub const REQUEST_READY_NAME: &str = "ikd/request-ready";
 /// The request id of the discovery endpoint.
 pub const DISCOVERY_REQUEST_ID: usize = 0;
-/// Step endpoints' request ids are `1 + fnv1a32(rpc name) % STEP_REQUEST_IDS`: 1 to 127.
+/// Step endpoints' request ids are `1 + fnv1a32(attach service name) % STEP_REQUEST_IDS`: 1 to 127.
 pub const STEP_REQUEST_IDS: u32 = 127;
 /// The largest request id (the event service's `event_id_max_value`).
 pub const MAX_REQUEST_ID: usize = STEP_REQUEST_IDS as usize;
@@ -20,11 +20,20 @@ pub const MAX_REQUEST_ID: usize = STEP_REQUEST_IDS as usize;
 pub const LISTENER_NAME_PREFIX: &str = "ikd-client-";
 const LISTENER_NAME_LEN: usize = LISTENER_NAME_PREFIX.len() + 16;
 
-/// The three iceoryx2 services of one request-response endpoint: the request-response service
-/// itself and the two event services that let either side sleep instead of polling.
+/// The key of the one entry of a client's request and reply boards.
+pub const BOARD_KEY: u64 = 0;
+/// Readers of a client's board: the server (request board) or the client (reply board).
+pub const BOARD_MAX_READERS: usize = 1;
+/// Processes that may open a client's board: the client and its server, with room for a
+/// server that died while attached and is still registered until dead-node cleanup.
+pub const BOARD_MAX_NODES: usize = 4;
+
+/// The three shared iceoryx2 services of one endpoint: a request-response service (the step
+/// endpoint's attach service, or discovery) and the two event services that let either side
+/// sleep instead of polling.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Endpoint {
-    /// Request-response service (`<base>`).
+    /// Request-response service: `ikd/<instance>/attach`, or `ikd/discovery`.
     pub rpc: String,
     /// Event service a client notifies after sending a request ([`REQUEST_READY_NAME`], shared
     /// by every endpoint), with [`Endpoint::request_id`] as the event id.
@@ -32,8 +41,31 @@ pub struct Endpoint {
     /// The event id of this endpoint's request-ready notifications (several step endpoints
     /// may share one: the server then polls each of them).
     pub request_id: usize,
-    /// Event service a server notifies after sending a response (`<base>/response-ready`).
+    /// Event service a server notifies after answering (`ikd/<instance>/response-ready`, or
+    /// `ikd/discovery/response-ready`).
     pub response_ready: String,
+}
+
+/// The two blackboards of one attached client, which the client creates (so that they live
+/// as long as it does) and whose one entry, [`BOARD_KEY`], carries its latest step:
+/// `ikd/<instance>/client/<reply tag in 16 hex digits>/request` (a `StepRequest` the client
+/// writes and the server reads) and `…/reply` (a `StepResponse` the server writes and the
+/// client reads).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Boards {
+    pub request: String,
+    pub reply: String,
+}
+
+impl Boards {
+    /// The boards of the client with `reply_tag` on `instance` (a valid instance name).
+    pub fn of(instance: &str, reply_tag: u64) -> Self {
+        let base = format!("ikd/{instance}/client/{reply_tag:016x}");
+        Self {
+            request: format!("{base}/request"),
+            reply: format!("{base}/reply"),
+        }
+    }
 }
 
 /// An instance name that cannot be used in service names.
@@ -52,26 +84,31 @@ impl std::fmt::Display for NameError {
 impl std::error::Error for NameError {}
 
 impl Endpoint {
-    fn with_base(base: String, request_id: usize) -> Self {
+    fn new(rpc: String, response_ready: String, request_id: usize) -> Self {
         Self {
+            rpc,
             request_ready: REQUEST_READY_NAME.to_string(),
             request_id,
-            response_ready: format!("{base}/response-ready"),
-            rpc: base,
+            response_ready,
         }
     }
 
-    /// The step endpoint of an instance: `ikd/<instance>/step`.
+    /// The step endpoint of an instance: attach service `ikd/<instance>/attach`, wake-ups on
+    /// `ikd/<instance>/response-ready`.
     pub fn step(instance: &str) -> Result<Self, NameError> {
         validate_instance_name(instance)?;
-        let rpc = format!("ikd/{instance}/step");
+        let rpc = format!("ikd/{instance}/attach");
         let id = step_request_id(&rpc);
-        Ok(Self::with_base(rpc, id))
+        Ok(Self::new(rpc, format!("ikd/{instance}/response-ready"), id))
     }
 
     /// The discovery endpoint: `ikd/discovery`.
     pub fn discovery() -> Self {
-        Self::with_base(DISCOVERY_NAME.to_string(), DISCOVERY_REQUEST_ID)
+        Self::new(
+            DISCOVERY_NAME.to_string(),
+            format!("{DISCOVERY_NAME}/response-ready"),
+            DISCOVERY_REQUEST_ID,
+        )
     }
 }
 
@@ -82,7 +119,7 @@ pub fn fnv1a32(bytes: &[u8]) -> u32 {
     })
 }
 
-/// The request id of a step endpoint: `1 + fnv1a32(rpc) % 127`.
+/// The request id of a step endpoint: `1 + fnv1a32(attach service name) % 127`.
 pub fn step_request_id(rpc: &str) -> usize {
     1 + (fnv1a32(rpc.as_bytes()) % STEP_REQUEST_IDS) as usize
 }
@@ -132,16 +169,23 @@ mod tests {
     #[test]
     fn step_endpoint_names_derive_from_the_instance() {
         let e = Endpoint::step("left").unwrap();
-        assert_eq!(e.rpc, "ikd/left/step");
+        assert_eq!(e.rpc, "ikd/left/attach");
         assert_eq!(e.request_ready, "ikd/request-ready");
         assert_eq!(Endpoint::discovery().request_ready, "ikd/request-ready");
         assert_eq!(Endpoint::discovery().request_id, 0);
         assert!((1..=MAX_REQUEST_ID).contains(&e.request_id));
-        assert_eq!(e.response_ready, "ikd/left/step/response-ready");
+        assert_eq!(e.response_ready, "ikd/left/response-ready");
         assert_eq!(
             Endpoint::discovery().response_ready,
             "ikd/discovery/response-ready"
         );
+    }
+
+    #[test]
+    fn boards_are_named_by_instance_and_reply_tag() {
+        let b = Boards::of("left", 0x3a2f_0000_0001);
+        assert_eq!(b.request, "ikd/left/client/00003a2f00000001/request");
+        assert_eq!(b.reply, "ikd/left/client/00003a2f00000001/reply");
     }
 
     #[test]

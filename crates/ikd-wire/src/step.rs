@@ -1,4 +1,5 @@
-//! The payloads of the per-instance step service (`ikd/<instance>/step`).
+//! The payloads of a step: what a client writes on its request board and the server on its
+//! reply board (see [`crate::Boards`]).
 
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
 use iceoryx2::prelude::ZeroCopySend;
@@ -10,7 +11,7 @@ pub const DETAIL_LEN: usize = 96;
 /// whose `overrides` bit is clear are ignored; write zeros there.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_step_request_v1")]
+#[type_name("ikd_step_request_v2")]
 pub struct StepRequest {
     /// [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -49,7 +50,7 @@ pub struct StepRequest {
 /// `detail` are meaningful and the rest is zero.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_step_response_v1")]
+#[type_name("ikd_step_response_v2")]
 pub struct StepResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].
     pub version: u32,
