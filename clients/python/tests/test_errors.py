@@ -4,19 +4,21 @@ input errors; and a missing server or instance."""
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 
 import ikd
-from ikd import errors, wire
+from ikd import errors, transport, wire
 from ikd.request import encode
 
 from conftest import TR400_DX, TR400_Q0, Namespace
+from protocol_doc import ProtocolDoc
 
 NAN, INF = math.nan, math.inf
 
 # (step() arguments, expected exception): every status but BAD_VERSION, which step() cannot
-# produce (it always sends version 1), and INTERNAL, which no known request produces; several
+# produce (it always sends version 2), and INTERNAL, which no known request produces; several
 # causes of INVALID_SETTING.
 REFUSED_STEPS = [
     ({"q": TR400_Q0[:4]}, ikd.WrongJointCountError),
@@ -75,6 +77,91 @@ def test_undefined_override_bits_are_refused(server):
     request.overrides = 1 << 20
     with server.client() as client:
         assert client.call(request).status == ikd.InvalidSettingError.status
+
+
+def attach_raw(server, request: wire.AttachRequest, boards: bool) -> wire.AttachResponse:
+    """Sends one attach request as given (with the boards of its reply tag created first
+    when ``boards``) and returns the server's answer."""
+    node = transport.create_node("attach-probe", transport.load_config(server.namespace.config))
+    endpoint = transport.Endpoint(
+        node,
+        wire.EndpointNames.step("tr400"),
+        wire.AttachRequest,
+        wire.AttachResponse,
+        request.reply_tag,
+        "spin",
+        0.0,
+    )
+    created = (
+        transport.Boards(node, wire.BoardNames.of("tr400", request.reply_tag)) if boards else None
+    )
+    response = wire.AttachResponse()
+    pending = endpoint.send(request)
+
+    def poll():
+        sample = pending.receive()
+        if sample is None:
+            return None
+        endpoint.take(sample, response)
+        return response
+
+    try:
+        assert endpoint.wait_for(time.perf_counter() + 2.0, poll) is response, "no answer"
+    finally:
+        pending.delete()
+        if created is not None:
+            created.close()
+        endpoint.close()
+    return response
+
+
+def test_attaching_without_boards_is_refused(server):
+    tag = transport.new_reply_tag()
+    request = wire.AttachRequest(version=wire.PROTOCOL_VERSION, reply_tag=tag)
+    response = attach_raw(server, request, boards=False)
+    assert (response.version, response.reply_tag) == (wire.PROTOCOL_VERSION, tag)
+    error = errors.refusal(response.status, wire.text(response.detail))
+    assert type(error) is ikd.NoBoardsError and error.status == 10 and error.detail
+
+
+def test_attaching_with_another_version_is_refused(server):
+    tag = transport.new_reply_tag()
+    request = wire.AttachRequest(version=wire.PROTOCOL_VERSION + 1, reply_tag=tag)
+    response = attach_raw(server, request, boards=True)
+    assert (response.version, response.reply_tag) == (wire.PROTOCOL_VERSION, tag)
+    error = errors.refusal(response.status, wire.text(response.detail))
+    assert type(error) is ikd.BadVersionError
+    assert str(wire.PROTOCOL_VERSION + 1) in error.detail
+
+
+def test_too_many_clients_are_refused_until_one_lets_go(server):
+    """The instance's attached clients are limited; a closed client's place is freed at the
+    server's next dead-node cleanup (every second), and a refused client keeps nothing."""
+    limit = ProtocolDoc().limit("attached clients per instance")
+    # "irb": no other test of this module attaches it, so no closed client of theirs still
+    # holds a place.
+    clients = [server.client("irb") for _ in range(limit)]
+    try:
+        # A spinning client: it needs no response-ready listener, whose limit (the attach
+        # service's client ports, as many as the attached clients) the others use up.
+        with pytest.raises(ikd.TooManyClientsError) as caught:
+            server.client("irb", wait="spin")
+        assert caught.value.status == 9 and caught.value.detail
+        for client in clients:  # the refusal cost the attached clients nothing
+            client.step([0.2, -0.3, 0.4, 0.5, 0.6, -0.7], [0.0] * 6)
+        clients.pop().close()
+        deadline = time.monotonic() + 5.0
+        while True:
+            try:
+                clients.append(server.client("irb", wait="spin"))
+                break
+            except ikd.TooManyClientsError:
+                assert time.monotonic() < deadline, "the closed client's place was not freed"
+                time.sleep(0.05)
+        clients[-1].step([0.2, -0.3, 0.4, 0.5, 0.6, -0.7], [0.0] * 6)
+    finally:
+        for client in clients:
+            client.close()
 
 
 def test_an_undefined_status_still_raises_a_refusal():

@@ -7,6 +7,7 @@ from __future__ import annotations
 import ctypes
 import re
 
+import iceoryx2 as iox
 import pytest
 
 from ikd import errors, wire
@@ -47,7 +48,7 @@ def test_the_doc_documents_every_wire_struct_and_only_those():
         if isinstance(obj, type) and issubclass(obj, ctypes.Structure) and not name.startswith("_")
     }
     assert set(STRUCTS) == ours
-    assert len(STRUCTS) == 5
+    assert len(STRUCTS) == 7
 
 
 @pytest.mark.parametrize("name", sorted(STRUCTS))
@@ -120,27 +121,62 @@ def test_task_codes_match_the_doc():
     assert wire.TASK_LABELS[0] == ""
 
 
+def _services() -> dict:
+    """The services table as {name with <instance> = "left", <tag> = 16 hex digits of the
+    documented listener example's tag: (pattern, created by, payload type names)}."""
+    table = next(t for t in DOC.tables if t.header[0] == "service name")
+    assert table.header == ["service name", "pattern", "created by", "payloads"], table.header
+    tag = re.search(r"`ikd-client-([0-9a-f]{16})`", DOC.text).group(1)
+    return {
+        r[0].strip("`").replace("<instance>", "left").replace("<tag>", tag): (
+            r[1],
+            r[2],
+            tuple(p.strip().strip("`") for p in r[3].split("→")) if r[3] else (),
+        )
+        for r in table.rows
+    }, int(tag, 16)
+
+
 def test_service_names_match_the_doc():
-    services = next(t for t in DOC.tables if t.header[0] == "service name")
-    # {service name with <instance> = "left": (request type, response type)}
-    documented = {
-        r[0].strip("`").replace("<instance>", "left"): (r[2].strip("`"), r[3].strip("`"))
-        for r in services.rows
-    }
+    documented, tag = _services()
     step, discovery = wire.EndpointNames.step("left"), wire.EndpointNames.discovery()
-    assert set(documented) == set(step) | set(discovery)
+    boards = wire.BoardNames.of("left", tag)
+    assert set(documented) == set(step) | set(discovery) | set(boards)
     for names, request, response in [
-        (step, wire.StepRequest, wire.StepResponse),
+        (step, wire.AttachRequest, wire.AttachResponse),
         (discovery, wire.DiscoveryRequest, wire.DiscoveryResponse),
     ]:
-        assert documented[names.rpc] == (request.type_name(), response.type_name())
-        assert documented[names.request_ready] == documented[names.response_ready] == ("", "")
+        pattern, _, payloads = documented[names.rpc]
+        assert pattern == "request-response"
+        assert payloads == (request.type_name(), response.type_name())
+        for event in (names.request_ready, names.response_ready):
+            assert documented[event][0] == "event" and documented[event][2] == ()
         assert names.request_ready == "ikd/request-ready"
-        assert names.response_ready == f"{names.rpc}/response-ready"
+    assert step.rpc == "ikd/left/attach" and step.response_ready == "ikd/left/response-ready"
+    assert discovery.response_ready == "ikd/discovery/response-ready"
+    # The boards are the client's own; everything else the client only opens.
+    for board, value in [(boards.request, wire.StepRequest), (boards.reply, wire.StepResponse)]:
+        assert documented[board] == ("blackboard", "client", (value.type_name(),))
+    created = {name for name, (_, by, _) in documented.items() if by == "client"}
+    assert created == set(boards)
+
+
+def test_boards_match_the_doc():
+    """Key 0 of key type ``u64``: the wheel names ``ctypes.c_uint64`` so, as Rust names
+    ``u64``; and the limits the client sets when it creates a board."""
+    text = " ".join(DOC.text.split())  # paragraphs without their line breaks
+    key = re.search(
+        r"one entry, key `(\d+)` of key type `(\w+)` \(iceoryx2 type name `(\w+)`\)", text
+    )
+    assert key, "the boards' key is not documented"
+    assert int(key.group(1)) == wire.BOARD_KEY
+    assert iox.get_type_name(ctypes.c_uint64) == key.group(3)
+    assert DOC.limit("readers per board (set by the client)") == wire.BOARD_MAX_READERS
+    assert DOC.limit("nodes per board (set by the client)") == wire.BOARD_MAX_NODES
 
 
 def test_request_ids_match_the_doc_example():
-    example = re.search(r"request id of `(ikd/[^`]+/step)` is (\d+)", DOC.text)
+    example = re.search(r"request id of `(ikd/[^`]+/attach)` is (\d+)", DOC.text)
     assert wire.EndpointNames.step(example.group(1).split("/")[1]).request_id == int(
         example.group(2)
     )

@@ -1,8 +1,9 @@
 """A server that dies or stops under a connected client, and comes back.
 
-iceoryx2 does not notice a server killed with SIGKILL: its pending responses stay
-"connected". Only the client's timeout catches it, and the client must then resume by itself
-once a server serves the instance again.
+iceoryx2 does not notice a server killed with SIGKILL: its writer stays registered on the
+client's reply board until a dead-node cleanup removes it. Until then only the client's
+timeout catches it, and the client must then resume by itself once a server serves the
+instance again.
 """
 
 from __future__ import annotations

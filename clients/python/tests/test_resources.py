@@ -1,8 +1,9 @@
-"""No shared-memory slot, port or node outlives its use.
+"""No shared-memory slot, board, port or node outlives its use.
 
-The server's QoS limits are small (``docs/protocol.md``: 2 requests in flight per client, 16
-client ports, 96 nodes per service) and exceeding one is an error, not a wait. So a client
-leaking one pending response per step, or one port or node per client, fails within a few
+The server's QoS limits are small (``docs/protocol.md``: 1 request in flight per attach or
+discovery client, 16 client ports per attach service, 16 attached clients per instance, 96
+nodes per service) and exceeding one is an error, not a wait. So a client leaking one
+pending response per request, or one port, board or node per client, fails within a few
 calls; these tests run far more calls than the limits, and first show that the limits are
 really enforced, so that passing means "nothing leaks" rather than "nothing is checked".
 """
@@ -13,7 +14,6 @@ import pytest
 
 import ikd
 from ikd import transport, wire
-from ikd.request import encode
 
 from conftest import SHM_DIR, TR400_DX, TR400_Q0
 from protocol_doc import ProtocolDoc
@@ -26,20 +26,34 @@ def shm_files(namespace) -> set:
     return {p.name for p in SHM_DIR.glob(f"{namespace.prefix}*")}
 
 
-def test_held_pending_responses_hit_the_in_flight_limit(server):
+@pytest.mark.parametrize(
+    "names, request_type, response_type, limit",
+    [
+        (
+            wire.EndpointNames.step("tr400"),
+            wire.AttachRequest,
+            wire.AttachResponse,
+            "requests in flight per client, attach",
+        ),
+        (
+            wire.EndpointNames.discovery(),
+            wire.DiscoveryRequest,
+            wire.DiscoveryResponse,
+            "requests in flight per client, discovery",
+        ),
+    ],
+    ids=["attach", "discovery"],
+)
+def test_held_pending_responses_hit_the_in_flight_limit(
+    server, names, request_type, response_type, limit
+):
     """What a leak would look like: requests whose pending responses are kept."""
-    limit = DOC.limit("requests in flight per client, step")
+    limit = DOC.limit(limit)
     node = transport.create_node("leak-probe", transport.load_config(server.namespace.config))
     endpoint = transport.Endpoint(
-        node,
-        wire.EndpointNames.step("tr400"),
-        wire.StepRequest,
-        wire.StepResponse,
-        transport.new_reply_tag(),
-        "spin",
-        0.0,
+        node, names, request_type, response_type, transport.new_reply_tag(), "spin", 0.0
     )
-    request = encode(TR400_Q0, TR400_DX, list)
+    request = request_type(version=wire.PROTOCOL_VERSION)
     held = [endpoint.send(request) for _ in range(limit)]
     with pytest.raises(ikd.IpcError, match="ExceedsMaxActiveRequests"):
         endpoint.send(request)
@@ -65,12 +79,13 @@ def test_many_steps_release_every_slot(server, wait):
 
 
 def test_closed_clients_release_their_ports_and_nodes(server):
-    """More clients than the service accepts ports or nodes, all kept referenced (so the
-    garbage collector cannot help): only ``close`` can make room."""
-    clients = DOC.limit("client ports per step service")
+    """More clients than the service accepts ports, nodes or attached clients, all kept
+    referenced (so the garbage collector cannot help): only ``close`` can make room."""
+    clients = DOC.limit("client ports per attach service")
+    attached = DOC.limit("attached clients per instance")
     nodes = DOC.limit("nodes (processes) per service")
     kept = []
-    for _ in range(max(clients, nodes) + 10):
+    for _ in range(max(clients, attached, nodes) + 10):
         client = server.client()
         client.step(TR400_Q0, TR400_DX)
         client.close()

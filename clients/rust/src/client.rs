@@ -1,11 +1,15 @@
 //! [`Client`]: steps one served instance.
 
+use crate::boards::ClientBoards;
 use crate::connection::{create_node, Connection};
 use crate::discovery::{discover, InstanceDescription};
 use crate::{ClientError, ClientOptions};
 use iceoryx2::prelude::*;
 use ikd_wire::codes::status;
-use ikd_wire::{Endpoint, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS, PROTOCOL_VERSION};
+use ikd_wire::{
+    AttachRequest, AttachResponse, Endpoint, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS,
+    PROTOCOL_VERSION,
+};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Instant;
 
@@ -33,21 +37,33 @@ pub fn step_request(q: &[f64], dx: &[f64]) -> Result<StepRequest, ClientError> {
     Ok(req)
 }
 
+/// One attachment to an instance: the boards the steps travel on and the attach endpoint's
+/// ports, whose notifier and listener wake the server and this client for every step.
+struct Attachment {
+    boards: ClientBoards,
+    connection: Connection<AttachRequest, AttachResponse>,
+}
+
 /// A connection to one instance's step endpoint. It survives its server: after a timeout or
-/// a lost server it drops its ports, and the next call opens them afresh, so the same client
-/// resumes once a server serves the instance again.
+/// a lost server it drops its boards and ports, and the next call attaches afresh (with a
+/// new reply tag), so the same client resumes once a server serves the instance again.
+///
+/// A step allocates nothing: the request is copied onto the client's request board, the
+/// server notified, and the answer read off its reply board.
 pub struct Client {
     instance: String,
     names: Endpoint,
     node: Node<ipc::Service>,
     options: ClientOptions,
+    /// Names this client's discovery listener.
     reply_tag: u64,
     seq: u64,
-    connection: Option<Connection<StepRequest, StepResponse>>,
+    attachment: Option<Attachment>,
 }
 
 impl Client {
-    /// Connects to `instance`; fails at once if no server serves it.
+    /// Connects to `instance` (attaching to its server); fails at once if no server serves
+    /// it, or within the timeout if the server does not answer.
     pub fn connect(instance: &str, options: ClientOptions) -> Result<Self, ClientError> {
         let names = Endpoint::step(instance).map_err(|e| ClientError::NoServer {
             service: instance.to_string(),
@@ -61,9 +77,9 @@ impl Client {
             options,
             reply_tag: new_reply_tag(),
             seq: 0,
-            connection: None,
+            attachment: None,
         };
-        client.ensure_connected()?;
+        client.ensure_attached()?;
         Ok(client)
     }
 
@@ -75,20 +91,72 @@ impl Client {
         &self.options
     }
 
-    /// Opens the connection if the last one was dropped.
-    fn ensure_connected(&mut self) -> Result<(), ClientError> {
-        if self.connection.is_none() {
-            let connection =
-                Connection::open(&self.node, &self.names, self.reply_tag, self.options.wait)?;
-            self.connection = Some(connection);
+    /// Attaches afresh if the last attachment was dropped.
+    fn ensure_attached(&mut self) -> Result<(), ClientError> {
+        if self.attachment.is_none() {
+            let result = self.attach();
+            if result.as_ref().is_err_and(ClientError::is_connection_lost) {
+                self.node.try_cleanup_dead_nodes();
+            }
+            self.attachment = Some(result?);
         }
         Ok(())
     }
 
-    /// Forgets the connection after a failure. Dead nodes (a killed server) are cleaned up
-    /// so the next open sees only live servers; this costs tens of µs, only on failures.
+    /// Creates the boards of a fresh reply tag and asks the server to serve them.
+    fn attach(&self) -> Result<Attachment, ClientError> {
+        let reply_tag = new_reply_tag();
+        let wait = self.options.wait;
+        let boards = ClientBoards::create(&self.node, &self.instance, reply_tag)?;
+        let connection: Connection<AttachRequest, AttachResponse> =
+            Connection::open(&self.node, &self.names, reply_tag, wait)?;
+        let deadline = Instant::now() + self.options.timeout;
+        let service = &self.names.rpc;
+        let request = AttachRequest {
+            version: PROTOCOL_VERSION,
+            wake: wait.wake_code(),
+            reply_tag,
+        };
+        let (pending, servers) = connection.send(request)?;
+        if servers == 0 {
+            return Err(ClientError::NoServer {
+                service: service.clone(),
+                why: "no server is connected".into(),
+            });
+        }
+        let response = connection.wait_for(wait, deadline, || {
+            let connected = pending.is_connected();
+            match pending.receive() {
+                Ok(Some(response)) => Ok(Some(*response.payload())),
+                Ok(None) if !connected => Err(ClientError::NoServer {
+                    service: service.clone(),
+                    why: "the server dropped the attach request unanswered".into(),
+                }),
+                Ok(None) => Ok(None),
+                Err(e) => Err(ClientError::ipc("receiving the attach response", e)),
+            }
+        })?;
+        let response = response.ok_or_else(|| ClientError::Timeout {
+            service: service.clone(),
+            after: self.options.timeout,
+        })?;
+        match response.status {
+            status::OK => Ok(Attachment { boards, connection }),
+            code => Err(ClientError::Unusable {
+                service: service.clone(),
+                why: format!(
+                    "the server refused to attach ({}): {}",
+                    status::name(code),
+                    response.detail_str()
+                ),
+            }),
+        }
+    }
+
+    /// Forgets the attachment after a failure. Dead nodes (a killed server) are cleaned up
+    /// so the next attach sees only live servers; this costs tens of µs, only on failures.
     fn disconnect(&mut self) {
-        self.connection = None;
+        self.attachment = None;
         self.node.try_cleanup_dead_nodes();
     }
 
@@ -115,46 +183,42 @@ impl Client {
         if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
             return Err(ClientError::Interrupted);
         }
+        self.ensure_attached()?;
+        let (timeout, wait) = (self.options.timeout, self.options.wait);
+        let deadline = Instant::now() + timeout;
+        let attachment = self.attachment.as_mut().expect("just attached");
         self.seq += 1;
         let mut req = *req;
         req.version = PROTOCOL_VERSION;
         req.seq = self.seq;
-        req.reply_tag = self.reply_tag;
-        req.wake = self.options.wait.wake_code();
-        let (timeout, wait) = (self.options.timeout, self.options.wait);
-        let deadline = Instant::now() + timeout;
-        self.ensure_connected()?;
-        let connection = self.connection.as_ref().expect("just connected");
+        req.reply_tag = attachment.connection.reply_tag();
+        req.wake = wait.wake_code();
+        attachment.boards.write(&req);
+        attachment.connection.notify();
         let service = &self.names.rpc;
-        let (pending, servers) = connection.send(req)?;
-        if servers == 0 {
-            return Err(ClientError::NoServer {
-                service: service.clone(),
-                why: "no server is connected".into(),
-            });
-        }
+        let Attachment { boards, connection } = attachment;
         let response = connection.wait_for(wait, deadline, || {
-            // Read the connection state first: the server disconnects right after
-            // responding, so a response sent before the disconnect is then visible.
-            let connected = pending.is_connected();
-            match pending.receive() {
-                Ok(Some(response)) => Ok(Some(*response.payload())),
-                Ok(None) if !connected => Err(ClientError::NoServer {
+            // Read the server's presence first: a server that answers and then shuts down
+            // lets go of the board after writing, so the answer is then visible.
+            let served = boards.has_server();
+            match boards.reply_to(req.seq) {
+                Some(response) => Ok(Some(response)),
+                None if !served => Err(ClientError::NoServer {
                     service: service.clone(),
-                    why: "the server dropped the request unanswered".into(),
+                    why: "the server let go of this client unanswered (it shut down)".into(),
                 }),
-                Ok(None) => Ok(None),
-                Err(e) => Err(ClientError::ipc("receiving the response", e)),
+                None => Ok(None),
             }
         })?;
-        let response = response.ok_or(ClientError::Timeout {
+        // Lazily: the error's service name is a String, and a step must not allocate.
+        let response = response.ok_or_else(|| ClientError::Timeout {
             service: service.clone(),
             after: timeout,
         })?;
-        if response.seq != req.seq || response.version != PROTOCOL_VERSION {
+        if response.version != PROTOCOL_VERSION {
             return Err(ClientError::Protocol(format!(
-                "sent seq {} (version {PROTOCOL_VERSION}), got seq {} (version {})",
-                req.seq, response.seq, response.version
+                "sent version {PROTOCOL_VERSION}, got a reply of version {}",
+                response.version
             )));
         }
         Ok(response)

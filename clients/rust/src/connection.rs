@@ -1,7 +1,9 @@
-//! The client side of one endpoint: the request-response client port, the notifier of the
-//! shared request-ready service that wakes the server (with the endpoint's request id as the
-//! event id, so the server polls only this endpoint), and (unless spinning) the client's own
-//! response-ready listener, named after its reply tag so the server wakes only this client.
+//! The client side of one endpoint (an instance's attach service, or discovery): the
+//! request-response client port, the notifier of the shared request-ready service that wakes
+//! the server (with the endpoint's request id as the event id, so the server polls only this
+//! endpoint), and (unless spinning) the client's own response-ready listener, named after its
+//! reply tag so the server wakes only this client. A step uses the notifier and the listener
+//! too; its payloads travel on the client's boards (`crate::boards`).
 
 use crate::{ClientError, ClientOptions, WaitStrategy};
 use iceoryx2::pending_response::PendingResponse;
@@ -25,6 +27,8 @@ pub(crate) struct Connection<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySe
     _request_ready: event::PortFactory<ipc::Service>,
     notifier: Notifier<ipc::Service>,
     request_id: EventId,
+    /// Names the listener (and, for a step endpoint, the boards).
+    reply_tag: u64,
     _response_ready: Option<event::PortFactory<ipc::Service>>,
     listener: Option<Listener<ipc::Service>>,
 }
@@ -135,6 +139,7 @@ where
             _request_ready: request_ready,
             notifier,
             request_id: EventId::new(names.request_id),
+            reply_tag,
             _response_ready: response_ready,
             listener,
         })
@@ -149,10 +154,19 @@ where
             .map_err(|e| ClientError::ipc("sending the request", e))?;
         let servers = pending.number_of_server_connections();
         if servers > 0 {
-            // A lost wake-up only costs latency: the server sweeps every endpoint regularly.
-            let _ = self.notifier.notify_with_custom_event_id(self.request_id);
+            self.notify();
         }
         Ok((pending, servers))
+    }
+
+    pub fn reply_tag(&self) -> u64 {
+        self.reply_tag
+    }
+
+    /// Tells the server(s) that a request of this endpoint is waiting.
+    pub fn notify(&self) {
+        // A lost wake-up only costs latency: the server sweeps every endpoint regularly.
+        let _ = self.notifier.notify_with_custom_event_id(self.request_id);
     }
 
     /// Polls `poll` until it yields or `deadline` passes (`None`), waiting as `wait` says.

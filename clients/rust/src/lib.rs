@@ -11,6 +11,7 @@
 //! # Ok::<(), ikd_client::ClientError>(())
 //! ```
 
+mod boards;
 mod client;
 mod connection;
 mod discovery;

@@ -1,6 +1,7 @@
-//! The server side of one endpoint (step or discovery): the request-response server port and
-//! the response-ready notifier that wakes clients. Requests announce themselves on the one
-//! request-ready event service every endpoint shares (`crate::wakeup`).
+//! The server side of one request-response endpoint (an instance's attach service, or
+//! discovery): the server port and the response-ready notifier that wakes clients (also for
+//! the steps of an instance's attached clients, `crate::step_endpoint`). Requests announce
+//! themselves on the one request-ready event service every endpoint shares (`crate::wakeup`).
 
 use crate::{Limits, ServeError};
 use iceoryx2::port::notifier::Notifier;
@@ -9,7 +10,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::service::port_factory::{event, request_response};
 use ikd_wire::codes::wake;
-use ikd_wire::{listener_name, DiscoveryRequest, Endpoint, StepRequest};
+use ikd_wire::{listener_name, AttachRequest, DiscoveryRequest, Endpoint, StepRequest};
 use std::fmt::Debug;
 
 /// How a request asks to be woken when its response is ready.
@@ -19,6 +20,12 @@ pub trait WakeRequest {
 }
 
 impl WakeRequest for StepRequest {
+    fn wake(&self) -> (u32, u64) {
+        (self.wake, self.reply_tag)
+    }
+}
+
+impl WakeRequest for AttachRequest {
     fn wake(&self) -> (u32, u64) {
         (self.wake, self.reply_tag)
     }
@@ -86,8 +93,8 @@ where
     Req: Debug + ZeroCopySend + WakeRequest,
     Resp: Debug + ZeroCopySend + Default + 'static,
 {
-    /// Opens (or creates) the endpoint's services and its ports. `max_servers` is 1 for a step
-    /// endpoint (one owner per instance) and larger for discovery (every server answers).
+    /// Opens (or creates) the endpoint's services and its ports. `max_servers` is 1 for an
+    /// attach endpoint (one owner per instance) and larger for discovery (every server answers).
     pub fn open(
         node: &Node<ipc::Service>,
         names: Endpoint,
@@ -178,7 +185,9 @@ where
         }
     }
 
-    fn wake(&self, (mode, tag): (u32, u64)) {
+    /// Wakes the client of a request answered as it asked: its own listener, every listener,
+    /// or none.
+    pub fn wake(&self, (mode, tag): (u32, u64)) {
         let result = match mode {
             wake::TAGGED => {
                 let name = listener_name(tag);

@@ -1,11 +1,13 @@
 //! The ikd server: robot instances loaded from profiles, each served over iceoryx2 shared
-//! memory as one request-response endpoint (`ikd/<instance>/step`), plus a discovery endpoint
-//! listing them. Wire layout and names: `ikd-wire` and `docs/protocol.md`.
+//! memory (clients attach on `ikd/<instance>/attach`, then step on two blackboards of their
+//! own), plus a discovery endpoint listing them. Wire layout and names: `ikd-wire` and
+//! `docs/protocol.md`.
 //!
 //! The request → response computation ([`Instance::handle`]) is pure and allocation-free;
 //! the loop around it ([`Server`]) owns all IPC. Logging setup is the caller's job: this
 //! crate only emits `tracing` events.
 
+mod attached;
 mod cadence;
 mod check;
 pub mod convert;
@@ -16,6 +18,7 @@ mod instance;
 mod realtime;
 mod server;
 mod stats;
+mod step_endpoint;
 mod wakeup;
 
 pub use check::Refusal;

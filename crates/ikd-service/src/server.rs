@@ -1,9 +1,9 @@
 //! The serving loop: every instance's endpoint plus discovery on one node and one thread.
 //!
-//! Clients announce each request on the one shared request-ready event service with their
-//! endpoint's request id (`crate::wakeup`): the loop drains that single listener and polls only
-//! the endpoints the drained ids name, so a request costs the same however many instances
-//! are served. Idle waiting is hybrid: after an endpoint's last request the loop keeps polling
+//! Clients announce each request (a step on their request board, or an attach or discovery
+//! request) on the one shared request-ready event service with their endpoint's request id
+//! (`crate::wakeup`): the loop drains that single listener and polls only the endpoints the
+//! drained ids name, so a request costs the same however many instances are served. Idle waiting is hybrid: after an endpoint's last request the loop keeps polling
 //! it for `spin` (a request arriving then is answered without a wake-up's latency), then sleeps
 //! on the listener. Endpoints whose requests come periodically are anticipated instead
 //! (`crate::cadence`): the loop sleeps until just before the next one is due and polls for it.
@@ -19,15 +19,14 @@ use crate::endpoint::{Owner, ServedEndpoint};
 use crate::instance::Instance;
 use crate::realtime::Realtime;
 use crate::stats::Stats;
+use crate::step_endpoint::StepEndpoint;
 use crate::wakeup::{precise_timers, Ready, RequestReady, Woken};
 use crate::ServeError;
 use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
 use ikd_profile::Robot;
 use ikd_wire::codes::status;
-use ikd_wire::{
-    DiscoveryRequest, DiscoveryResponse, Endpoint, StepRequest, StepResponse, PROTOCOL_VERSION,
-};
+use ikd_wire::{DiscoveryRequest, DiscoveryResponse, Endpoint, PROTOCOL_VERSION};
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -57,12 +56,11 @@ const DISCOVERY_CLIENTS: usize = 64;
 /// The QoS limits the server creates its services with. Clients must stay within them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
-    /// Client ports per step endpoint (and per discovery endpoint).
+    /// Clients attached to one instance at once, and client ports of its attach service (and
+    /// of a discovery endpoint).
     pub max_clients: usize,
     /// Processes (iceoryx2 nodes) that may open one service.
     pub max_nodes: usize,
-    /// Requests one client may have in flight per step endpoint.
-    pub max_active_requests_per_client: usize,
     /// Server processes that may answer discovery at once.
     pub max_discovery_servers: usize,
     /// Connections of departed clients a server port keeps until their requests are drained
@@ -77,7 +75,6 @@ impl Default for Limits {
         Self {
             max_clients: 16,
             max_nodes: 96,
-            max_active_requests_per_client: 2,
             max_discovery_servers: 16,
             expired_connections: 4,
         }
@@ -146,7 +143,7 @@ pub struct InstanceReport {
 /// The IPC side of a server.
 struct Ports {
     /// One per instance, in the same order.
-    steps: Vec<ServedEndpoint<StepRequest, StepResponse>>,
+    steps: Vec<StepEndpoint>,
     discovery: ServedEndpoint<DiscoveryRequest, DiscoveryResponse>,
     /// The step endpoints (indices into `steps`) of each request id.
     by_id: Vec<Vec<usize>>,
@@ -267,14 +264,7 @@ impl Server {
             .zip(&mut directory.instances)
         {
             by_id[names.request_id].push(steps.len());
-            steps.push(ServedEndpoint::open(
-                &node,
-                names,
-                Owner::Instance(&spec.name),
-                &limits,
-                1,
-                limits.max_active_requests_per_client,
-            )?);
+            steps.push(StepEndpoint::open(&node, &spec.name, names, &limits)?);
             *info = instance_info(&spec.name, &spec.robot);
             slots.push(Slot {
                 instance: Instance::new(spec.name.clone(), Arc::clone(&spec.robot)),
@@ -386,17 +376,27 @@ impl Server {
                     now.checked_sub(oversleep).unwrap_or(now).max(slept)
                 }),
             };
-            self.ports
-                .answer_ready(ready, &mut self.slots, &self.directory, seen, self.windows);
+            self.ports.answer_ready(
+                ready,
+                &mut self.slots,
+                &self.node,
+                &self.directory,
+                seen,
+                self.windows,
+            );
             if now >= next_sweep {
                 next_sweep = now + self.sweep_interval;
                 let seen = Seen {
                     found: now,
                     arrived: now,
                 };
-                let swept =
-                    self.ports
-                        .answer_all(&mut self.slots, &self.directory, seen, self.windows);
+                let swept = self.ports.answer_all(
+                    &mut self.slots,
+                    &self.node,
+                    &self.directory,
+                    seen,
+                    self.windows,
+                );
                 if swept > 0 {
                     tracing::debug!(swept, "answered requests no notification announced");
                 }
@@ -409,6 +409,7 @@ impl Server {
                 if now >= next_cleanup {
                     next_cleanup = now + self.cleanup_interval;
                     self.node.try_cleanup_dead_nodes();
+                    self.ports.release_abandoned();
                 }
                 if now >= next_summary {
                     next_summary = now + self.summary_interval;
@@ -445,7 +446,7 @@ impl Ports {
     /// Answers the requests of the endpoints expected now: each one inside its anticipation
     /// window, and each one not anticipated that was asked within the poll window. Polled
     /// directly (shared memory, no system call), every pass of the loop while any is expected.
-    fn answer_watched(&self, slots: &mut [Slot], now: Instant, windows: Windows) -> Watched {
+    fn answer_watched(&mut self, slots: &mut [Slot], now: Instant, windows: Windows) -> Watched {
         let mut watched = Watched {
             answered: 0,
             polling: false,
@@ -459,7 +460,7 @@ impl Ports {
                         found: now,
                         arrived: now,
                     };
-                    watched.answered += answer_step(&self.steps[i], slot, seen, windows);
+                    watched.answered += answer_steps(&mut self.steps[i], slot, seen, windows);
                 }
                 Watch::Opens(t) => watched.opens = Some(watched.opens.map_or(t, |o| o.min(t))),
                 Watch::Idle => {}
@@ -469,11 +470,13 @@ impl Ports {
     }
 
     /// Answers every waiting request of the endpoints `ready` names (and clears it); returns
-    /// how many. Allocation-free: it runs for every batch of requests.
+    /// how many. Allocation-free for steps and discovery: it runs for every batch of requests
+    /// (attaching a client allocates, once per connection).
     fn answer_ready(
-        &self,
+        &mut self,
         ready: &mut Ready,
         slots: &mut [Slot],
+        node: &Node<ipc::Service>,
         directory: &DiscoveryResponse,
         seen: Seen,
         windows: Windows,
@@ -481,10 +484,11 @@ impl Ports {
         let mut answered = 0;
         ready.take(|id| {
             if id == ikd_wire::DISCOVERY_REQUEST_ID {
-                answered += self.answer_discovery(directory);
+                answered += answer_discovery(&self.discovery, directory);
             }
             for &i in &self.by_id[id] {
-                answered += answer_step(&self.steps[i], &mut slots[i], seen, windows);
+                answered += self.steps[i].answer_attach(node);
+                answered += answer_steps(&mut self.steps[i], &mut slots[i], seen, windows);
             }
         });
         answered
@@ -492,34 +496,45 @@ impl Ports {
 
     /// Answers every waiting request of every endpoint; returns how many.
     fn answer_all(
-        &self,
+        &mut self,
         slots: &mut [Slot],
+        node: &Node<ipc::Service>,
         directory: &DiscoveryResponse,
         seen: Seen,
         windows: Windows,
     ) -> usize {
         let mut answered = 0;
-        for (endpoint, slot) in self.steps.iter().zip(slots) {
-            answered += answer_step(endpoint, slot, seen, windows);
+        for (endpoint, slot) in self.steps.iter_mut().zip(slots) {
+            answered += endpoint.answer_attach(node);
+            answered += answer_steps(endpoint, slot, seen, windows);
         }
-        answered + self.answer_discovery(directory)
+        answered + answer_discovery(&self.discovery, directory)
     }
 
-    fn answer_discovery(&self, directory: &DiscoveryResponse) -> usize {
-        self.discovery
-            .answer_pending(|req, resp| answer_discovery(directory, req, resp))
+    /// Lets go of every instance's departed clients.
+    fn release_abandoned(&mut self) {
+        for endpoint in &mut self.steps {
+            endpoint.release_abandoned();
+        }
     }
 }
 
-/// Answers the waiting requests of one instance's endpoint and records their timing (their
+fn answer_discovery(
+    discovery: &ServedEndpoint<DiscoveryRequest, DiscoveryResponse>,
+    directory: &DiscoveryResponse,
+) -> usize {
+    discovery.answer_pending(|req, resp| discovery_answer(directory, req, resp))
+}
+
+/// Answers the new steps of one instance's attached clients and records their timing (their
 /// estimated arrival).
-fn answer_step(
-    endpoint: &ServedEndpoint<StepRequest, StepResponse>,
+fn answer_steps(
+    endpoint: &mut StepEndpoint,
     slot: &mut Slot,
     seen: Seen,
     windows: Windows,
 ) -> usize {
-    let answered = endpoint.answer_pending(|req, resp| {
+    let answered = endpoint.answer_steps(|req, resp| {
         slot.instance.handle(req, resp);
         tracing::debug!(
             seq = req.seq,
@@ -556,7 +571,7 @@ fn log_summaries(slots: &mut [Slot]) {
 }
 
 /// The discovery answer: this server's directory, or BAD_VERSION with no entries.
-fn answer_discovery(
+fn discovery_answer(
     directory: &DiscoveryResponse,
     req: &DiscoveryRequest,
     resp: &mut DiscoveryResponse,

@@ -223,13 +223,15 @@ fn a_missing_server_is_reported_at_once() {
     assert!(start.elapsed() < Duration::from_secs(2));
 }
 
-/// A request sent through the bare iceoryx2 port, with no request-ready notification (as if it
-/// were lost): only the server's periodic sweep can find it. It must be answered whether the
-/// server sleeps between requests or keeps polling (then it polls only the endpoints it expects
-/// requests from, and this one is not among them).
+/// Requests written through bare iceoryx2 ports, with no request-ready notification (as if
+/// it were lost): only the server's periodic sweep can find them. An attach request and then
+/// a step on the client's boards must both be answered whether the server sleeps between
+/// requests or keeps polling (then it polls only the endpoints it expects requests from, and
+/// this one is not among them).
 #[test]
 fn a_request_whose_notification_is_lost_is_answered_by_the_sweep() {
     use iceoryx2::prelude::*;
+    use ikd_wire::{AttachRequest, AttachResponse, Boards, StepRequest, StepResponse, BOARD_KEY};
     for spin in [Duration::ZERO, Duration::from_secs(60)] {
         let ns = namespace();
         let mut c = config(&ns, &["left", "right"]);
@@ -243,25 +245,71 @@ fn a_request_whose_notification_is_lost_is_answered_by_the_sweep() {
             .config(ns.config())
             .create::<ipc::Service>()
             .unwrap();
-        let rpc = node
-            .service_builder(&ServiceName::new("ikd/left/step").unwrap())
-            .request_response::<ikd_wire::StepRequest, ikd_wire::StepResponse>()
+        let tag = 0x7e57_0000_0001;
+        let boards = Boards::of("left", tag);
+        let board = |name: &str| ServiceName::new(name).unwrap();
+        let requests = node
+            .service_builder(&board(&boards.request))
+            .blackboard_creator::<u64>()
+            .add::<StepRequest>(BOARD_KEY, StepRequest::zeroed())
+            .create()
+            .unwrap();
+        let replies = node
+            .service_builder(&board(&boards.reply))
+            .blackboard_creator::<u64>()
+            .add::<StepResponse>(BOARD_KEY, StepResponse::zeroed())
+            .create()
+            .unwrap();
+        let writer = requests.writer_builder().create().unwrap();
+        let reader = replies.reader_builder().create().unwrap();
+        let reply = reader.entry::<StepResponse>(&BOARD_KEY).unwrap();
+
+        let attach = node
+            .service_builder(&board("ikd/left/attach"))
+            .request_response::<AttachRequest, AttachResponse>()
             .open()
             .unwrap();
-        let port = rpc.client_builder().create().unwrap();
-        let mut req = step_request(&Q, &DX).unwrap();
-        req.seq = 7;
-        let pending = port.send_copy(req).unwrap();
+        let port = attach.client_builder().create().unwrap();
+        let pending = port
+            .send_copy(AttachRequest {
+                version: ikd_wire::PROTOCOL_VERSION,
+                wake: 0,
+                reply_tag: tag,
+            })
+            .unwrap();
         assert_eq!(pending.number_of_server_connections(), 1);
         let deadline = Instant::now() + Duration::from_secs(5);
-        let response = loop {
+        let attached = loop {
             if let Some(response) = pending.receive().unwrap() {
                 break *response.payload();
             }
-            assert!(Instant::now() < deadline, "never answered (spin {spin:?})");
+            assert!(
+                Instant::now() < deadline,
+                "attach never answered (spin {spin:?})"
+            );
             std::thread::sleep(Duration::from_millis(1));
         };
-        assert_eq!((response.seq, response.status), (7, status::OK));
+        assert_eq!(attached.status, status::OK, "{}", attached.detail_str());
+
+        let mut req = step_request(&Q, &DX).unwrap();
+        req.seq = 7;
+        req.reply_tag = tag;
+        writer
+            .entry::<StepRequest>(&BOARD_KEY)
+            .unwrap()
+            .update_with_copy(req);
+        let response = loop {
+            let response = *reply.get();
+            if response.seq == 7 {
+                break response;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "step never answered (spin {spin:?})"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        assert_eq!(response.status, status::OK);
     }
 }
 

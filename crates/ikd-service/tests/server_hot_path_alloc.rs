@@ -1,17 +1,20 @@
-//! The serving loop allocates nothing per request: not `Instance::handle` alone (tests/handle.rs)
-//! but everything the server thread does while answering: iceoryx2 receive, loan and send, the
-//! request-ready drain and sleep, the response-ready wake-ups, the loop's own bookkeeping and
-//! the periodic sweep of every endpoint. An allocation there is a call into the allocator,
-//! and a possible latency spike, on every step of every robot.
+//! A step allocates nothing, on the server or in the client: not `Instance::handle` alone
+//! (tests/handle.rs) but everything the server thread does while answering steps (the board
+//! reads and writes, the request-ready drain and sleep, the response-ready wake-ups, the
+//! loop's own bookkeeping and the periodic sweep of every endpoint), and everything the
+//! client library does for a step (board write, notification, polling or sleeping). An
+//! allocation there is a call into the allocator, and a possible latency spike, on every step
+//! of every robot.
 //!
-//! iceoryx2 0.10 itself allocates twice per request served (see
-//! `ICEORYX2_ALLOCATIONS_PER_REQUEST`), so the strict test is ignored until it does not;
-//! meanwhile the budget test holds everything ikd adds around iceoryx2 to zero.
+//! Discovery still goes over iceoryx2 request-response, which allocates twice per request in
+//! 0.10 (see `ICEORYX2_ALLOCATIONS_PER_REQUEST`): the second test holds the server to exactly
+//! that while it answers discovery between steps. (Steps left request-response for blackboards
+//! in protocol version 2 for this reason.)
 //!
-//! A real `Server` runs on its own thread in a private namespace and a real `Client` steps it
-//! from the test thread; the global allocator counts only the allocations of the thread that
-//! flagged itself as the server's. This file is its own test binary, so the allocator sees
-//! nothing else.
+//! A real `Server` runs on its own thread in a private namespace and real `Client`s step it
+//! from the test thread; the global allocator counts only the allocations of a thread that
+//! flagged itself (the server's, and the test thread's around each client step). This file is
+//! its own test binary, so the allocator sees nothing else.
 
 use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::notifier::Notifier;
@@ -108,19 +111,21 @@ fn trace_all() -> bool {
     *ALL.get_or_init(|| std::env::var_os(TRACE_ALL_ENV).is_some())
 }
 
-/// Counts, per test, the allocations made on that test's server thread.
+/// Counts, per test, the allocations made on that test's server thread, and on its test
+/// thread while a client steps.
 struct ServerThreadCounting;
 
 thread_local! {
-    /// The counter of the server thread this is, set once at the start of that thread.
-    static SERVER_COUNTER: Cell<Option<&'static Counter>> = const { Cell::new(None) };
+    /// The counter this thread's allocations go to: set once at the start of a server thread,
+    /// and around each counted client step on a test thread.
+    static THREAD_COUNTER: Cell<Option<&'static Counter>> = const { Cell::new(None) };
     /// Set while this thread captures a backtrace, whose own allocations are not the loop's.
     static CAPTURING: Cell<bool> = const { Cell::new(false) };
 }
 
 impl ServerThreadCounting {
     fn note(&self) {
-        let counter = SERVER_COUNTER.try_with(Cell::get).ok().flatten();
+        let counter = THREAD_COUNTER.try_with(Cell::get).ok().flatten();
         let capturing = CAPTURING.try_with(Cell::get).unwrap_or(true);
         if let (Some(counter), false) = (counter, capturing) {
             counter.note();
@@ -198,6 +203,17 @@ struct Clients {
     steps: usize,
     ok: u64,
     refused: u64,
+    /// Where the test thread's allocations during an OK step go, once counting starts. (A
+    /// refused step's error carries the server's detail as a `String`: it allocates by design.)
+    counted: Option<&'static Counter>,
+}
+
+/// Runs `f` with this thread's allocations counted by `counter`.
+fn counted<T>(counter: Option<&'static Counter>, f: impl FnOnce() -> T) -> T {
+    THREAD_COUNTER.with(|c| c.set(counter));
+    let result = f();
+    THREAD_COUNTER.with(|c| c.set(None));
+    result
 }
 
 impl Clients {
@@ -223,6 +239,7 @@ impl Clients {
             steps: 0,
             ok: 0,
             refused: 0,
+            counted: None,
         }
     }
 
@@ -242,7 +259,7 @@ impl Clients {
         let mut req: StepRequest = step_request(&self.q, &dx).unwrap();
         match kind(i) {
             Kind::Ok => {
-                let resp = client.step(&req).unwrap();
+                let resp = counted(self.counted, || client.step(&req)).unwrap();
                 for (qj, dqj) in self.q.iter_mut().zip(&resp.dq) {
                     *qj += dqj;
                 }
@@ -355,11 +372,9 @@ impl Discovery {
 
 const WARM_UP_STEPS: usize = 2_000;
 const MEASURED_STEPS: usize = 12_000;
-/// Discovery requests in the window through the persistent port, spread over it; every
-/// other one unannounced, for the sweep to answer.
+/// Discovery requests in the window of the discovery test, through the persistent port,
+/// spread over it; every other one unannounced, for the sweep to answer.
 const DISCOVERIES: usize = 20;
-/// Discovery requests in the window through the client library (a new connection each).
-const LIBRARY_DISCOVERIES: usize = 6;
 
 /// The configuration of a server of one TR400 instance in `ns`. Dead-node cleanup and the
 /// latency summary are periodic housekeeping, not the request path: they are pushed beyond
@@ -377,25 +392,34 @@ fn server_config(ns: &Namespace) -> ServeConfig {
     config
 }
 
-/// What the server thread allocated while answering the measured mix.
+/// What was allocated while the measured mix was answered.
 struct Window {
-    allocations: u64,
-    /// Requests the server answered in the window (steps and discoveries).
-    requests: u64,
+    /// By the server thread.
+    server: u64,
+    /// By the test thread inside the OK steps of the clients.
+    client: u64,
+    /// OK steps (each counted on the client side).
+    ok_steps: u64,
 }
 
-/// Warms up, then counts the server thread's allocations over `MEASURED_STEPS` steps of
-/// every kind and wait strategy, `DISCOVERIES` discoveries through a persistent port and,
-/// with `library_discoveries`, as many through the client library; checks the server's own
+/// The two counters of a test: the server thread's and the test thread's.
+struct Counters {
+    server: &'static Counter,
+    client: &'static Counter,
+}
+
+/// Warms up (connecting, stepping, discovering: all of which may allocate), then counts the
+/// allocations over `MEASURED_STEPS` steps of every kind and wait strategy with `discoveries`
+/// discovery requests through a persistent port spread among them; checks the server's own
 /// totals against what was sent.
-fn measure(label: &str, counter: &'static Counter, library_discoveries: usize) -> Window {
+fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
     let ns = Namespace::unique(label).unwrap();
     let config = server_config(&ns);
     let shutdown = AtomicBool::new(false);
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
     std::thread::scope(|scope| {
         let server = scope.spawn(|| {
-            SERVER_COUNTER.with(|c| c.set(Some(counter)));
+            THREAD_COUNTER.with(|c| c.set(Some(counters.server)));
             let server = Server::start(config);
             let _ = ready_tx.send(server.as_ref().err().map(|e| e.to_string()));
             server?.run(&shutdown)
@@ -413,70 +437,88 @@ fn measure(label: &str, counter: &'static Counter, library_discoveries: usize) -
         discovery.ask(false);
         clients.describe();
 
-        let before = counter.count();
-        counter.window_open.store(true, Ordering::SeqCst);
+        let ok_before = clients.ok;
+        let server_before = counters.server.count();
+        let client_before = counters.client.count();
+        counters.server.window_open.store(true, Ordering::SeqCst);
+        counters.client.window_open.store(true, Ordering::SeqCst);
+        clients.counted = Some(counters.client);
         for i in 0..MEASURED_STEPS {
-            let every = MEASURED_STEPS / DISCOVERIES;
-            if i % every == 0 {
-                discovery.ask((i / every).is_multiple_of(2));
-            }
-            if library_discoveries > 0 && i % (MEASURED_STEPS / library_discoveries) == 0 {
-                clients.describe();
+            if discoveries > 0 && i % (MEASURED_STEPS / discoveries) == 0 {
+                discovery.ask((i / (MEASURED_STEPS / discoveries)).is_multiple_of(2));
             }
             clients.step();
         }
-        counter.window_open.store(false, Ordering::SeqCst);
-        let allocations = counter.count() - before;
+        clients.counted = None;
+        counters.server.window_open.store(false, Ordering::SeqCst);
+        counters.client.window_open.store(false, Ordering::SeqCst);
+        let window = Window {
+            server: counters.server.count() - server_before,
+            client: counters.client.count() - client_before,
+            ok_steps: clients.ok - ok_before,
+        };
 
         drop(stop);
         let reports: Vec<InstanceReport> = server.join().unwrap().unwrap();
         assert_eq!(reports[0].stats.ok(), clients.ok);
         assert_eq!(reports[0].stats.requests(), clients.ok + clients.refused);
-        Window {
-            allocations,
-            requests: (MEASURED_STEPS + DISCOVERIES + library_discoveries) as u64,
-        }
+        window
     })
 }
 
-/// The claim of issue 5: nothing on the server thread allocates while it serves, whatever
-/// the request, the wait strategy or the client.
+/// The claim of issue 5: nothing on the server thread allocates while it serves steps,
+/// whatever the request, the wait strategy or the client, and nothing in the client library
+/// allocates for a step.
 #[test]
-#[ignore = "iceoryx2 0.10 allocates twice per request inside Server::receive (an Arc in \
-            create_active_request) and ActiveRequest::loan_uninit (an Rc in \
-            ChunkMutSharedState::new), and ~90 times when a new client port connects (each \
-            ikd_client discovery opens one); see the allocation budget test below"]
-fn the_serving_loop_allocates_nothing_per_request() {
-    static COUNTER: Counter = Counter::new();
-    let window = measure("ikdalloc", &COUNTER, LIBRARY_DISCOVERIES);
+fn a_step_allocates_nothing_in_the_server_or_the_client() {
+    static SERVER: Counter = Counter::new();
+    static CLIENT: Counter = Counter::new();
+    let counters = Counters {
+        server: &SERVER,
+        client: &CLIENT,
+    };
+    let window = measure("ikdalloc", counters, 0);
     assert_eq!(
-        window.allocations,
+        window.server,
         0,
-        "the server thread allocated {} times while answering {} requests; {}",
-        window.allocations,
-        window.requests,
-        COUNTER.report()
+        "the server thread allocated {} times while answering {MEASURED_STEPS} steps; {}",
+        window.server,
+        SERVER.report()
+    );
+    assert!(window.ok_steps > MEASURED_STEPS as u64 / 2);
+    assert_eq!(
+        window.client,
+        0,
+        "the clients allocated {} times in {} OK steps; {}",
+        window.client,
+        window.ok_steps,
+        CLIENT.report()
     );
 }
 
-/// What iceoryx2 0.10 itself allocates per request served: one `Arc` in `Server::receive`,
-/// one `Rc` in `ActiveRequest::loan_uninit`. The serving loop cannot avoid these.
+/// What iceoryx2 0.10 itself allocates per request-response request served: one `Arc` in
+/// `Server::receive`, one `Rc` in `ActiveRequest::loan_uninit` (upstream issue
+/// eclipse-iceoryx/iceoryx2#101). Discovery is served that way.
 const ICEORYX2_ALLOCATIONS_PER_REQUEST: u64 = 2;
 
-/// Until iceoryx2 serves without allocating, the loop around it is held to adding nothing:
-/// the server thread allocates exactly iceoryx2's two per request, never more (an ikd-side
-/// allocation in the loop, the wake-ups, the drain or the sweep) and never fewer (then
-/// iceoryx2 stopped allocating: enable the test above).
+/// Discovery between steps costs the server exactly iceoryx2's two allocations per request,
+/// never more (an ikd-side allocation in answering it, or in the drain or the sweep) and never
+/// fewer (then iceoryx2 stopped allocating: discovery can be held to zero too).
 #[test]
-fn the_serving_loop_adds_no_allocation_to_iceoryx2s() {
-    static COUNTER: Counter = Counter::new();
-    let window = measure("ikdallocb", &COUNTER, 0);
+fn discovery_costs_the_server_only_iceoryx2s_allocations() {
+    static SERVER: Counter = Counter::new();
+    static CLIENT: Counter = Counter::new();
+    let counters = Counters {
+        server: &SERVER,
+        client: &CLIENT,
+    };
+    let window = measure("ikdallocd", counters, DISCOVERIES);
     assert_eq!(
-        window.allocations,
-        ICEORYX2_ALLOCATIONS_PER_REQUEST * window.requests,
-        "the server thread allocated {} times while answering {} requests; {}",
-        window.allocations,
-        window.requests,
-        COUNTER.report()
+        window.server,
+        ICEORYX2_ALLOCATIONS_PER_REQUEST * DISCOVERIES as u64,
+        "the server thread allocated {} times while answering {MEASURED_STEPS} steps and \
+         {DISCOVERIES} discovery requests; {}",
+        window.server,
+        SERVER.report()
     );
 }

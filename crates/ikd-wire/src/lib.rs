@@ -17,9 +17,8 @@ pub use attach::{AttachRequest, AttachResponse};
 pub use discovery::{DiscoveryRequest, DiscoveryResponse, InstanceInfo, MAX_INSTANCES, NAME_LEN};
 pub use names::{
     fnv1a32, listener_name, step_request_id, Boards, Endpoint, NameError, BOARD_KEY,
-    BOARD_MAX_NODES, BOARD_MAX_READERS, DISCOVERY_NAME,
-    DISCOVERY_REQUEST_ID, LISTENER_NAME_PREFIX, MAX_INSTANCE_NAME, MAX_REQUEST_ID,
-    REQUEST_READY_NAME, STEP_REQUEST_IDS,
+    BOARD_MAX_NODES, BOARD_MAX_READERS, DISCOVERY_NAME, DISCOVERY_REQUEST_ID, LISTENER_NAME_PREFIX,
+    MAX_INSTANCE_NAME, MAX_REQUEST_ID, REQUEST_READY_NAME, STEP_REQUEST_IDS,
 };
 pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 

@@ -16,17 +16,20 @@ _CONNECTION_LOST = (NoServerError, IkdTimeoutError, IpcError)
 
 
 class Client:
-    """A connection to one instance's step endpoint (``ikd/<instance>/step``).
+    """A connection to one instance (protocol version 2: attached once through
+    ``ikd/<instance>/attach``, then stepping on two blackboards of its own).
 
-    It survives its server: after a timeout or a lost server it drops its ports, cleans up
-    dead nodes, and the next call opens the services again, so the same client resumes once a
-    server serves the instance again (e.g. after ``ikd serve`` was killed and restarted).
+    It survives its server: after a timeout or a lost server it drops its boards and ports,
+    cleans up dead nodes, and the next call connects afresh (a new reply tag, new boards, a
+    new attach), so the same client resumes once a server serves the instance again (e.g.
+    after ``ikd serve`` was killed and restarted). A call that finds its server gone before
+    it starts (the server let go of the boards since the last call) connects afresh at once.
 
-    ``timeout`` (s) bounds the wait for each response. ``config`` is the path of the
-    iceoryx2 config file of the server's namespace (default ``$IKD_ICEORYX_CONFIG``, else
-    iceoryx2's own lookup). ``wait`` is ``"spin"`` (poll: lowest latency, burns a core),
-    ``"event"`` (sleep on the response-ready event at once) or ``"hybrid"`` (poll ``spin`` s,
-    then sleep).
+    ``timeout`` (s) bounds the wait for each response (and for the attach answer when
+    connecting). ``config`` is the path of the iceoryx2 config file of the server's namespace
+    (default ``$IKD_ICEORYX_CONFIG``, else iceoryx2's own lookup). ``wait`` is ``"spin"``
+    (poll: lowest latency, burns a core), ``"event"`` (sleep on the response-ready event at
+    once) or ``"hybrid"`` (poll ``spin`` s, then sleep).
 
     Not thread-safe: use one client per thread (and one instance per controlled arm).
     """
@@ -46,10 +49,11 @@ class Client:
         self._names = wire.EndpointNames.step(instance)
         self._wait, self._spin = wait, spin
         self._node = transport.create_node("ikd-py-client", transport.load_config(config))
-        self._reply_tag = transport.new_reply_tag()
+        # Increasing over the client's life, hence over each connection's too (the protocol
+        # asks for a seq greater than the connection's last one).
         self._seq = 0
         self._task: list[str] | None = None
-        self._endpoint: transport.Endpoint | None = None
+        self._connection: transport.StepConnection | None = None
         self._response = wire.StepResponse()
         self._connect()  # a missing server is reported now, not at the first step
 
@@ -58,33 +62,38 @@ class Client:
             raise InputError(f"the client of '{self.instance}' is closed")
         return self._node
 
-    def _connect(self) -> transport.Endpoint:
-        if self._endpoint is None:
-            self._endpoint = transport.Endpoint(
-                self._live_node(),
-                self._names,
-                wire.StepRequest,
-                wire.StepResponse,
-                self._reply_tag,
-                self._wait,
-                self._spin,
+    def _connect(self) -> transport.StepConnection:
+        node = self._live_node()
+        connection = self._connection
+        if connection is not None and not connection.served:
+            # The server let go of the boards since the last call (it shut down, or it was
+            # killed and dead-node cleanup removed its writer): nothing can answer on them,
+            # so connect afresh rather than fail a step that a server may well answer now.
+            self._disconnect()
+            connection = None
+        if connection is None:
+            connection = transport.StepConnection(
+                node, self.instance, self.timeout, self._wait, self._spin
             )
-        return self._endpoint
+            self._connection = connection
+        return connection
 
     def _disconnect(self) -> None:
         """Forgets the connection after a failure. Dead nodes (a killed server) are cleaned
         up so the next open sees only live servers; this costs tens of µs, only on failures."""
-        if self._endpoint is not None:
-            self._endpoint.close()
-            self._endpoint = None
-        self._node.try_cleanup_dead_nodes()
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
+        if self._node is not None:
+            self._node.try_cleanup_dead_nodes()
 
     def close(self) -> None:
-        """Releases the ports and the node now rather than when the client is garbage-
-        collected (the server's limits count them); the client is unusable afterwards."""
-        if self._endpoint is not None:
-            self._endpoint.close()
-            self._endpoint = None
+        """Releases the boards, ports and the node now rather than when the client is
+        garbage-collected (the server's limits count them); the client is unusable
+        afterwards."""
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
         self._node = None  # the binding has no Node.delete(): dropping it frees it
 
     def __enter__(self) -> Client:
@@ -116,9 +125,10 @@ class Client:
         ``w_min`` (region weighting), ``weights`` (fixed task weights, one per row) and
         ``weighted`` (rows, by index or label, whose weight follows the region law).
 
-        Raises the ``RefusedError`` subclass of the server's status for a refused request,
-        ``IkdTimeoutError`` when no response arrives in time, ``NoServerError`` when no
-        server serves the instance.
+        Raises the ``RefusedError`` subclass of the server's status for a refused request
+        (or, when this call had to connect, a refused attach: ``TooManyClientsError``,
+        ``NoBoardsError``), ``IkdTimeoutError`` when no response arrives in time,
+        ``NoServerError`` when no server serves the instance.
         """
         request = encode(
             q,
@@ -149,42 +159,41 @@ class Client:
             raise
 
     def _exchange(self, request: wire.StepRequest) -> wire.StepResponse:
-        endpoint = self._connect()
-        # The timeout bounds the wait for the response; a reconnect's service opening (a
-        # few ms, on the first call after a failure only) comes before it.
+        connection = self._connect()
+        # The timeout bounds the wait for the response; a reconnect (a few ms of opening and
+        # an attach, on the first call after a failure only) comes before it.
         deadline = time.perf_counter() + self.timeout
         self._seq += 1
         request.seq = self._seq
-        request.reply_tag = self._reply_tag
-        request.wake = endpoint.wake_code
-        pending = endpoint.send(request)
+        request.reply_tag = connection.reply_tag
+        request.wake = connection.wake_code
+        boards = connection.boards
         response = self._response
+        # One step in flight: the board holds the latest request only, and this one is
+        # answered (or the connection dropped) before the next is written.
+        connection.send(request)
 
         def poll() -> wire.StepResponse | None:
-            # The connection state is read first: the server disconnects right after it
-            # responds, so a response sent before a disconnect is then still seen.
-            connected = pending.is_connected
-            sample = pending.receive()
-            if sample is not None:
-                endpoint.take(sample, response)
+            # The writer count is read first: a server that shuts down lets go of the board
+            # after its last answer, so a response written before that is then still seen.
+            writers = boards.writers
+            # An older seq answers a request given up on: ignored.
+            if boards.read(response) and response.seq == request.seq:
                 return response
-            if not connected:
+            if writers == 0:
                 raise NoServerError(
                     f"no server for '{self._names.rpc}': the server dropped the request "
                     "unanswered (it shut down)"
                 )
             return None
 
-        try:
-            received = endpoint.wait_for(deadline, poll)
-        finally:
-            pending.delete()
+        received = connection.endpoint.wait_for(deadline, poll)
         if received is None:
             raise IkdTimeoutError(
                 f"no response from '{self._names.rpc}' within {self.timeout} s: the server "
-                "is dead (iceoryx2 does not notice a killed server) or overloaded"
+                "is dead (iceoryx2 does not notice a killed server), stopped or overloaded"
             )
-        if response.seq != request.seq or response.version != wire.PROTOCOL_VERSION:
+        if response.version != wire.PROTOCOL_VERSION:
             raise ProtocolError(
                 f"sent seq {request.seq} (version {wire.PROTOCOL_VERSION}), got seq "
                 f"{response.seq} (version {response.version})"
@@ -197,7 +206,7 @@ class Client:
         its services on each call (a few ms): call it once, not in a control loop."""
         timeout = self.timeout if timeout is None else timeout
         found, silent = discover(
-            self._live_node(), timeout, self._wait, self._spin, self._reply_tag
+            self._live_node(), timeout, self._wait, self._spin, transport.new_reply_tag()
         )
         for description in found:
             if description.name == self.instance:

@@ -17,7 +17,7 @@ class NoServerError(IkdError):
 
 class IkdTimeoutError(IkdError, TimeoutError):
     """No response within the timeout: the server is dead (iceoryx2 does not notice a killed
-    process; only this timeout does) or overloaded. The next call reconnects."""
+    process; only this timeout does), stopped or overloaded. The next call reconnects."""
 
 
 class UnusableError(IkdError):
@@ -100,6 +100,20 @@ class InternalError(RefusedError):
     status, status_name = 8, "internal"
 
 
+class TooManyClientsError(RefusedError):
+    """(Attaching) the instance already serves as many clients as it allows
+    (``ikd serve --max-clients``). Nothing stays connected; the next call tries again."""
+
+    status, status_name = 9, "too_many_clients"
+
+
+class NoBoardsError(RefusedError):
+    """(Attaching) the server could not open the client's request and reply boards (missing,
+    or of another layout or limits). Nothing stays connected; the next call tries again."""
+
+    status, status_name = 10, "no_boards"
+
+
 class UnknownStatusError(RefusedError):
     """A status code this client version does not define (a newer server)."""
 
@@ -116,6 +130,8 @@ REFUSALS: dict[int, type[RefusedError]] = {
         OutOfRangeError,
         UnknownModeError,
         InternalError,
+        TooManyClientsError,
+        NoBoardsError,
     )
 }
 

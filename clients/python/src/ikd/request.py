@@ -72,7 +72,7 @@ def encode(
     weights: Sequence[float] | None = None,
     weighted: Iterable[int | str] | None = None,
 ) -> wire.StepRequest:
-    """A version-1 request; a ``None`` override keeps the instance profile's setting.
+    """A version-2 request; a ``None`` override keeps the instance profile's setting.
 
     ``task`` returns the instance's task labels; it is called only when ``weighted`` names a
     row by label, so that a plain step never costs a discovery round trip.

@@ -1,14 +1,20 @@
-"""The iceoryx2 side of a client: the namespace, the node, and one open endpoint.
+"""The iceoryx2 side of a client: the namespace, the node, open endpoints and connections.
 
-An ikd endpoint is three iceoryx2 services (see ``docs/protocol.md``): the request-response
-service, the *request-ready* event (one service shared by every endpoint, notified with the
-endpoint's request id as the event id) the client notifies so a sleeping server wakes up, and
-a *response-ready* event the server notifies so a sleeping client wakes up. A client port
-cannot be waited on directly, hence the events.
+An ikd endpoint is three iceoryx2 services (see ``docs/protocol.md``): a request-response
+service (an instance's attach service, or discovery), the *request-ready* event (one service
+shared by every endpoint, notified with the endpoint's request id as the event id) the client
+notifies so a sleeping server wakes up, and a *response-ready* event the server notifies so a
+sleeping client wakes up. Neither a client port nor a blackboard can be waited on directly,
+hence the events.
 
-Everything here releases shared-memory slots explicitly (``.delete()``) instead of leaving it
-to the garbage collector: the server's QoS allows only a few requests in flight per client, so
-one forgotten pending response per step would exhaust them within a handful of steps.
+Steps (protocol version 2) do not travel over request-response: a ``StepConnection`` creates
+two blackboards of its own, named by a fresh reply tag, attaches them once through the
+instance's attach service, then writes each request on its request board and polls its reply
+board for the answer.
+
+Everything here releases shared memory explicitly (``.delete()``) instead of leaving it to
+the garbage collector: the server's limits are small (one request in flight per attach or
+discovery client, 16 client ports, 16 attached clients), and exceeding one is an error.
 """
 
 from __future__ import annotations
@@ -24,7 +30,16 @@ from typing import Callable, TypeVar
 import iceoryx2 as iox
 
 from . import wire
-from .errors import IkdError, InputError, IpcError, NoServerError, UnusableError
+from .errors import (
+    IkdError,
+    IkdTimeoutError,
+    InputError,
+    IpcError,
+    NoServerError,
+    ProtocolError,
+    UnusableError,
+    refusal,
+)
 
 #: Environment variable naming the iceoryx2 config file, the same one ``ikd serve`` reads.
 CONFIG_ENV = "IKD_ICEORYX_CONFIG"
@@ -39,12 +54,21 @@ WAIT_STRATEGIES = ("spin", "event", "hybrid")
 
 _OPEN_MEANS_NO_SERVER = {"DoesNotExist", "IsMarkedForDestruction", "HangsInCreation"}
 _reply_counter = itertools.count(1)
+#: Gives the CPU away between polls: on a machine with few cores the scheduler tends to run a
+#: woken client on the server's CPU, and a client spinning without yielding keeps the server
+#: from answering until its spin ends (``docs/protocol.md``, waiting strategies).
+_yield_cpu = getattr(os, "sched_yield", lambda: None)
+#: Key type (``u64``, the wheel's type name of ``ctypes.c_uint64``) and the key of the one
+#: entry of a client's boards.
+_BoardKey = ctypes.c_uint64
+_BOARD_KEY = _BoardKey(wire.BOARD_KEY)
 
 T = TypeVar("T")
 
 
 def new_reply_tag() -> int:
-    """A reply tag unique among live processes: the pid and a per-process counter."""
+    """A reply tag unique among live processes: the pid and a per-process counter (never 0:
+    the counter starts at 1). Every connection and every discovery takes a fresh one."""
     return (os.getpid() << 32) | (next(_reply_counter) & 0xFFFF_FFFF)
 
 
@@ -97,8 +121,9 @@ def _why(e: Exception) -> str:
 
 
 class Endpoint:
-    """One open endpoint: a client port, the request-ready notifier, and (unless spinning) a
-    response-ready listener named after the reply tag, so the server wakes only this client.
+    """One open endpoint: a client port of its request-response service, the request-ready
+    notifier, and (unless spinning) a response-ready listener named after the reply tag, so
+    the server wakes only this client.
 
     It only ever *opens* services: a client must not create them, since whoever creates a
     service fixes its limits, and a created service would hide a missing server.
@@ -115,33 +140,42 @@ class Endpoint:
         spin: float,
     ) -> None:
         self.names = names
-        self.spin = spin if wait == "hybrid" else (float("inf") if wait == "spin" else 0.0)
+        self.spin = spin if wait == "hybrid" else (math.inf if wait == "spin" else 0.0)
         self.wake_code = wire.WAKE_NONE if wait == "spin" else wire.WAKE_TAGGED
         self._response_size = ctypes.sizeof(response_type)
-        self._ports: list = []
+        # The request-response service and its client port, released on their own by
+        # ``release_rpc``; then the events, kept as long as the endpoint.
+        self._rpc: list = []
+        self._events: list = []
+        self._client = None
+        self._listener = None
         try:
+            # The request-response service first: on a missing server it fails at once,
+            # before anything else was opened.
             rpc = self._open(
+                self._rpc,
                 names.rpc,
                 node.service_builder(iox.ServiceName.new(names.rpc)).request_response(
                     request_type, response_type
                 ),
             )
-            self._client = self._keep(rpc.client_builder().create())
+            self._client = _keep(self._rpc, rpc.client_builder().create())
             request_ready = self._open(
+                self._events,
                 names.request_ready,
                 node.service_builder(iox.ServiceName.new(names.request_ready)).event(),
             )
-            self._notifier = self._keep(request_ready.notifier_builder().create())
+            self._notifier = _keep(self._events, request_ready.notifier_builder().create())
             self._request_id = iox.EventId.new(names.request_id)
-            self._listener = None
             if wait != "spin":
                 response_ready = self._open(
+                    self._events,
                     names.response_ready,
                     node.service_builder(iox.ServiceName.new(names.response_ready)).event(),
                 )
                 port_name = iox.PortName.new(wire.listener_name(reply_tag))
-                self._listener = self._keep(
-                    response_ready.listener_builder().name(port_name).create()
+                self._listener = _keep(
+                    self._events, response_ready.listener_builder().name(port_name).create()
                 )
         except IkdError:
             self.close()
@@ -150,33 +184,42 @@ class Endpoint:
             self.close()
             raise UnusableError(f"'{names.rpc}' cannot be used: {_why(e)}") from e
 
-    def _open(self, name: str, builder):
+    @staticmethod
+    def _open(into: list, name: str, builder):
         """Opens a service; a missing one means no server, anything else an unusable one
         (another protocol version's payload types, or exhausted limits)."""
         try:
-            return self._keep(builder.open())
+            return _keep(into, builder.open())
         except Exception as e:
             why = _why(e)
             if why in _OPEN_MEANS_NO_SERVER:
                 raise NoServerError(f"no server for '{name}': {why}") from e
             raise UnusableError(f"'{name}' cannot be used: {why}") from e
 
-    def _keep(self, port):
-        """Remembers a service or port so that ``close`` releases it, newest first."""
-        self._ports.append(port)
-        return port
+    def release_rpc(self) -> None:
+        """Releases the client port and the request-response service now, keeping the events
+        (a step connection needs them no more after attaching: the port counts against the
+        attach service's client ports)."""
+        self._client = None
+        _release(self._rpc)
 
     def close(self) -> None:
         """Releases every port and service now (ports before the services they belong to)."""
-        while self._ports:
-            port = self._ports.pop()
-            delete = getattr(port, "delete", None)
-            if delete is not None:
-                delete()
+        self._client = self._listener = None
+        _release(self._events)
+        _release(self._rpc)
+
+    def notify(self) -> None:
+        """Wakes the server (it may be asleep on the request-ready event). A lost wake-up
+        only costs latency: the server sweeps every endpoint regularly."""
+        with contextlib.suppress(Exception):
+            self._notifier.notify_with_custom_event_id(self._request_id)
 
     def send(self, request: ctypes.Structure) -> iox.PendingResponse:
         """Sends a copy of ``request`` and wakes the server. Raises ``NoServerError`` if no
         server port is connected (iceoryx2's send succeeds even then)."""
+        if self._client is None:
+            raise IpcError(f"'{self.names.rpc}': the client port was released")
         try:
             pending = self._client.send_copy(request)
         except Exception as e:
@@ -184,9 +227,7 @@ class Endpoint:
         if pending.number_of_server_connections == 0:
             pending.delete()
             raise NoServerError(f"no server for '{self.names.rpc}': no server is connected")
-        # A lost wake-up only costs latency: the server sweeps every endpoint regularly.
-        with contextlib.suppress(Exception):
-            self._notifier.notify_with_custom_event_id(self._request_id)
+        self.notify()
         return pending
 
     def take(self, response: iox.Response, into: ctypes.Structure) -> None:
@@ -196,8 +237,8 @@ class Endpoint:
 
     def wait_for(self, deadline: float, poll: Callable[[], T | None]) -> T | None:
         """Calls ``poll`` until it returns a value, or returns ``None`` at ``deadline`` (a
-        ``time.perf_counter`` value). Polls for ``spin`` seconds, then sleeps on the
-        response-ready event."""
+        ``time.perf_counter`` value). Polls for ``spin`` seconds (yielding the CPU between
+        polls), then sleeps on the response-ready event."""
         spin_until = time.perf_counter() + self.spin
         while True:
             value = poll()
@@ -213,3 +254,194 @@ class Endpoint:
                     self._listener.timed_wait(iox.Duration.from_secs_f64(deadline - now))
                 except Exception as e:
                     raise IpcError(f"waiting on '{self.names.response_ready}': {_why(e)}") from e
+            else:
+                _yield_cpu()
+
+
+class Boards:
+    """A connection's two blackboards, which the client creates (they live as long as it
+    does): the request board, with the one writer of its entry, and the reply board, with its
+    one reader. Each holds one entry (key 0 of key type ``u64``), all zeros at first.
+
+    The server opens both when it is attached, reads ``StepRequest``s from the first and
+    writes ``StepResponse``s on the second; a board holds a value, not a queue.
+    """
+
+    def __init__(self, node: iox.Node, names: wire.BoardNames) -> None:
+        self.names = names
+        self._reply_size = ctypes.sizeof(wire.StepResponse)
+        self._request_board = self._reply_board = None
+        self._writer = self._request_entry = None
+        self._reader = self._reply_entry = self._reply_config = self._last = None
+        try:
+            self._request_board = _create_board(node, names.request, wire.StepRequest())
+            self._writer = self._request_board.writer_builder().create()
+            self._request_entry = self._writer.entry(_BOARD_KEY, wire.StepRequest)
+            self._reply_board = _create_board(node, names.reply, wire.StepResponse())
+            self._reader = self._reply_board.reader_builder().create()
+            self._reply_entry = self._reader.entry(_BOARD_KEY, wire.StepResponse)
+            self._reply_config = self._reply_board.dynamic_config
+            # The value as last read: its generation tells whether the entry changed since.
+            self._last = self._reply_entry.get()
+        except Exception as e:
+            self.close()
+            raise IpcError(
+                f"creating the boards '{names.request}', '{names.reply}': {_why(e)}"
+            ) from e
+
+    @property
+    def writers(self) -> int:
+        """The reply board's number of writers: 1 while a server serves it, 0 before the
+        server attached and after it let go (it shut down, or dead-node cleanup removed a
+        killed server's writer)."""
+        return self._reply_config.number_of_writers
+
+    def write(self, request: wire.StepRequest) -> None:
+        """Replaces the request board's value with a copy of ``request``."""
+        try:
+            self._request_entry.update_with_copy(request)
+        except Exception as e:
+            raise IpcError(f"writing to '{self.names.request}': {_why(e)}") from e
+
+    def read(self, into: wire.StepResponse) -> bool:
+        """Copies the reply board's value into ``into`` if it changed since the last read
+        (its generation counter moved); ``False`` (and ``into`` untouched) otherwise."""
+        entry = self._reply_entry
+        if entry.is_up_to_date(self._last):
+            return False
+        self._last = value = entry.get()
+        ctypes.memmove(ctypes.addressof(into), value.data, self._reply_size)
+        return True
+
+    def close(self) -> None:
+        """Releases both boards now: handles before ports before services. The wheel's
+        read handle has no ``delete()``; it holds its reader and service until it is freed,
+        which CPython does as soon as the last reference (here) goes. Every handle and port
+        is forgotten here, since using a deleted one aborts the process."""
+        entry, self._request_entry = self._request_entry, None
+        if entry is not None:
+            entry.delete()
+        self._last = self._reply_entry = self._reply_config = None
+        for attr in ("_writer", "_request_board", "_reader", "_reply_board"):
+            port = getattr(self, attr)
+            setattr(self, attr, None)
+            if port is not None:
+                port.delete()
+
+
+def _create_board(node: iox.Node, name: str, initial: ctypes.Structure):
+    """Creates a board with one entry (key 0, the value ``initial``) and the protocol's
+    limits: one reader, four nodes (one writer is all a blackboard ever allows)."""
+    return (
+        node.service_builder(iox.ServiceName.new(name))
+        .blackboard_creator(_BoardKey)
+        .max_readers(wire.BOARD_MAX_READERS)
+        .max_nodes(wire.BOARD_MAX_NODES)
+        .add(_BOARD_KEY, initial)
+        .create()
+    )
+
+
+class StepConnection:
+    """One attached connection to an instance: a fresh reply tag, its two boards, the
+    request-ready notifier and (unless spinning) its response-ready listener.
+
+    Opening it attaches: the instance's attach service is opened, asked once to serve the
+    boards, and released again. Raises ``NoServerError`` when nothing serves the instance,
+    ``IkdTimeoutError`` when the attach is not answered within ``timeout``, and the
+    ``RefusedError`` of the server's status when it refuses (``TooManyClientsError``,
+    ``NoBoardsError``, ``BadVersionError``); nothing stays open then.
+    """
+
+    def __init__(
+        self, node: iox.Node, instance: str, timeout: float, wait: str, spin: float
+    ) -> None:
+        self.reply_tag = new_reply_tag()
+        self.names = wire.EndpointNames.step(instance)
+        self.endpoint = Endpoint(
+            node, self.names, wire.AttachRequest, wire.AttachResponse, self.reply_tag, wait, spin
+        )
+        self.boards: Boards | None = None
+        try:
+            self.boards = Boards(node, wire.BoardNames.of(instance, self.reply_tag))
+            self._attach(timeout)
+        except BaseException:
+            self.close()
+            raise
+        self.endpoint.release_rpc()
+        self.wake_code = self.endpoint.wake_code
+
+    def _attach(self, timeout: float) -> None:
+        endpoint = self.endpoint
+        request = wire.AttachRequest(
+            version=wire.PROTOCOL_VERSION, wake=endpoint.wake_code, reply_tag=self.reply_tag
+        )
+        response = wire.AttachResponse()
+        deadline = time.perf_counter() + timeout
+        pending = endpoint.send(request)
+
+        def poll() -> wire.AttachResponse | None:
+            connected = pending.is_connected
+            sample = pending.receive()
+            if sample is not None:
+                endpoint.take(sample, response)
+                return response
+            if not connected:
+                raise NoServerError(
+                    f"no server for '{self.names.rpc}': the server dropped the attach request "
+                    "unanswered (it shut down)"
+                )
+            return None
+
+        try:
+            received = endpoint.wait_for(deadline, poll)
+        finally:
+            pending.delete()
+        if received is None:
+            raise IkdTimeoutError(
+                f"no answer from '{self.names.rpc}' to attaching within {timeout} s: the "
+                "server is dead (iceoryx2 does not notice a killed server) or overloaded"
+            )
+        if response.status != wire.STATUS_OK:
+            raise refusal(response.status, wire.text(response.detail))
+        if response.version != wire.PROTOCOL_VERSION or response.reply_tag != self.reply_tag:
+            raise ProtocolError(
+                f"attached reply tag {self.reply_tag:#x} (version {wire.PROTOCOL_VERSION}), "
+                f"got reply tag {response.reply_tag:#x} (version {response.version})"
+            )
+
+    @property
+    def served(self) -> bool:
+        """Whether a server still holds the reply board's writer. ``False`` once it let go
+        (shut down, or killed and then cleaned up as a dead node): nothing can answer this
+        connection any more."""
+        return self.boards.writers > 0
+
+    def send(self, request: wire.StepRequest) -> None:
+        """Writes ``request`` on the request board and wakes the server."""
+        self.boards.write(request)
+        self.endpoint.notify()
+
+    def close(self) -> None:
+        """Releases the boards, ports and services now. The server lets go of its side of
+        the boards at its next dead-node cleanup (it sees the request board's writer gone)."""
+        if self.boards is not None:
+            self.boards.close()
+        self.endpoint.close()
+
+
+def _keep(into: list, port):
+    """Remembers a service or port so that ``_release`` frees it, newest first."""
+    into.append(port)
+    return port
+
+
+def _release(ports: list) -> None:
+    """Frees remembered ports and services, newest first. Ports and blackboard services have
+    ``delete()``; the wheel's request-response and event services have none and are freed
+    when their last reference goes."""
+    while ports:
+        port = ports.pop()
+        delete = getattr(port, "delete", None)
+        if delete is not None:
+            delete()

@@ -1,4 +1,4 @@
-"""The ikd wire protocol, version 1: payload structs, codes and service names.
+"""The ikd wire protocol, version 2: payload structs, codes and service names.
 
 Written from ``docs/protocol.md`` (the protocol's reference) and nothing else, so that this
 module is what any foreign client would write. ``tests/test_protocol_doc.py`` parses that
@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 #: Joint capacity of a request or response (``q``, ``dq``, joint limits).
 MAX_JOINTS = 16
 #: Task-row capacity (the full twist: ``dx``, ``weights`` and the per-row results).
@@ -36,8 +36,15 @@ DISCOVERY_SERVICE = "ikd/discovery"
 REQUEST_READY_SERVICE = "ikd/request-ready"
 #: The request id of the discovery endpoint.
 DISCOVERY_REQUEST_ID = 0
-#: Step endpoints' request ids are ``1 + fnv1a32(rpc name) % STEP_REQUEST_IDS``.
+#: Step endpoints' request ids are ``1 + fnv1a32(attach service name) % STEP_REQUEST_IDS``.
 STEP_REQUEST_IDS = 127
+#: The key of the one entry of a client's request and reply boards (key type ``u64``).
+BOARD_KEY = 0
+#: Readers of a client's board: the server (request board) or the client (reply board).
+BOARD_MAX_READERS = 1
+#: Processes that may open a client's board: the client, its server, and room for a server
+#: that died while attached and is still registered until dead-node cleanup.
+BOARD_MAX_NODES = 4
 
 _u8, _u32, _u64, _f64 = ctypes.c_uint8, ctypes.c_uint32, ctypes.c_uint64, ctypes.c_double
 
@@ -115,8 +122,27 @@ class _Payload(ctypes.Structure):
         return cls.TYPE_NAME
 
 
+class AttachRequest(_Payload):
+    TYPE_NAME = "ikd_attach_request_v2"
+    _fields_ = [
+        ("version", _u32),
+        ("wake", _u32),
+        ("reply_tag", _u64),
+    ]
+
+
+class AttachResponse(_Payload):
+    TYPE_NAME = "ikd_attach_response_v2"
+    _fields_ = [
+        ("version", _u32),
+        ("status", _u32),
+        ("reply_tag", _u64),
+        ("detail", _u8 * DETAIL_LEN),
+    ]
+
+
 class StepRequest(_Payload):
-    TYPE_NAME = "ikd_step_request_v1"
+    TYPE_NAME = "ikd_step_request_v2"
     _fields_ = [
         ("version", _u32),
         ("n_joints", _u32),
@@ -140,7 +166,7 @@ class StepRequest(_Payload):
 
 
 class StepResponse(_Payload):
-    TYPE_NAME = "ikd_step_response_v1"
+    TYPE_NAME = "ikd_step_response_v2"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -166,7 +192,7 @@ class StepResponse(_Payload):
 
 
 class DiscoveryRequest(_Payload):
-    TYPE_NAME = "ikd_discovery_request_v1"
+    TYPE_NAME = "ikd_discovery_request_v2"
     _fields_ = [
         ("version", _u32),
         ("wake", _u32),
@@ -193,7 +219,7 @@ class InstanceInfo(ctypes.Structure):
 
 
 class DiscoveryResponse(_Payload):
-    TYPE_NAME = "ikd_discovery_response_v1"
+    TYPE_NAME = "ikd_discovery_response_v2"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -221,32 +247,47 @@ def fnv1a32(data: bytes) -> int:
 
 
 class EndpointNames(NamedTuple):
-    """The three services of one endpoint (the request-ready one is shared by all)."""
+    """The three services of one endpoint (the request-ready one is shared by all): the
+    request-response service (an instance's attach service, or discovery) and its events."""
 
     rpc: str
     request_ready: str
     response_ready: str
 
-    @classmethod
-    def of(cls, base: str) -> EndpointNames:
-        return cls(base, REQUEST_READY_SERVICE, f"{base}/response-ready")
-
     @property
     def request_id(self) -> int:
-        """The event id to notify ``request_ready`` with after sending a request."""
+        """The event id to notify ``request_ready`` with after a request (a step written on
+        a board, an attach or a discovery request)."""
         if self.rpc == DISCOVERY_SERVICE:
             return DISCOVERY_REQUEST_ID
         return 1 + fnv1a32(self.rpc.encode()) % STEP_REQUEST_IDS
 
     @classmethod
     def step(cls, instance: str) -> EndpointNames:
-        """``ikd/<instance>/step`` and its events; refuses a name the protocol forbids."""
+        """``ikd/<instance>/attach`` and its events; refuses a name the protocol forbids."""
         check_instance_name(instance)
-        return cls.of(f"ikd/{instance}/step")
+        return cls(
+            f"ikd/{instance}/attach", REQUEST_READY_SERVICE, f"ikd/{instance}/response-ready"
+        )
 
     @classmethod
     def discovery(cls) -> EndpointNames:
-        return cls.of(DISCOVERY_SERVICE)
+        return cls(DISCOVERY_SERVICE, REQUEST_READY_SERVICE, f"{DISCOVERY_SERVICE}/response-ready")
+
+
+class BoardNames(NamedTuple):
+    """The two blackboards a client creates for one connection, named by its reply tag: it
+    writes ``StepRequest``s on ``request`` and reads the server's ``StepResponse``s on
+    ``reply``."""
+
+    request: str
+    reply: str
+
+    @classmethod
+    def of(cls, instance: str, reply_tag: int) -> BoardNames:
+        check_instance_name(instance)
+        base = f"ikd/{instance}/client/{reply_tag:016x}"
+        return cls(f"{base}/request", f"{base}/reply")
 
 
 _NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")

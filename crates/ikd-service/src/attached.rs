@@ -1,0 +1,116 @@
+//! One attached client as the server sees it: a reader of the client's request board and the
+//! writer of its reply board (protocol version 2, `ikd_wire::Boards`).
+//!
+//! Opening the boards allocates, once per client (when it attaches). Serving it does not: a
+//! new request is noticed by comparing the board's generation counter (one atomic load), read
+//! with one copy, and answered with one copy into the reply board.
+
+use crate::endpoint::ipc_error;
+use crate::endpoint::service_name;
+use crate::ServeError;
+use iceoryx2::port::reader::{BlackboardValue, EntryHandle, Reader};
+use iceoryx2::port::writer::{EntryHandleMut, Writer};
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::blackboard;
+use ikd_wire::{Boards, StepRequest, StepResponse, BOARD_KEY};
+
+type Board = blackboard::PortFactory<ipc::Service, u64>;
+
+/// An attached client. Fields are dropped in order: entry handles before their ports, ports
+/// before their services.
+pub struct Attached {
+    reply_tag: u64,
+    request: EntryHandle<ipc::Service, u64, StepRequest>,
+    reply: EntryHandleMut<ipc::Service, u64, StepResponse>,
+    _reader: Reader<ipc::Service, u64>,
+    _writer: Writer<ipc::Service, u64>,
+    request_board: Board,
+    _reply_board: Board,
+    /// The request as last read, with the generation it was read at: a board whose
+    /// generation still matches holds nothing new.
+    last_read: Option<BlackboardValue<StepRequest>>,
+    /// The `seq` of the last request answered (0: none; clients start at 1), so that a
+    /// request read twice (the generation check may report a change that was already read)
+    /// is answered once.
+    answered_seq: u64,
+}
+
+fn open_board(node: &Node<ipc::Service>, name: &str) -> Result<Board, ServeError> {
+    node.service_builder(&service_name(name)?)
+        .blackboard_opener::<u64>()
+        .open()
+        .map_err(|e| ipc_error("opening the board", name, e))
+}
+
+impl Attached {
+    /// Opens the boards of the client with `reply_tag` on `instance`: a reader of its request
+    /// board, the writer of its reply board. Fails if either is missing, is of another type,
+    /// or already has its writer (another server's).
+    pub fn open(
+        node: &Node<ipc::Service>,
+        instance: &str,
+        reply_tag: u64,
+    ) -> Result<Self, ServeError> {
+        let names = Boards::of(instance, reply_tag);
+        let request_board = open_board(node, &names.request)?;
+        let reply_board = open_board(node, &names.reply)?;
+        let reader = request_board
+            .reader_builder()
+            .create()
+            .map_err(|e| ipc_error("creating the board reader", &names.request, e))?;
+        let request = reader
+            .entry::<StepRequest>(&BOARD_KEY)
+            .map_err(|e| ipc_error("finding the request entry", &names.request, e))?;
+        let writer = reply_board
+            .writer_builder()
+            .create()
+            .map_err(|e| ipc_error("creating the board writer", &names.reply, e))?;
+        let reply = writer
+            .entry::<StepResponse>(&BOARD_KEY)
+            .map_err(|e| ipc_error("finding the reply entry", &names.reply, e))?;
+        Ok(Self {
+            reply_tag,
+            request,
+            reply,
+            _reader: reader,
+            _writer: writer,
+            request_board,
+            _reply_board: reply_board,
+            last_read: None,
+            answered_seq: 0,
+        })
+    }
+
+    pub fn reply_tag(&self) -> u64 {
+        self.reply_tag
+    }
+
+    /// The request on the board if it is one not answered yet; it then counts as answered
+    /// (answer it with [`Attached::reply`]).
+    pub fn new_request(&mut self) -> Option<StepRequest> {
+        if let Some(last) = &self.last_read {
+            if self.request.is_up_to_date(last) {
+                return None;
+            }
+        }
+        let read = self.request.get();
+        let request = *read;
+        self.last_read = Some(read);
+        if request.seq == self.answered_seq {
+            return None;
+        }
+        self.answered_seq = request.seq;
+        Some(request)
+    }
+
+    /// Writes the answer to the request [`Attached::new_request`] returned.
+    pub fn reply(&self, response: &StepResponse) {
+        self.reply.update_with_copy(*response);
+    }
+
+    /// The client let go of its request board (it disconnected, or died and dead-node
+    /// cleanup removed its ports): nothing will come from it any more.
+    pub fn is_abandoned(&self) -> bool {
+        self.request_board.dynamic_config().number_of_writers() == 0
+    }
+}
