@@ -124,6 +124,29 @@ fn rust_layouts() -> BTreeMap<&'static str, Layout> {
             ),
         ),
         (
+            "AttachRequest",
+            layout_of::<AttachRequest>(
+                type_name::<AttachRequest>(),
+                layout!(AttachRequest {
+                    version,
+                    wake,
+                    reply_tag
+                }),
+            ),
+        ),
+        (
+            "AttachResponse",
+            layout_of::<AttachResponse>(
+                type_name::<AttachResponse>(),
+                layout!(AttachResponse {
+                    version,
+                    status,
+                    reply_tag,
+                    detail
+                }),
+            ),
+        ),
+        (
             "DiscoveryRequest",
             layout_of::<DiscoveryRequest>(
                 type_name::<DiscoveryRequest>(),
@@ -372,6 +395,23 @@ fn the_service_names_are_the_documented_ones() {
             "{documented} is not documented"
         );
     }
+    let boards = Boards::of("left", 0x3a2f_0000_0001);
+    for name in [&boards.request, &boards.reply] {
+        let documented = name
+            .replace("left", "<instance>")
+            .replace("00003a2f00000001", "<tag>");
+        assert!(
+            doc.contains(&format!("`{documented}`")),
+            "{documented} is not documented"
+        );
+    }
+    assert!(doc.contains(&format!("key `{BOARD_KEY}` of key type `u64`")));
+    assert!(doc.contains(&format!(
+        "| readers per board (set by the client) | {BOARD_MAX_READERS} |"
+    )));
+    assert!(doc.contains(&format!(
+        "| nodes per board (set by the client) | {BOARD_MAX_NODES} |"
+    )));
     let left = format!("the request id of `{}` is {}.", step.rpc, step.request_id);
     assert!(doc.contains(&left), "{left}");
     assert!(doc.contains(&format!(
