@@ -83,6 +83,65 @@ def test_stopped_server_is_reported_at_once(own_server, sig):
     client.close()
 
 
+def test_a_stopped_server_costs_each_call_its_timeout_only(own_server):
+    """A stopped (SIGSTOP) server answers nothing, attach requests included: every call
+    fails after its own timeout, whether it steps, sends an attach request or waits again
+    for the one sent before (the same connection, until ``ATTACH_PATIENCE`` has passed);
+    once the server continues, the client carries on."""
+    own_server.start()
+    client = own_server.client(timeout=TIMEOUT)
+    client.step(TR400_Q0, TR400_DX)
+    own_server.process.send_signal(signal.SIGSTOP)
+    outcomes, tags = [], []
+    try:
+        while len(outcomes) < 2 or tags[-1] is not None:
+            outcomes.append(timed_step(client))
+            tags.append(client._connection.reply_tag if client._connection else None)
+            assert len(outcomes) < 20, "the unanswered attach was never given up"
+    finally:
+        own_server.process.send_signal(signal.SIGCONT)
+    for outcome, elapsed in outcomes:
+        assert isinstance(outcome, ikd.IkdTimeoutError), outcome
+        assert TIMEOUT <= elapsed < TIMEOUT + SLACK
+    # The step's timeout dropped the connection; the next calls waited on one attach request
+    # (one reply tag), and the last gave up on it.
+    assert tags[0] is None and len(set(tags[1:-1])) == 1, tags
+    assert all("attach" in str(outcome) for outcome, _ in outcomes[1:])
+    patience = ikd.transport.ATTACH_PATIENCE
+    assert patience <= sum(elapsed for _, elapsed in outcomes[1:]) < patience + TIMEOUT + SLACK
+    result, _ = timed_step(client)
+    assert isinstance(result, ikd.StepResult), result
+    client.close()
+
+
+def test_a_timeout_shorter_than_attaching_still_reconnects(own_server):
+    """The server opens a client's boards before it answers an attach (milliseconds): a
+    client whose timeout is shorter (a spinning one keeps to it to the µs) waits for the
+    answer over several calls instead of sending a new request each time."""
+    own_server.start()
+    client = own_server.client(timeout=0.0005, wait="spin")  # creating it waits longer
+    own_server.stop(signal.SIGTERM)
+    own_server.start()
+    failures, tags = [], set()
+    deadline = time.monotonic() + 10 * ikd.transport.ATTACH_PATIENCE
+    while True:
+        outcome, elapsed = timed_step(client)
+        tags.add(client._connection.reply_tag if client._connection else None)
+        if isinstance(outcome, ikd.StepResult):
+            break
+        assert isinstance(outcome, ikd.IkdTimeoutError), outcome
+        assert elapsed < SLACK
+        failures.append(outcome)
+        assert time.monotonic() < deadline, f"never reconnected: {failures[-3:]}"
+    assert outcome.instance_seq == 0  # answered by the restarted server
+    # A new attach request only after a step's own timeout dropped the connection (rare: a
+    # round trip takes µs), never while one is awaited.
+    step_timeouts = sum("attach" not in str(f) for f in failures)
+    tags.discard(None)
+    assert len(tags) <= 1 + step_timeouts, f"{len(tags)} attach requests: {failures}"
+    client.close()
+
+
 def test_discovery_forgets_a_killed_server(own_server):
     """Listing creates a node, and node creation cleans up dead nodes: a killed server drops
     out of discovery at once, while another live server keeps answering."""

@@ -35,12 +35,17 @@ pub struct Attached {
     answered_seq: u64,
 }
 
-fn open_board(node: &Node<ipc::Service>, name: &str) -> Result<Board, ServeError> {
+/// Errors name the board by its role (`label`), not its full name: they go back to the
+/// client in a 96-byte detail, and the client knows its boards' names.
+fn open_board(node: &Node<ipc::Service>, name: &str, label: &str) -> Result<Board, ServeError> {
     node.service_builder(&service_name(name)?)
         .blackboard_opener::<u64>()
         .open()
-        .map_err(|e| ipc_error("opening the board", name, e))
+        .map_err(|e| ipc_error("opening", label, e))
 }
+
+const REQUEST: &str = "the request board";
+const REPLY: &str = "the reply board";
 
 impl Attached {
     /// Opens the boards of the client with `reply_tag` on `instance`: a reader of its request
@@ -52,22 +57,22 @@ impl Attached {
         reply_tag: u64,
     ) -> Result<Self, ServeError> {
         let names = Boards::of(instance, reply_tag);
-        let request_board = open_board(node, &names.request)?;
-        let reply_board = open_board(node, &names.reply)?;
+        let request_board = open_board(node, &names.request, REQUEST)?;
+        let reply_board = open_board(node, &names.reply, REPLY)?;
         let reader = request_board
             .reader_builder()
             .create()
-            .map_err(|e| ipc_error("creating the board reader", &names.request, e))?;
+            .map_err(|e| ipc_error("creating a reader", REQUEST, e))?;
         let request = reader
             .entry::<StepRequest>(&BOARD_KEY)
-            .map_err(|e| ipc_error("finding the request entry", &names.request, e))?;
+            .map_err(|e| ipc_error("finding entry 0 (StepRequest)", REQUEST, e))?;
         let writer = reply_board
             .writer_builder()
             .create()
-            .map_err(|e| ipc_error("creating the board writer", &names.reply, e))?;
+            .map_err(|e| ipc_error("creating the writer", REPLY, e))?;
         let reply = writer
             .entry::<StepResponse>(&BOARD_KEY)
-            .map_err(|e| ipc_error("finding the reply entry", &names.reply, e))?;
+            .map_err(|e| ipc_error("finding entry 0 (StepResponse)", REPLY, e))?;
         Ok(Self {
             reply_tag,
             request,

@@ -223,15 +223,158 @@ fn a_missing_server_is_reported_at_once() {
     assert!(start.elapsed() < Duration::from_secs(2));
 }
 
-/// Requests written through bare iceoryx2 ports, with no request-ready notification (as if
-/// it were lost): only the server's periodic sweep can find them. An attach request and then
-/// a step on the client's boards must both be answered whether the server sleeps between
-/// requests or keeps polling (then it polls only the endpoints it expects requests from, and
-/// this one is not among them).
+/// A client speaking protocol version 2 through bare iceoryx2 ports, to send what the
+/// client library never sends: unannounced requests, bad attach requests, boards of the wrong
+/// type.
+mod raw {
+    use iceoryx2::port::notifier::Notifier;
+    use iceoryx2::port::reader::EntryHandle;
+    use iceoryx2::port::writer::EntryHandleMut;
+    use iceoryx2::prelude::*;
+    use iceoryx2::service::port_factory::{blackboard, event};
+    use ikd_client::Namespace;
+    use ikd_wire::{
+        AttachRequest, AttachResponse, Boards, Endpoint, StepRequest, StepResponse, BOARD_KEY,
+    };
+    use std::time::{Duration, Instant};
+
+    type Board = blackboard::PortFactory<ipc::Service, u64>;
+
+    /// The boards of one reply tag, with the ports a client holds on them.
+    pub struct RawBoards {
+        pub request: EntryHandleMut<ipc::Service, u64, StepRequest>,
+        pub reply: EntryHandle<ipc::Service, u64, StepResponse>,
+        _writer: iceoryx2::port::writer::Writer<ipc::Service, u64>,
+        _reader: iceoryx2::port::reader::Reader<ipc::Service, u64>,
+        _boards: [Board; 2],
+    }
+
+    pub struct RawClient {
+        names: Endpoint,
+        notifier: Notifier<ipc::Service>,
+        _request_ready: event::PortFactory<ipc::Service>,
+        /// Dropped last: every port above belongs to it.
+        pub node: Node<ipc::Service>,
+    }
+
+    fn create<T: ZeroCopySend + Copy + 'static>(
+        node: &Node<ipc::Service>,
+        name: &str,
+        zero: T,
+    ) -> Board {
+        node.service_builder(&ServiceName::new(name).unwrap())
+            .blackboard_creator::<u64>()
+            .add::<T>(BOARD_KEY, zero)
+            .create()
+            .unwrap()
+    }
+
+    impl RawClient {
+        pub fn open(ns: &Namespace, instance: &str) -> Self {
+            let node = NodeBuilder::new()
+                .config(ns.config())
+                .create::<ipc::Service>()
+                .unwrap();
+            let names = Endpoint::step(instance).unwrap();
+            let request_ready = node
+                .service_builder(&ServiceName::new(&names.request_ready).unwrap())
+                .event()
+                .open()
+                .unwrap();
+            Self {
+                notifier: request_ready.notifier_builder().create().unwrap(),
+                _request_ready: request_ready,
+                names,
+                node,
+            }
+        }
+
+        /// Creates the boards of `tag` as a client must.
+        pub fn boards(&self, instance: &str, tag: u64) -> RawBoards {
+            let names = Boards::of(instance, tag);
+            let requests = create(&self.node, &names.request, StepRequest::zeroed());
+            let replies = create(&self.node, &names.reply, StepResponse::zeroed());
+            let writer = requests.writer_builder().create().unwrap();
+            let reader = replies.reader_builder().create().unwrap();
+            RawBoards {
+                request: writer.entry::<StepRequest>(&BOARD_KEY).unwrap(),
+                reply: reader.entry::<StepResponse>(&BOARD_KEY).unwrap(),
+                _writer: writer,
+                _reader: reader,
+                _boards: [requests, replies],
+            }
+        }
+
+        /// Creates `tag`'s boards with a `u64` on the request board instead of a request.
+        pub fn wrong_request_board(&self, instance: &str, tag: u64) -> [Board; 2] {
+            let names = Boards::of(instance, tag);
+            [
+                create(&self.node, &names.request, 0u64),
+                create(&self.node, &names.reply, StepResponse::zeroed()),
+            ]
+        }
+
+        pub fn notify(&self) {
+            self.notifier
+                .notify_with_custom_event_id(EventId::new(self.names.request_id))
+                .unwrap();
+        }
+
+        /// Sends `req` to the attach service (announced or not) and polls for the answer.
+        pub fn attach(&self, req: AttachRequest, announced: bool) -> AttachResponse {
+            let attach = self
+                .node
+                .service_builder(&ServiceName::new(&self.names.rpc).unwrap())
+                .request_response::<AttachRequest, AttachResponse>()
+                .open()
+                .unwrap();
+            let port = attach.client_builder().create().unwrap();
+            let pending = port.send_copy(req).unwrap();
+            assert_eq!(pending.number_of_server_connections(), 1);
+            if announced {
+                self.notify();
+            }
+            let deadline = Instant::now() + Duration::from_secs(5);
+            loop {
+                if let Some(response) = pending.receive().unwrap() {
+                    return *response.payload();
+                }
+                assert!(Instant::now() < deadline, "attach never answered");
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        }
+    }
+
+    impl RawBoards {
+        /// Polls the reply board until it holds the answer to `seq`.
+        pub fn reply_to(&self, seq: u64) -> StepResponse {
+            let deadline = Instant::now() + Duration::from_secs(5);
+            loop {
+                let response = *self.reply.get();
+                if response.seq == seq {
+                    return response;
+                }
+                assert!(Instant::now() < deadline, "step {seq} never answered");
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        }
+    }
+}
+
+fn attach_request(reply_tag: u64) -> ikd_wire::AttachRequest {
+    ikd_wire::AttachRequest {
+        version: ikd_wire::PROTOCOL_VERSION,
+        wake: 0,
+        reply_tag,
+    }
+}
+
+/// Requests with no request-ready notification (as if it were lost): only the server's
+/// periodic sweep can find them. An attach request and then a step on the client's boards
+/// must both be answered whether the server sleeps between requests or keeps polling (then it
+/// polls only the endpoints it expects requests from, and this one is not among them).
 #[test]
 fn a_request_whose_notification_is_lost_is_answered_by_the_sweep() {
-    use iceoryx2::prelude::*;
-    use ikd_wire::{AttachRequest, AttachResponse, Boards, StepRequest, StepResponse, BOARD_KEY};
     for spin in [Duration::ZERO, Duration::from_secs(60)] {
         let ns = namespace();
         let mut c = config(&ns, &["left", "right"]);
@@ -241,76 +384,84 @@ fn a_request_whose_notification_is_lost_is_answered_by_the_sweep() {
         // Keeps a polling server polling, on the other endpoint.
         let mut busy = Client::connect("right", options(&ns, WaitStrategy::Spin)).unwrap();
         busy.step(&step_request(&Q, &DX).unwrap()).unwrap();
-        let node = NodeBuilder::new()
-            .config(ns.config())
-            .create::<ipc::Service>()
-            .unwrap();
+        let raw = raw::RawClient::open(&ns, "left");
         let tag = 0x7e57_0000_0001;
-        let boards = Boards::of("left", tag);
-        let board = |name: &str| ServiceName::new(name).unwrap();
-        let requests = node
-            .service_builder(&board(&boards.request))
-            .blackboard_creator::<u64>()
-            .add::<StepRequest>(BOARD_KEY, StepRequest::zeroed())
-            .create()
-            .unwrap();
-        let replies = node
-            .service_builder(&board(&boards.reply))
-            .blackboard_creator::<u64>()
-            .add::<StepResponse>(BOARD_KEY, StepResponse::zeroed())
-            .create()
-            .unwrap();
-        let writer = requests.writer_builder().create().unwrap();
-        let reader = replies.reader_builder().create().unwrap();
-        let reply = reader.entry::<StepResponse>(&BOARD_KEY).unwrap();
-
-        let attach = node
-            .service_builder(&board("ikd/left/attach"))
-            .request_response::<AttachRequest, AttachResponse>()
-            .open()
-            .unwrap();
-        let port = attach.client_builder().create().unwrap();
-        let pending = port
-            .send_copy(AttachRequest {
-                version: ikd_wire::PROTOCOL_VERSION,
-                wake: 0,
-                reply_tag: tag,
-            })
-            .unwrap();
-        assert_eq!(pending.number_of_server_connections(), 1);
-        let deadline = Instant::now() + Duration::from_secs(5);
-        let attached = loop {
-            if let Some(response) = pending.receive().unwrap() {
-                break *response.payload();
-            }
-            assert!(
-                Instant::now() < deadline,
-                "attach never answered (spin {spin:?})"
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        };
+        let boards = raw.boards("left", tag);
+        let attached = raw.attach(attach_request(tag), false);
         assert_eq!(attached.status, status::OK, "{}", attached.detail_str());
-
         let mut req = step_request(&Q, &DX).unwrap();
         req.seq = 7;
         req.reply_tag = tag;
-        writer
-            .entry::<StepRequest>(&BOARD_KEY)
-            .unwrap()
-            .update_with_copy(req);
-        let response = loop {
-            let response = *reply.get();
-            if response.seq == 7 {
-                break response;
-            }
-            assert!(
-                Instant::now() < deadline,
-                "step never answered (spin {spin:?})"
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        };
-        assert_eq!(response.status, status::OK);
+        boards.request.update_with_copy(req);
+        let response = boards.reply_to(7);
+        assert_eq!(response.status, status::OK, "spin {spin:?}");
     }
+}
+
+/// Every bad attach request gets its status and a detail, and the server keeps serving: a
+/// wrong version (bad_version), reply tag 0, boards that do not exist or hold another type
+/// (no_boards). Attaching twice under one tag is fine (a lost answer may be asked for again).
+#[test]
+fn bad_attach_requests_are_refused_with_their_status() {
+    let ns = namespace();
+    let _server = Running::start(config(&ns, &["left"]));
+    let raw = raw::RawClient::open(&ns, "left");
+    let refused = |req: ikd_wire::AttachRequest, expected: u32, says: &str| {
+        let response = raw.attach(req, true);
+        assert_eq!(
+            (response.status, response.version, response.reply_tag),
+            (expected, ikd_wire::PROTOCOL_VERSION, req.reply_tag)
+        );
+        let detail = response.detail_str();
+        assert!(detail.contains(says), "{detail:?} should mention {says:?}");
+    };
+    let _boards = raw.boards("left", 0x10);
+    let mut old = attach_request(0x10);
+    old.version = 1;
+    refused(old, status::BAD_VERSION, "version is 1");
+    refused(attach_request(0), status::NO_BOARDS, "must not be 0");
+    refused(attach_request(0x11), status::NO_BOARDS, "DoesNotExist");
+    let _wrong = raw.wrong_request_board("left", 0x12);
+    refused(
+        attach_request(0x12),
+        status::NO_BOARDS,
+        "entry 0 (StepRequest)",
+    );
+
+    for _ in 0..2 {
+        assert_eq!(raw.attach(attach_request(0x10), true).status, status::OK);
+    }
+    let mut client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
+    assert!(client.step(&step_request(&Q, &DX).unwrap()).is_ok());
+}
+
+/// An instance serves at most `max_clients` attached clients: one more is refused with
+/// too_many_clients (the client library reports the status), and once a client has gone a
+/// newcomer is attached in its place.
+#[test]
+fn attached_clients_are_limited_and_a_departed_one_makes_room() {
+    let ns = namespace();
+    let mut c = config(&ns, &["left"]);
+    c.limits.max_clients = 2;
+    let _server = Running::start(c);
+    let opts = options(&ns, WaitStrategy::default());
+    let mut first = Client::connect("left", opts.clone()).unwrap();
+    let raw = raw::RawClient::open(&ns, "left");
+    let boards = raw.boards("left", 0x20);
+    assert_eq!(raw.attach(attach_request(0x20), true).status, status::OK);
+    let _third_boards = raw.boards("left", 0x21);
+    let full = raw.attach(attach_request(0x21), true);
+    assert_eq!(full.status, status::TOO_MANY_CLIENTS);
+    assert!(
+        full.detail_str().contains("2 clients"),
+        "{}",
+        full.detail_str()
+    );
+
+    drop(boards);
+    let mut third = Client::connect("left", opts).unwrap();
+    assert!(third.step(&step_request(&Q, &DX).unwrap()).is_ok());
+    assert!(first.step(&step_request(&Q, &DX).unwrap()).is_ok());
 }
 
 /// A controller's steady rate makes the server anticipate its requests; pauses, bursts and

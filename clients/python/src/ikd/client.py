@@ -7,7 +7,15 @@ from typing import Iterable, Sequence
 
 from . import transport, wire
 from .discovery import discover
-from .errors import IkdTimeoutError, InputError, IpcError, NoServerError, ProtocolError, refusal
+from .errors import (
+    IkdError,
+    IkdTimeoutError,
+    InputError,
+    IpcError,
+    NoServerError,
+    ProtocolError,
+    refusal,
+)
 from .request import ModeArg, encode
 from .result import InstanceDescription, StepResult
 
@@ -25,8 +33,11 @@ class Client:
     after ``ikd serve`` was killed and restarted). A call that finds its server gone before
     it starts (the server let go of the boards since the last call) connects afresh at once.
 
-    ``timeout`` (s) bounds the wait for each response (and for the attach answer when
-    connecting). ``config`` is the path of the iceoryx2 config file of the server's namespace
+    ``timeout`` (s) bounds each wait of a call: for the response, and, when the call has to
+    connect, for the attach answer before it. An attach answer that has not come by then is
+    awaited again by the next calls, for ``transport.ATTACH_PATIENCE`` (1 s) in all, before
+    the client gives up on it; creating a client waits that long (or ``timeout``, if longer)
+    for it. ``config`` is the path of the iceoryx2 config file of the server's namespace
     (default ``$IKD_ICEORYX_CONFIG``, else iceoryx2's own lookup). ``wait`` is ``"spin"``
     (poll: lowest latency, burns a core), ``"event"`` (sleep on the response-ready event at
     once) or ``"hybrid"`` (poll ``spin`` s, then sleep).
@@ -55,28 +66,57 @@ class Client:
         self._task: list[str] | None = None
         self._connection: transport.StepConnection | None = None
         self._response = wire.StepResponse()
-        self._connect()  # a missing server is reported now, not at the first step
+        # A missing server is reported now, not at the first step; the attach answer is
+        # awaited longer than a step's (the server opens the boards first).
+        try:
+            self._connect(max(timeout, transport.ATTACH_PATIENCE))
+        except BaseException:
+            self.close()
+            raise
 
     def _live_node(self):
         if self._node is None:
             raise InputError(f"the client of '{self.instance}' is closed")
         return self._node
 
-    def _connect(self) -> transport.StepConnection:
+    def _connect(self, wait: float) -> transport.StepConnection:
+        """The attached connection, attaching afresh if there is none or its server let go;
+        waits up to ``wait`` s for the attach answer."""
         node = self._live_node()
         connection = self._connection
-        if connection is not None and not connection.served:
+        if connection is not None and connection.attached and not connection.served:
             # The server let go of the boards since the last call (it shut down, or it was
             # killed and dead-node cleanup removed its writer): nothing can answer on them,
-            # so connect afresh rather than fail a step that a server may well answer now.
+            # so attach afresh rather than fail a step that a server may well answer now.
             self._disconnect()
             connection = None
         if connection is None:
-            connection = transport.StepConnection(
-                node, self.instance, self.timeout, self._wait, self._spin
-            )
+            connection = transport.StepConnection(node, self.instance, self._wait, self._spin)
             self._connection = connection
+        if connection.attached:
+            return connection
+        try:
+            attached = connection.wait_attached(time.perf_counter() + wait)
+        except IkdError:  # no server, a refusal, a foreign answer: this attach is over
+            self._connection = None
+            connection.close()
+            raise
+        if not attached:
+            raise IkdTimeoutError(
+                f"'{self._names.rpc}' has not answered the attach request within "
+                f"{time.perf_counter() - connection.sent_at:.3f} s: the server is dead "
+                "(iceoryx2 does not notice a killed server), stopped or overloaded"
+            )
         return connection
+
+    def _still_attaching(self) -> bool:
+        """Whether an unanswered attach is young enough to be awaited by the next call."""
+        connection = self._connection
+        return (
+            connection is not None
+            and not connection.attached
+            and time.perf_counter() - connection.sent_at < transport.ATTACH_PATIENCE
+        )
 
     def _disconnect(self) -> None:
         """Forgets the connection after a failure. Dead nodes (a killed server) are cleaned
@@ -155,13 +195,15 @@ class Client:
         try:
             return self._exchange(request)
         except _CONNECTION_LOST:
-            self._disconnect()
+            if not self._still_attaching():
+                self._disconnect()
             raise
 
     def _exchange(self, request: wire.StepRequest) -> wire.StepResponse:
-        connection = self._connect()
+        connection = self._connect(self.timeout)
         # The timeout bounds the wait for the response; a reconnect (a few ms of opening and
-        # an attach, on the first call after a failure only) comes before it.
+        # attaching, on the first call after a failure only) comes before it, and may take a
+        # timeout of its own.
         deadline = time.perf_counter() + self.timeout
         self._seq += 1
         request.seq = self._seq

@@ -32,7 +32,6 @@ import iceoryx2 as iox
 from . import wire
 from .errors import (
     IkdError,
-    IkdTimeoutError,
     InputError,
     IpcError,
     NoServerError,
@@ -49,6 +48,14 @@ CONFIG_ENV = "IKD_ICEORYX_CONFIG"
 #: catching it by polling saves a wake-up (15-60 µs), while a slow or dead server costs no
 #: CPU after this.
 DEFAULT_SPIN = 50e-6
+
+#: How long a connection's attach request may stay unanswered (s) before the client gives up
+#: on it (closes the connection, cleans up dead nodes, and attaches afresh on the next call).
+#: The server opens the client's boards before it answers, which took 3-25 ms here: more than
+#: a short step timeout (one 100 Hz period), so a call that finds the answer not yet there
+#: raises ``IkdTimeoutError`` but keeps the request for the next call to wait on. Creating a
+#: client waits this long (or its timeout, if longer) for the answer.
+ATTACH_PATIENCE = 1.0
 
 WAIT_STRATEGIES = ("spin", "event", "hybrid")
 
@@ -343,65 +350,68 @@ def _create_board(node: iox.Node, name: str, initial: ctypes.Structure):
 
 
 class StepConnection:
-    """One attached connection to an instance: a fresh reply tag, its two boards, the
-    request-ready notifier and (unless spinning) its response-ready listener.
+    """One connection to an instance: a fresh reply tag, its two boards, the request-ready
+    notifier and (unless spinning) its response-ready listener.
 
-    Opening it attaches: the instance's attach service is opened, asked once to serve the
-    boards, and released again. Raises ``NoServerError`` when nothing serves the instance,
-    ``IkdTimeoutError`` when the attach is not answered within ``timeout``, and the
-    ``RefusedError`` of the server's status when it refuses (``TooManyClientsError``,
-    ``NoBoardsError``, ``BadVersionError``); nothing stays open then.
+    Opening it sends the attach request (``NoServerError`` when nothing serves the
+    instance); ``wait_attached`` then waits for the answer, as long as the caller allows, so
+    that a slow answer (the server opens both boards first: milliseconds, more than a short
+    step timeout) may be awaited over several calls. Once attached, the attach service is
+    released: steps need only the boards and the events.
     """
 
-    def __init__(
-        self, node: iox.Node, instance: str, timeout: float, wait: str, spin: float
-    ) -> None:
+    def __init__(self, node: iox.Node, instance: str, wait: str, spin: float) -> None:
         self.reply_tag = new_reply_tag()
         self.names = wire.EndpointNames.step(instance)
         self.endpoint = Endpoint(
             node, self.names, wire.AttachRequest, wire.AttachResponse, self.reply_tag, wait, spin
         )
+        self.wake_code = self.endpoint.wake_code
+        self.attached = False
         self.boards: Boards | None = None
+        self._pending = None
+        self._response = wire.AttachResponse()
         try:
+            # The boards first: the server opens them as soon as it reads the request.
             self.boards = Boards(node, wire.BoardNames.of(instance, self.reply_tag))
-            self._attach(timeout)
+            request = wire.AttachRequest(
+                version=wire.PROTOCOL_VERSION, wake=self.wake_code, reply_tag=self.reply_tag
+            )
+            self._pending = self.endpoint.send(request)
         except BaseException:
             self.close()
             raise
-        self.endpoint.release_rpc()
-        self.wake_code = self.endpoint.wake_code
+        #: When the attach request was sent (``time.perf_counter``).
+        self.sent_at = time.perf_counter()
 
-    def _attach(self, timeout: float) -> None:
-        endpoint = self.endpoint
-        request = wire.AttachRequest(
-            version=wire.PROTOCOL_VERSION, wake=endpoint.wake_code, reply_tag=self.reply_tag
-        )
-        response = wire.AttachResponse()
-        deadline = time.perf_counter() + timeout
-        pending = endpoint.send(request)
-
-        def poll() -> wire.AttachResponse | None:
-            connected = pending.is_connected
-            sample = pending.receive()
-            if sample is not None:
-                endpoint.take(sample, response)
-                return response
-            if not connected:
-                raise NoServerError(
-                    f"no server for '{self.names.rpc}': the server dropped the attach request "
-                    "unanswered (it shut down)"
-                )
-            return None
-
-        try:
-            received = endpoint.wait_for(deadline, poll)
-        finally:
-            pending.delete()
-        if received is None:
-            raise IkdTimeoutError(
-                f"no answer from '{self.names.rpc}' to attaching within {timeout} s: the "
-                "server is dead (iceoryx2 does not notice a killed server) or overloaded"
+    def _poll_attach(self) -> wire.AttachResponse | None:
+        pending = self._pending
+        connected = pending.is_connected
+        sample = pending.receive()
+        if sample is not None:
+            self.endpoint.take(sample, self._response)
+            return self._response
+        if not connected:
+            raise NoServerError(
+                f"no server for '{self.names.rpc}': the server dropped the attach request "
+                "unanswered (it shut down)"
             )
+        return None
+
+    def wait_attached(self, deadline: float) -> bool:
+        """Waits until ``deadline`` (a ``time.perf_counter`` value) for the attach answer;
+        ``True`` once attached, ``False`` if it has not come yet (wait again later, or give
+        up and close). Raises ``NoServerError`` when the server dropped the request, the
+        ``RefusedError`` of the server's status when it refused (``TooManyClientsError``,
+        ``NoBoardsError``, ``BadVersionError``), ``ProtocolError`` for an answer to another
+        request: the connection is useless then, close it."""
+        if self.attached:
+            return True
+        response = self.endpoint.wait_for(deadline, self._poll_attach)
+        if response is None:
+            return False
+        self._pending.delete()
+        self._pending = None
         if response.status != wire.STATUS_OK:
             raise refusal(response.status, wire.text(response.detail))
         if response.version != wire.PROTOCOL_VERSION or response.reply_tag != self.reply_tag:
@@ -409,12 +419,16 @@ class StepConnection:
                 f"attached reply tag {self.reply_tag:#x} (version {wire.PROTOCOL_VERSION}), "
                 f"got reply tag {response.reply_tag:#x} (version {response.version})"
             )
+        # Its one client port counts against the attach service's: let it go.
+        self.endpoint.release_rpc()
+        self.attached = True
+        return True
 
     @property
     def served(self) -> bool:
-        """Whether a server still holds the reply board's writer. ``False`` once it let go
-        (shut down, or killed and then cleaned up as a dead node): nothing can answer this
-        connection any more."""
+        """Whether a server holds the reply board's writer. ``False`` before attaching and
+        once the server let go (shut down, or killed and then cleaned up as a dead node):
+        nothing can answer on the boards then."""
         return self.boards.writers > 0
 
     def send(self, request: wire.StepRequest) -> None:
@@ -423,8 +437,12 @@ class StepConnection:
         self.endpoint.notify()
 
     def close(self) -> None:
-        """Releases the boards, ports and services now. The server lets go of its side of
-        the boards at its next dead-node cleanup (it sees the request board's writer gone)."""
+        """Releases the pending attach, the boards, ports and services now. The server lets
+        go of its side of the boards when it sees the request board's writer gone (at its
+        next dead-node cleanup, or when another client needs the place)."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.delete()
         if self.boards is not None:
             self.boards.close()
         self.endpoint.close()
