@@ -1,17 +1,14 @@
 //! [`Client`]: steps one served instance.
 
-use crate::boards::ClientBoards;
-use crate::connection::{create_node, Connection};
+use crate::attach::{Attached, Attaching, Attachment};
+use crate::connection::create_node;
 use crate::discovery::{discover, InstanceDescription};
-use crate::{ClientError, ClientOptions};
+use crate::{ClientError, ClientOptions, WaitStrategy};
 use iceoryx2::prelude::*;
 use ikd_wire::codes::status;
-use ikd_wire::{
-    AttachRequest, AttachResponse, Endpoint, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS,
-    PROTOCOL_VERSION,
-};
+use ikd_wire::{Endpoint, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS, PROTOCOL_VERSION};
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// A reply tag unique among live processes: the pid and a per-process counter.
 pub(crate) fn new_reply_tag() -> u64 {
@@ -37,13 +34,6 @@ pub fn step_request(q: &[f64], dx: &[f64]) -> Result<StepRequest, ClientError> {
     Ok(req)
 }
 
-/// One attachment to an instance: the boards the steps travel on and the attach endpoint's
-/// ports, whose notifier and listener wake the server and this client for every step.
-struct Attachment {
-    boards: ClientBoards,
-    connection: Connection<AttachRequest, AttachResponse>,
-}
-
 /// A connection to one instance's step endpoint. It survives its server: after a timeout or
 /// a lost server it drops its boards and ports, and the next call attaches afresh (with a
 /// new reply tag), so the same client resumes once a server serves the instance again.
@@ -58,12 +48,16 @@ pub struct Client {
     /// Names this client's discovery listener.
     reply_tag: u64,
     seq: u64,
+    /// Set once the server has answered an attach request.
     attachment: Option<Attachment>,
+    /// An attach request still unanswered (only while `attachment` is `None`).
+    attaching: Option<Attaching>,
 }
 
 impl Client {
     /// Connects to `instance` (attaching to its server); fails at once if no server serves
-    /// it, or within the timeout if the server does not answer.
+    /// it, or if the server does not answer within its timeout or [`crate::ATTACH_PATIENCE`],
+    /// whichever is longer.
     pub fn connect(instance: &str, options: ClientOptions) -> Result<Self, ClientError> {
         let names = Endpoint::step(instance).map_err(|e| ClientError::NoServer {
             service: instance.to_string(),
@@ -78,9 +72,18 @@ impl Client {
             reply_tag: new_reply_tag(),
             seq: 0,
             attachment: None,
+            attaching: None,
         };
-        client.ensure_attached()?;
-        Ok(client)
+        loop {
+            let error = match client.ensure_attached() {
+                Ok(_) => return Ok(client),
+                Err(e) => e,
+            };
+            // A timeout with the attach still pending: its patience is not used up yet.
+            if !(matches!(error, ClientError::Timeout { .. }) && client.attaching.is_some()) {
+                return Err(error);
+            }
+        }
     }
 
     pub fn instance(&self) -> &str {
@@ -91,81 +94,57 @@ impl Client {
         &self.options
     }
 
-    /// Attaches afresh if the last attachment was dropped.
-    fn ensure_attached(&mut self) -> Result<(), ClientError> {
-        if self.attachment.is_none() {
-            let result = self.attach();
-            if result.as_ref().is_err_and(ClientError::is_connection_lost) {
-                self.node.try_cleanup_dead_nodes();
-            }
-            self.attachment = Some(result?);
+    /// The attachment, attaching first if there is none: sends an attach request unless one
+    /// is pending, and waits for its answer for at most the timeout. An answer still missing
+    /// then is a `Timeout` error, and the next call waits on for the same answer.
+    fn ensure_attached(&mut self) -> Result<&mut Attachment, ClientError> {
+        // `if let Some(a) = &mut self.attachment { return Ok(a) }` is refused by today's
+        // borrow checker (the borrow would extend over the insert below).
+        #[allow(clippy::unnecessary_unwrap)]
+        if self.attachment.is_some() {
+            return Ok(self.attachment.as_mut().expect("checked just above"));
         }
-        Ok(())
-    }
-
-    /// Creates the boards of a fresh reply tag and asks the server to serve them.
-    fn attach(&self) -> Result<Attachment, ClientError> {
-        let reply_tag = new_reply_tag();
-        let wait = self.options.wait;
-        let boards = ClientBoards::create(&self.node, &self.instance, reply_tag)?;
-        let connection: Connection<AttachRequest, AttachResponse> =
-            Connection::open(&self.node, &self.names, reply_tag, wait)?;
-        let deadline = Instant::now() + self.options.timeout;
-        let service = &self.names.rpc;
-        let request = AttachRequest {
-            version: PROTOCOL_VERSION,
-            wake: wait.wake_code(),
-            reply_tag,
+        let (timeout, wait) = (self.options.timeout, self.options.wait);
+        let deadline = Instant::now() + timeout;
+        let pending = match self.attaching.take() {
+            Some(pending) => Ok(pending),
+            None => Attaching::start(&self.node, &self.names, &self.instance, wait, timeout),
         };
-        let (pending, servers) = connection.send(request)?;
-        if servers == 0 {
-            return Err(ClientError::NoServer {
-                service: service.clone(),
-                why: "no server is connected".into(),
-            });
-        }
-        let response = connection.wait_for(wait, deadline, || {
-            let connected = pending.is_connected();
-            match pending.receive() {
-                Ok(Some(response)) => Ok(Some(*response.payload())),
-                Ok(None) if !connected => Err(ClientError::NoServer {
-                    service: service.clone(),
-                    why: "the server dropped the attach request unanswered".into(),
-                }),
-                Ok(None) => Ok(None),
-                Err(e) => Err(ClientError::ipc("receiving the attach response", e)),
+        match pending.and_then(|p| p.wait(&self.names.rpc, wait, deadline)) {
+            Ok(Attached::Yes(attachment)) => Ok(self.attachment.insert(attachment)),
+            Ok(Attached::NotYet(pending)) => {
+                self.attaching = Some(pending);
+                Err(ClientError::Timeout {
+                    service: self.names.rpc.clone(),
+                    after: timeout,
+                })
             }
-        })?;
-        let response = response.ok_or_else(|| ClientError::Timeout {
-            service: service.clone(),
-            after: self.options.timeout,
-        })?;
-        match response.status {
-            status::OK => Ok(Attachment { boards, connection }),
-            code => Err(ClientError::Unusable {
-                service: service.clone(),
-                why: format!(
-                    "the server refused to attach ({}): {}",
-                    status::name(code),
-                    response.detail_str()
-                ),
-            }),
+            Err(e) => {
+                // A killed server is cleaned up, so the next attempt sees only live ones.
+                self.node.try_cleanup_dead_nodes();
+                Err(e)
+            }
         }
-    }
-
-    /// Forgets the attachment after a failure. Dead nodes (a killed server) are cleaned up
-    /// so the next attach sees only live servers; this costs tens of µs, only on failures.
-    fn disconnect(&mut self) {
-        self.attachment = None;
-        self.node.try_cleanup_dead_nodes();
     }
 
     /// One step. `req.seq`, `version`, `wake` and `reply_tag` are set by the client; the
     /// rest is sent as given. A refusal is `Err(Rejected)`; an `Ok` response has status OK.
+    /// The timeout counts from after attaching, if this call had to (re)attach.
     pub fn step(&mut self, req: &StepRequest) -> Result<StepResponse, ClientError> {
-        let result = self.exchange(req);
+        // iceoryx2 captures SIGINT/SIGTERM once it is loaded, so a caller stepping in a loop
+        // would never stop on Ctrl-C: surface the signal as an error instead.
+        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+            return Err(ClientError::Interrupted);
+        }
+        self.seq += 1;
+        let (seq, timeout, wait) = (self.seq, self.options.timeout, self.options.wait);
+        let result = exchange(self.ensure_attached()?, req, seq, timeout, wait);
         if result.as_ref().is_err_and(ClientError::is_connection_lost) {
-            self.disconnect();
+            // Forgets the boards and ports; the next call attaches afresh. Dead nodes (a
+            // killed server) are cleaned up so that it sees only live servers; this costs
+            // tens of µs, only on failures.
+            self.attachment = None;
+            self.node.try_cleanup_dead_nodes();
         }
         let resp = result?;
         if resp.status != status::OK {
@@ -175,53 +154,6 @@ impl Client {
             });
         }
         Ok(resp)
-    }
-
-    fn exchange(&mut self, req: &StepRequest) -> Result<StepResponse, ClientError> {
-        // iceoryx2 captures SIGINT/SIGTERM once it is loaded, so a caller stepping in a loop
-        // would never stop on Ctrl-C: surface the signal as an error instead.
-        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
-            return Err(ClientError::Interrupted);
-        }
-        self.ensure_attached()?;
-        let (timeout, wait) = (self.options.timeout, self.options.wait);
-        let deadline = Instant::now() + timeout;
-        let attachment = self.attachment.as_mut().expect("just attached");
-        self.seq += 1;
-        let mut req = *req;
-        req.version = PROTOCOL_VERSION;
-        req.seq = self.seq;
-        req.reply_tag = attachment.connection.reply_tag();
-        req.wake = wait.wake_code();
-        attachment.boards.write(&req);
-        attachment.connection.notify();
-        let service = &self.names.rpc;
-        let Attachment { boards, connection } = attachment;
-        let response = connection.wait_for(wait, deadline, || {
-            // Read the server's presence first: a server that answers and then shuts down
-            // lets go of the board after writing, so the answer is then visible.
-            let served = boards.has_server();
-            match boards.reply_to(req.seq) {
-                Some(response) => Ok(Some(response)),
-                None if !served => Err(ClientError::NoServer {
-                    service: service.clone(),
-                    why: "the server let go of this client unanswered (it shut down)".into(),
-                }),
-                None => Ok(None),
-            }
-        })?;
-        // Lazily: the error's service name is a String, and a step must not allocate.
-        let response = response.ok_or_else(|| ClientError::Timeout {
-            service: service.clone(),
-            after: timeout,
-        })?;
-        if response.version != PROTOCOL_VERSION {
-            return Err(ClientError::Protocol(format!(
-                "sent version {PROTOCOL_VERSION}, got a reply of version {}",
-                response.version
-            )));
-        }
-        Ok(response)
     }
 
     /// The served description of this client's instance (via discovery).
@@ -234,4 +166,52 @@ impl Client {
                 why: "no server lists this instance".into(),
             })
     }
+}
+
+/// Writes `req` as step `seq` on the boards and waits for its answer.
+fn exchange(
+    attachment: &mut Attachment,
+    req: &StepRequest,
+    seq: u64,
+    timeout: Duration,
+    wait: WaitStrategy,
+) -> Result<StepResponse, ClientError> {
+    let Attachment {
+        boards,
+        connection,
+        service,
+    } = attachment;
+    let deadline = Instant::now() + timeout;
+    let mut req = *req;
+    req.version = PROTOCOL_VERSION;
+    req.seq = seq;
+    req.reply_tag = connection.reply_tag();
+    req.wake = wait.wake_code();
+    boards.write(&req);
+    connection.notify();
+    let response = connection.wait_for(wait, deadline, || {
+        // Read the server's presence first: a server that answers and then shuts down lets
+        // go of the board after writing, so the answer is then visible.
+        let served = boards.has_server();
+        match boards.reply_to(seq) {
+            Some(response) => Ok(Some(response)),
+            None if !served => Err(ClientError::NoServer {
+                service: service.clone(),
+                why: "the server let go of this client unanswered (it shut down)".into(),
+            }),
+            None => Ok(None),
+        }
+    })?;
+    // Lazily: the error's service name is a String, and a step must not allocate.
+    let response = response.ok_or_else(|| ClientError::Timeout {
+        service: service.clone(),
+        after: timeout,
+    })?;
+    if response.version != PROTOCOL_VERSION {
+        return Err(ClientError::Protocol(format!(
+            "sent version {PROTOCOL_VERSION}, got a reply of version {}",
+            response.version
+        )));
+    }
+    Ok(response)
 }

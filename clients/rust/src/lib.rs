@@ -11,6 +11,7 @@
 //! # Ok::<(), ikd_client::ClientError>(())
 //! ```
 
+mod attach;
 mod boards;
 mod client;
 mod connection;
@@ -19,6 +20,7 @@ mod error;
 mod namespace;
 mod options;
 
+pub use attach::ATTACH_PATIENCE;
 pub use client::{step_request, Client};
 pub use discovery::{list_instances, InstanceDescription, JointRange};
 pub use error::ClientError;

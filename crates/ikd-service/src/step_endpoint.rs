@@ -158,11 +158,15 @@ fn attach_client(
             format!("'{instance}' already serves {max_clients} clients (ikd serve --max-clients)"),
         ));
     }
+    let opening = std::time::Instant::now();
     let client = Attached::open(node, instance, req.reply_tag)
         .map_err(|e| (status::NO_BOARDS, e.to_string()))?;
+    // Opening the boards holds up the serving loop, every instance's steps included: logged,
+    // so that a deployment sees what a connecting client costs.
     tracing::info!(
         instance,
         reply_tag = format_args!("{:016x}", req.reply_tag),
+        open_us = opening.elapsed().as_micros() as u64,
         "client attached"
     );
     clients.push(client);

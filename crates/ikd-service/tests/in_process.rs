@@ -488,3 +488,36 @@ fn a_periodic_client_is_answered_through_pauses_and_irregular_gaps() {
     let reports = server.stop();
     assert_eq!(reports[0].stats.ok(), steps);
 }
+
+/// An attach is answered in milliseconds (the server opens the client's boards first), which
+/// may be longer than a control loop's timeout: a client with a 1 ms timeout must still get
+/// back to stepping after its server is replaced, waiting for one attach answer over several
+/// calls rather than sending a new attach request on each.
+#[test]
+fn a_client_with_a_timeout_shorter_than_an_attach_reconnects_to_a_new_server() {
+    let ns = namespace();
+    let server = Running::start(config(&ns, &["left"]));
+    let mut opts = options(&ns, WaitStrategy::default());
+    opts.timeout = Duration::from_millis(1);
+    let mut client = Client::connect("left", opts).unwrap();
+    let req = step_request(&Q, &DX).unwrap();
+    client.step(&req).unwrap();
+    server.stop();
+    assert!(matches!(
+        client.step(&req),
+        Err(ClientError::NoServer { .. } | ClientError::Timeout { .. })
+    ));
+    let _server = Running::start(config(&ns, &["left"]));
+    let start = Instant::now();
+    let mut failures = Vec::new();
+    loop {
+        match client.step(&req) {
+            Ok(_) => break,
+            Err(e) => failures.push(e.to_string()),
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "never reconnected; failures: {failures:?}"
+        );
+    }
+}
