@@ -66,6 +66,9 @@ pub struct MultiResult {
     /// Completed steps per instance per second, averaged over the instances.
     pub achieved_hz: f64,
     pub deadline_misses: u64,
+    /// Of the misses, the ticks a client reached only after their deadline had passed (never
+    /// sent): the client was not running, so these tell client scheduling from a late server.
+    pub skipped: u64,
     /// Ticks of the paced run, every instance's together: completed steps, failed ones and the
     /// skipped ones (the denominator of the misses).
     pub scheduled: u64,
@@ -176,6 +179,7 @@ fn level(
         duration_s: elapsed,
         achieved_hz: steps_per_s(&paced) / instances as f64,
         deadline_misses: paced.iter().map(|o| o.deadline_misses).sum(),
+        skipped: paced.iter().map(|o| o.skipped).sum(),
         scheduled: steps + paced.iter().map(|o| o.errors + o.skipped).sum::<u64>(),
         steps,
         errors: paced.iter().chain(&flat).map(|o| o.errors).sum(),

@@ -88,13 +88,13 @@ fn ipc_table(r: &Results) -> String {
 fn multi_table(r: &Results) -> String {
     let mut out = String::from(
         "### Many robots, one server (round trips in µs)\n\n\
-         | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses (of ticks) | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses (of ticks; skipped) | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in r.multi.iter().chain(&r.multi_aligned) {
         let _ = writeln!(
             out,
-            "| {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            "| {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {}; {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
             m.placement,
             m.polling.spin_us,
             m.polling.anticipate_us,
@@ -105,6 +105,7 @@ fn multi_table(r: &Results) -> String {
             m.achieved_hz,
             m.deadline_misses,
             m.scheduled,
+            m.skipped,
             us(m.p50_ns),
             us(m.p99_ns),
             us(m.p999_ns),

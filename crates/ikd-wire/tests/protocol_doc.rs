@@ -235,7 +235,7 @@ fn tables(doc: &str) -> Vec<(Vec<String>, Vec<Vec<String>>, String)> {
     out
 }
 
-/// `StepRequest (`ikd_step_request_v1`, 312 bytes, alignment 8)` → parts.
+/// `StepRequest (`ikd_step_request_v2`, 312 bytes, alignment 8)` → parts.
 fn parse_heading(heading: &str) -> (String, Option<String>, usize, usize) {
     let (name, rest) = heading.split_once(" (").expect("a layout heading");
     let parts: Vec<&str> = rest.trim_end_matches(')').split(", ").collect();

@@ -37,7 +37,8 @@ pub struct Args {
     /// answers a request whose wake-up was lost, or a client that never notifies).
     #[arg(long, default_value_t = 10)]
     sweep_ms: u64,
-    /// Client ports each instance accepts.
+    /// Clients each instance serves at once (attached clients, and client ports of its attach
+    /// service).
     #[arg(long, default_value_t = Limits::default().max_clients)]
     max_clients: usize,
     /// iceoryx2 config file (its root path and prefix select the namespace clients must use;
