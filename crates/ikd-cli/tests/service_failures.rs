@@ -83,6 +83,35 @@ fn a_client_killed_mid_request_leaves_the_server_and_the_others_serving() {
     assert!(server.is_running());
 }
 
+/// A client killed while attached (its boards and ports left behind) is let go by the server
+/// once the server's own dead-node cleanup, on its background thread, has removed the dead
+/// process's ports: nobody else in the namespace creates a node or opens a service meanwhile,
+/// which would clean up too.
+#[test]
+fn a_killed_clients_attachment_is_released_by_the_servers_cleanup() {
+    let sandbox = Sandbox::new();
+    let mut server = sandbox.spawn_serve_with(&["left=tr400"], &["--cleanup-ms", "200"]);
+    server.wait_until_serving(&sandbox, "left");
+    let mut pinger = sandbox
+        .ikd(&["ping", "left", "--count", "100000000", "--wait", "spin"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !server.log().contains("client attached") {
+        assert!(Instant::now() < deadline, "never attached:\n{}", server.log());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    pinger.kill().unwrap();
+    pinger.wait().unwrap();
+    while !server.log().contains("client detached") {
+        assert!(Instant::now() < deadline, "never detached:\n{}", server.log());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(server.is_running());
+}
+
 #[test]
 fn a_second_server_for_an_instance_is_refused_and_the_first_keeps_serving() {
     let sandbox = Sandbox::new();

@@ -14,6 +14,7 @@ pub mod convert;
 mod endpoint;
 mod error;
 mod fixed_text;
+mod housekeeping;
 mod instance;
 mod realtime;
 mod server;

@@ -16,6 +16,7 @@
 use crate::cadence::{Cadence, Watch};
 use crate::convert::instance_info;
 use crate::endpoint::{Owner, ServedEndpoint};
+use crate::housekeeping;
 use crate::instance::Instance;
 use crate::realtime::Realtime;
 use crate::stats::Stats;
@@ -188,6 +189,8 @@ pub struct Server {
     slots: Vec<Slot>,
     directory: Box<DiscoveryResponse>,
     windows: Windows,
+    /// The namespace, for the cleanup thread's node.
+    iceoryx: Config,
     cleanup_interval: Duration,
     sweep_interval: Duration,
     summary_interval: Duration,
@@ -312,6 +315,7 @@ impl Server {
                 spin: config.spin,
                 lead: config.anticipate,
             },
+            iceoryx,
             cleanup_interval: config.cleanup_interval,
             sweep_interval: config.sweep_interval,
             summary_interval: config.summary_interval,
@@ -321,11 +325,41 @@ impl Server {
     }
 
     /// Serves until `shutdown` is set or SIGINT/SIGTERM arrives, then returns each instance's
-    /// totals. Nothing a client sends ends this loop.
+    /// totals. Nothing a client sends ends this loop. Dead-node cleanup runs meanwhile on a
+    /// thread of its own (`crate::housekeeping`).
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
         if std::thread::current().id() != self.started_on {
             self.realtime.apply()?;
         }
+        let cleanup_done = AtomicBool::new(false);
+        let (iceoryx, interval, done) =
+            (self.iceoryx.clone(), self.cleanup_interval, &cleanup_done);
+        std::thread::scope(|scope| {
+            let cleanup = std::thread::Builder::new()
+                .name("ikd-cleanup".into())
+                // Small: with --lock-memory (mlockall) a thread's whole stack is resident.
+                .stack_size(512 * 1024)
+                .spawn_scoped(scope, move || {
+                    housekeeping::clean_dead_nodes(&iceoryx, interval, done)
+                });
+            if let Err(e) = &cleanup {
+                tracing::warn!(error = %e, "no cleanup thread: dead clients are not cleaned up");
+            }
+            let served = self.serve(shutdown);
+            cleanup_done.store(true, Ordering::Relaxed);
+            if let Ok(thread) = cleanup {
+                match thread.join() {
+                    Ok(Ok(())) => {}
+                    Ok(Err(e)) => tracing::warn!(error = %e, "dead-node cleanup failed"),
+                    Err(_) => tracing::warn!("the cleanup thread panicked"),
+                }
+            }
+            served
+        })
+    }
+
+    /// The serving loop of [`Server::run`].
+    fn serve(&mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
         precise_timers();
         let start = Instant::now();
         let mut next_drain = start;
@@ -407,8 +441,8 @@ impl Server {
                     break;
                 }
                 if now >= next_cleanup {
+                    // The cleanup thread removed dead clients' ports; let go of them.
                     next_cleanup = now + self.cleanup_interval;
-                    self.node.try_cleanup_dead_nodes();
                     self.ports.release_abandoned();
                 }
                 if now >= next_summary {
