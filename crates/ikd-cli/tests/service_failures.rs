@@ -100,13 +100,21 @@ fn a_killed_clients_attachment_is_released_by_the_servers_cleanup() {
         .unwrap();
     let deadline = Instant::now() + Duration::from_secs(10);
     while !server.log().contains("client attached") {
-        assert!(Instant::now() < deadline, "never attached:\n{}", server.log());
+        assert!(
+            Instant::now() < deadline,
+            "never attached:\n{}",
+            server.log()
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     pinger.kill().unwrap();
     pinger.wait().unwrap();
     while !server.log().contains("client detached") {
-        assert!(Instant::now() < deadline, "never detached:\n{}", server.log());
+        assert!(
+            Instant::now() < deadline,
+            "never detached:\n{}",
+            server.log()
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     assert!(server.is_running());
