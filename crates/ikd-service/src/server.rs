@@ -182,7 +182,10 @@ struct Watched {
 
 /// A started server: services created, ports open, not yet serving.
 pub struct Server {
-    node: Node<ipc::Service>,
+    /// The node every service and port of the server belongs to: kept while serving.
+    _node: Node<ipc::Service>,
+    /// Opens the boards of attaching clients (see [`Server::start`]).
+    boards_node: Node<ipc::Service>,
     ports: Ports,
     request_ready: RequestReady,
     /// One per instance, in the order of `ports.steps`.
@@ -253,6 +256,17 @@ impl Server {
             .config(&iceoryx)
             .create::<ipc::Service>()
             .map_err(|e| node_error("creating the node", e))?;
+        // Clients' boards are opened on a node of their own that skips iceoryx2's dead-node
+        // scan on every open: the boards are fresh (their client just created them), dead
+        // nodes are cleaned up by the cleanup thread, and the scan was 40 % of the time an
+        // attach holds up the serving loop (about 2.8 -> 1.7 ms in release here).
+        let mut boards_config = iceoryx.clone();
+        boards_config.global.service.cleanup_dead_nodes_on_open = false;
+        let boards_node = NodeBuilder::new()
+            .name(&"ikd-serve-boards".try_into().expect("a valid node name"))
+            .config(&boards_config)
+            .create::<ipc::Service>()
+            .map_err(|e| node_error("creating the boards node", e))?;
         let mut directory = Box::new(DiscoveryResponse::zeroed());
         directory.version = PROTOCOL_VERSION;
         directory.server_pid = std::process::id();
@@ -302,7 +316,8 @@ impl Server {
             );
         }
         Ok(Self {
-            node,
+            _node: node,
+            boards_node,
             ports: Ports {
                 steps,
                 discovery,
@@ -413,7 +428,7 @@ impl Server {
             self.ports.answer_ready(
                 ready,
                 &mut self.slots,
-                &self.node,
+                &self.boards_node,
                 &self.directory,
                 seen,
                 self.windows,
@@ -426,7 +441,7 @@ impl Server {
                 };
                 let swept = self.ports.answer_all(
                     &mut self.slots,
-                    &self.node,
+                    &self.boards_node,
                     &self.directory,
                     seen,
                     self.windows,
