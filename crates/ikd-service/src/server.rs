@@ -1,17 +1,19 @@
-//! The serving loop: every instance's endpoint plus discovery on one node and one thread.
+//! The serving loop: every instance's endpoint plus discovery on one thread (dead-node cleanup
+//! on a second, `crate::housekeeping`).
 //!
 //! Clients announce each request (a step on their request board, or an attach or discovery
 //! request) on the one shared request-ready event service with their endpoint's request id
 //! (`crate::wakeup`): the loop drains that single listener and polls only the endpoints the
-//! drained ids name, so a request costs the same however many instances are served. Idle waiting is hybrid: after an endpoint's last request the loop keeps polling
-//! it for `spin` (a request arriving then is answered without a wake-up's latency), then sleeps
-//! on the listener. Endpoints whose requests come periodically are anticipated instead
-//! (`crate::cadence`): the loop sleeps until just before the next one is due and polls for it.
-//! While polling it checks the endpoints it expects requests from directly (shared memory, no
-//! system call) and drains the listener only every `DRAIN_EVERY`, for the others. A sweep of every endpoint
-//! every `sweep_interval` answers a request whose notification never came. Housekeeping
-//! (dead-node cleanup, the latency summary, the signal check under load) runs on its own
-//! clock, never per request.
+//! drained ids name, so a request costs the same however many instances are served. Idle
+//! waiting is hybrid: after an endpoint's last request the loop keeps polling it for `spin` (a
+//! request arriving then is answered without a wake-up's latency), then sleeps on the listener.
+//! Endpoints whose requests come periodically are anticipated instead (`crate::cadence`): the
+//! loop sleeps until just before the next one is due and polls for it. While polling it checks
+//! the endpoints it expects requests from directly (shared memory, no system call) and drains
+//! the listener only every `DRAIN_EVERY`, for the others. A sweep of every endpoint every
+//! `sweep_interval` answers a request whose notification never came. Housekeeping (letting go
+//! of dead clients, the latency summary, the signal check under load) runs on its own clock,
+//! never per request.
 
 use crate::cadence::{Cadence, Watch};
 use crate::convert::instance_info;
