@@ -59,6 +59,9 @@ enum Command {
     Fk(cmd::fk::Args),
     /// The 6×n geometric Jacobian at q (and the tip pose).
     Jacobian(cmd::fk::JacobianArgs),
+    /// Every chain of URDF files from each root to each leaf: loaded and checked, or refused
+    /// with the reason.
+    Chains(cmd::chains::Args),
     /// One weighted DLS step in-process.
     Solve(cmd::solve::Args),
     /// Serve weighted DLS steps over iceoryx2 shared memory.
@@ -109,6 +112,7 @@ fn main() -> ExitCode {
         Command::Describe(a) => cmd::describe::run(a, &cli.global),
         Command::Fk(a) => cmd::fk::run_fk(a, &cli.global),
         Command::Jacobian(a) => cmd::fk::run_jacobian(a, &cli.global),
+        Command::Chains(a) => cmd::chains::run(a, &cli.global),
         Command::Solve(a) => cmd::solve::run(a, &cli.global),
         Command::Serve(a) => cmd::serve::run(a, &cli.global),
         Command::Call(a) => cmd::call::run(a, &cli.global),

@@ -64,6 +64,8 @@ pub struct Chain {
     pub(crate) tip_offset: Isometry3<f64>,
     /// `joints` and `tip_offset` in the form evaluations read.
     pub(crate) layout: Layout,
+    /// What the URDF reader skipped (see [`crate::Urdf::warnings`]).
+    pub(crate) warnings: Vec<String>,
 }
 
 impl Chain {
@@ -87,6 +89,19 @@ impl Chain {
     /// Moving joints in order from base to tip (mimic joints included).
     pub fn joints(&self) -> &[ChainJoint] {
         &self.joints
+    }
+    /// The mimic joints of the chain, each with the variable (its primary's position) it
+    /// follows.
+    pub fn mimics(&self) -> impl Iterator<Item = (&ChainJoint, &Variable)> {
+        self.joints
+            .iter()
+            .map(|j| (j, &self.variables[j.variable]))
+            .filter(|(j, v)| j.name != v.name)
+    }
+    /// What reading the URDF skipped (unexpanded xacro elements outside the kinematics), one
+    /// line each; empty for a clean file.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
     /// Fixed transform from the last moving joint's frame to the tip link.
     pub fn tip_offset(&self) -> &Isometry3<f64> {

@@ -5,15 +5,18 @@
 //! evaluation needs and is reused, so forward kinematics and Jacobians allocate nothing after
 //! set-up. A [`Task`] selects which twist components (and in which frame) a solver controls.
 
+pub mod check;
 mod chain;
 mod error;
 mod kinematics;
 mod task;
 mod trig;
 mod urdf_chain;
+mod urdf_xml;
 
 pub use chain::{Chain, ChainJoint, JointKind, Variable};
 pub use error::ModelError;
 pub use kinematics::{ChainData, Pose};
 pub use task::{Axis, Component, Frame, Motion, Task, MAX_TASK_ROWS};
-pub use urdf_chain::{load_chain, load_chain_from_str, ChainSpec};
+pub use urdf_chain::{load_chain, load_chain_from_str, ChainSpec, Urdf};
+pub use urdf_xml::MAX_URDF_BYTES;

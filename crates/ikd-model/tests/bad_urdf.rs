@@ -100,12 +100,12 @@ fn cycle() {
 fn xacro_file() {
     let path = fixture("bad_xacro.urdf.xacro");
     let (e, m) = fail(&path, &ChainSpec::default());
-    assert!(matches!(&e, ModelError::Xacro(_)), "{e:?}");
-    assert_names(&m, &["bad_xacro.urdf.xacro", "xacro"]);
+    assert!(matches!(&e, ModelError::Xacro { .. }), "{e:?}");
+    assert_names(&m, &["bad_xacro.urdf.xacro", "xacro", "expand it first"]);
     // The same text passed as a string is recognised too (by its xacro namespace / tags).
     let text = std::fs::read_to_string(&path).unwrap();
     let (e, _) = fail_str(&text, &ChainSpec::default());
-    assert!(matches!(&e, ModelError::Xacro(_)), "{e:?}");
+    assert!(matches!(&e, ModelError::Xacro { .. }), "{e:?}");
 }
 
 #[test]
@@ -132,9 +132,9 @@ fn zero_axis() {
 fn malformed_xml() {
     let (e, m) = fail(&fixture("bad_malformed.urdf"), &ChainSpec::default());
     assert!(matches!(&e, ModelError::Malformed(_)), "{e:?}");
-    // The XML parser (RustyXML, inside urdf-rs) reports improper nesting without a location or
-    // element name, so all the message can say is that the URDF is malformed and why.
-    assert_names(&m, &["malformed URDF", "nested"]);
+    // The XML parser names the element left open, the end tag that does not match it, and
+    // where (line 22, column 3).
+    assert_names(&m, &["malformed URDF", "bad_malformed.urdf", "'joint'", "'link'", "22:3"]);
 }
 
 #[test]
@@ -241,18 +241,29 @@ fn several_leaves_and_no_tip() {
 }
 
 #[test]
-fn mimic_of_a_joint_off_the_chain() {
-    // right_knuckle_joint mimics left_knuckle_joint, which is on the other finger.
-    let (e, m) = fail(
-        &fixture("mimic_gripper.urdf"),
-        &spec(Some("base_link"), Some("right_inner_finger")),
+fn mimic_of_a_joint_that_cannot_drive_it() {
+    let text = std::fs::read_to_string(fixture("mimic_gripper.urdf")).unwrap();
+    let to_right = spec(Some("base_link"), Some("right_inner_finger"));
+    let tag = r#"<mimic joint="left_knuckle_joint"/>"#;
+    assert!(text.contains(tag));
+    // A primary that is not in the URDF at all.
+    let (e, m) = fail_str(
+        &text.replacen(tag, r#"<mimic joint="knuckle_joint"/>"#, 1),
+        &to_right,
     );
     assert!(
-        matches!(&e, ModelError::MimicOffChain { joint, primary }
-            if joint == "right_knuckle_joint" && primary == "left_knuckle_joint"),
+        matches!(&e, ModelError::BadMimic { joint, primary, .. }
+            if joint == "right_knuckle_joint" && primary == "knuckle_joint"),
         "{e:?}"
     );
-    assert_names(&m, &["right_knuckle_joint", "left_knuckle_joint"]);
+    assert_names(&m, &["right_knuckle_joint", "knuckle_joint", "not in the URDF"]);
+    // A fixed joint moves nothing.
+    let (e, m) = fail_str(
+        &text.replacen(tag, r#"<mimic joint="gripper_mount_joint"/>"#, 1),
+        &to_right,
+    );
+    assert!(matches!(&e, ModelError::BadMimic { .. }), "{e:?}");
+    assert_names(&m, &["gripper_mount_joint", "fixed"]);
 }
 
 /// j1 → j2 → j3 in chain order; `mimic2`/`mimic3` are the primaries of j2/j3 (if any).

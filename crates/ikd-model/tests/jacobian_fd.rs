@@ -583,6 +583,65 @@ fn mimic_joint_moves_with_its_primary() {
     }
 }
 
+/// The right finger's joints both mimic left_knuckle_joint, which is on the other finger: the
+/// knuckle's position is then a variable of the right finger's chain (the URDF spec's
+/// position = multiplier · primary + offset), with the knuckle's limits, and the chain must
+/// move exactly as the same arm with the two mimics written out as functions of it.
+#[test]
+fn mimic_of_a_joint_off_the_chain_follows_its_primary() {
+    let path = workspace().join("tests/urdf/mimic_gripper.urdf");
+    let right = load(&path, Some("base_link"), Some("right_inner_finger"));
+    assert_eq!(
+        names(&right),
+        ["joint_1", "joint_2", "joint_3", "left_knuckle_joint"]
+    );
+    assert_eq!(right.joints().len(), 5);
+    let mimics: Vec<(&str, &str)> = right
+        .mimics()
+        .map(|(j, v)| (j.name.as_str(), v.name.as_str()))
+        .collect();
+    assert_eq!(
+        mimics,
+        [
+            ("right_knuckle_joint", "left_knuckle_joint"),
+            ("right_inner_finger_joint", "left_knuckle_joint")
+        ]
+    );
+    let left = load(&path, Some("base_link"), Some("left_fingertip"));
+    assert_eq!(
+        right.variables()[3].position_limits,
+        left.variables()[3].position_limits,
+        "the variable keeps its primary's range"
+    );
+    check_chain("mimic_gripper right finger", &right, 12);
+
+    // Written out: the same two joints without <mimic>, driven by q_k and −0.8 q_k + 0.1.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let free_text = text
+        .replacen(r#"<mimic joint="left_knuckle_joint"/>"#, "", 1)
+        .replacen(
+            r#"<mimic joint="left_knuckle_joint" multiplier="-0.8" offset="0.1"/>"#,
+            "",
+            2,
+        );
+    let free = load_chain_from_str(
+        &free_text,
+        &spec(Some("base_link"), Some("right_inner_finger")),
+    )
+    .unwrap();
+    assert_eq!(free.dof(), 5);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut dr, mut df) = (ChainData::new(&right), ChainData::new(&free));
+    for _ in 0..SAMPLES {
+        let q = random_q(&right, &mut rng);
+        let q5 = [q[0], q[1], q[2], q[3], -0.8 * q[3] + 0.1];
+        let pr = right.forward_kinematics(&q, &mut dr);
+        let pf = free.forward_kinematics(&q5, &mut df);
+        assert!((pr.position - pf.position).norm() < 1e-12);
+        assert!((pr.rotation - pf.rotation).norm() < 1e-12);
+    }
+}
+
 /// One chain with every kind of joint axis the evaluation treats differently: ±x, ±y, ±z
 /// (one unnormalised), tilted axes (one pointing mostly along −z), prismatic joints along −y
 /// and a tilted axis, a continuous joint, origins with and without rotation, consecutive fixed

@@ -2,6 +2,7 @@
 pub mod args;
 pub mod bench;
 pub mod call;
+pub mod chains;
 pub mod demo;
 pub mod describe;
 pub mod fk;
