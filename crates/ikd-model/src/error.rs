@@ -13,7 +13,7 @@ pub enum ModelError {
     NotAFile(String),
     #[error("{what} is larger than {limit} bytes, the most ikd reads as a URDF")]
     TooLarge { what: String, limit: u64 },
-    #[error("{file} is a xacro file ({why}): expand it first (e.g. `xacro {file} > robot.urdf`)")]
+    #[error("{file} is a xacro file ({why}): expand it with xacro first (`xacro <file> > robot.urdf`)")]
     Xacro { file: String, why: String },
     #[error("malformed URDF: {0}")]
     Malformed(String),

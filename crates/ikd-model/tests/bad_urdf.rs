@@ -101,7 +101,7 @@ fn xacro_file() {
     let path = fixture("bad_xacro.urdf.xacro");
     let (e, m) = fail(&path, &ChainSpec::default());
     assert!(matches!(&e, ModelError::Xacro { .. }), "{e:?}");
-    assert_names(&m, &["bad_xacro.urdf.xacro", "xacro", "expand it first"]);
+    assert_names(&m, &["bad_xacro.urdf.xacro", "xacro", "expand it with xacro first"]);
     // The same text passed as a string is recognised too (by its xacro namespace / tags).
     let text = std::fs::read_to_string(&path).unwrap();
     let (e, _) = fail_str(&text, &ChainSpec::default());

@@ -50,6 +50,9 @@ impl RobotArgs {
                 robot.name()
             );
         }
+        for warning in robot.chain().warnings() {
+            eprintln!("ikd: warning: {}: {warning}", robot.urdf_path().display());
+        }
         Ok(robot)
     }
 }

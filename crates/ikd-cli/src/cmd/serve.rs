@@ -116,6 +116,9 @@ fn instance_specs(
                     let robot =
                         Robot::resolve(&profile, &global.robots_dir(), &ChainSpec::default())
                             .with_context(|| format!("instance '{name}'"))?;
+                    for warning in robot.chain().warnings() {
+                        tracing::warn!(urdf = %robot.urdf_path().display(), "{warning}");
+                    }
                     Arc::clone(robots.entry(profile).or_insert(Arc::new(robot)))
                 }
             };
