@@ -60,7 +60,8 @@ pub fn check_at(chain: &Chain, q: &[f64]) -> Discrepancy {
 
     let reference = reference_pose(chain, q);
     let scale = pose.position.norm().max(1.0);
-    let pose_error = (pose.position - reference.translation.vector).amax()
+    let pose_error = (pose.position - reference.translation.vector)
+        .amax()
         .max((pose.rotation - reference.rotation.to_rotation_matrix().into_inner()).amax())
         / scale;
 
@@ -76,7 +77,9 @@ pub fn check_at(chain: &Chain, q: &[f64]) -> Discrepancy {
         let linear = (plus.position - minus.position) / (2.0 * H);
         let angular = rotation_vector(&(plus.rotation * minus.rotation.transpose())) / (2.0 * H);
         for r in 0..3 {
-            largest = largest.max(jacobian[(r, j)].abs()).max(jacobian[(r + 3, j)].abs());
+            largest = largest
+                .max(jacobian[(r, j)].abs())
+                .max(jacobian[(r + 3, j)].abs());
             error = error
                 .max((jacobian[(r, j)] - linear[r]).abs())
                 .max((jacobian[(r + 3, j)] - angular[r]).abs());

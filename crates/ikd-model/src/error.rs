@@ -13,7 +13,9 @@ pub enum ModelError {
     NotAFile(String),
     #[error("{what} is larger than {limit} bytes, the most ikd reads as a URDF")]
     TooLarge { what: String, limit: u64 },
-    #[error("{file} is a xacro file ({why}): expand it with xacro first (`xacro <file> > robot.urdf`)")]
+    #[error(
+        "{file} is a xacro file ({why}): expand it with xacro first (`xacro <file> > robot.urdf`)"
+    )]
     Xacro { file: String, why: String },
     #[error("malformed URDF: {0}")]
     Malformed(String),
@@ -86,7 +88,9 @@ impl ModelError {
             ModelError::AmbiguousRoot(..) => "several roots",
             ModelError::AmbiguousTip { .. } => "several leaves",
             ModelError::NotAChain { .. } => "tip not below base",
-            ModelError::UnsupportedJoint { kind: "floating", .. } => "floating joint on the chain",
+            ModelError::UnsupportedJoint {
+                kind: "floating", ..
+            } => "floating joint on the chain",
             ModelError::UnsupportedJoint { kind: "planar", .. } => "planar joint on the chain",
             ModelError::UnsupportedJoint { .. } => "unsupported joint on the chain",
             ModelError::ZeroAxis(_) => "zero joint axis",

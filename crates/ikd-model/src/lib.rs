@@ -5,8 +5,8 @@
 //! evaluation needs and is reused, so forward kinematics and Jacobians allocate nothing after
 //! set-up. A [`Task`] selects which twist components (and in which frame) a solver controls.
 
-pub mod check;
 mod chain;
+pub mod check;
 mod error;
 mod kinematics;
 mod task;

@@ -455,7 +455,12 @@ impl<'u> ChainBuilder<'u> {
         }
         for (m, driver) in moving.iter().zip(&mut drivers) {
             if driver.0 == usize::MAX {
-                let primary = &m.joint.mimic.as_ref().expect("only mimics are unresolved").joint;
+                let primary = &m
+                    .joint
+                    .mimic
+                    .as_ref()
+                    .expect("only mimics are unresolved")
+                    .joint;
                 driver.0 = by_primary[primary.as_str()];
             }
         }

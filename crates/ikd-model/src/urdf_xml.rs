@@ -62,8 +62,12 @@ pub(crate) fn read_text(path: &Path) -> Result<String, ModelError> {
             limit: MAX_URDF_BYTES,
         });
     }
-    String::from_utf8(bytes)
-        .map_err(|e| ModelError::Malformed(format!("not UTF-8 text (at byte {})", e.utf8_error().valid_up_to())))
+    String::from_utf8(bytes).map_err(|e| {
+        ModelError::Malformed(format!(
+            "not UTF-8 text (at byte {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }
 
 /// Parses URDF text; `file` names it in a xacro refusal.
@@ -104,7 +108,8 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<Kinematics, ModelError> {
     if skipped > 0 {
         warnings.push(format!("{skipped} more xacro elements skipped"));
     }
-    let robot = urdf_rs::read_from_string(&reduced).map_err(|e| ModelError::Malformed(e.to_string()))?;
+    let robot =
+        urdf_rs::read_from_string(&reduced).map_err(|e| ModelError::Malformed(e.to_string()))?;
     Ok(Kinematics { robot, warnings })
 }
 
@@ -125,7 +130,9 @@ fn xml_error(e: roxmltree::Error, file: &str) -> ModelError {
 /// Whether an element belongs to xacro: its namespace (any of the URIs in use:
 /// `http://www.ros.org/wiki/xacro`, `http://wiki.ros.org/xacro`, …) names xacro.
 fn is_xacro(node: Node) -> bool {
-    node.tag_name().namespace().is_some_and(|ns| ns.contains("xacro"))
+    node.tag_name()
+        .namespace()
+        .is_some_and(|ns| ns.contains("xacro"))
 }
 
 /// A `${…}` expression or `$(…)` substitution argument: text only xacro can evaluate.
@@ -240,10 +247,7 @@ impl<'i> Reader<'_, 'i> {
             if is_xacro(child) {
                 return Err(self.xacro(
                     child,
-                    format!(
-                        "<xacro:{}> inside joint '{name}'",
-                        child.tag_name().name()
-                    ),
+                    format!("<xacro:{}> inside joint '{name}'", child.tag_name().name()),
                 ));
             }
             let tag = child.tag_name().name();

@@ -101,7 +101,14 @@ fn xacro_file() {
     let path = fixture("bad_xacro.urdf.xacro");
     let (e, m) = fail(&path, &ChainSpec::default());
     assert!(matches!(&e, ModelError::Xacro { .. }), "{e:?}");
-    assert_names(&m, &["bad_xacro.urdf.xacro", "xacro", "expand it with xacro first"]);
+    assert_names(
+        &m,
+        &[
+            "bad_xacro.urdf.xacro",
+            "xacro",
+            "expand it with xacro first",
+        ],
+    );
     // The same text passed as a string is recognised too (by its xacro namespace / tags).
     let text = std::fs::read_to_string(&path).unwrap();
     let (e, _) = fail_str(&text, &ChainSpec::default());
@@ -134,7 +141,16 @@ fn malformed_xml() {
     assert!(matches!(&e, ModelError::Malformed(_)), "{e:?}");
     // The XML parser names the element left open, the end tag that does not match it, and
     // where (line 22, column 3).
-    assert_names(&m, &["malformed URDF", "bad_malformed.urdf", "'joint'", "'link'", "22:3"]);
+    assert_names(
+        &m,
+        &[
+            "malformed URDF",
+            "bad_malformed.urdf",
+            "'joint'",
+            "'link'",
+            "22:3",
+        ],
+    );
 }
 
 #[test]
@@ -256,7 +272,10 @@ fn mimic_of_a_joint_that_cannot_drive_it() {
             if joint == "right_knuckle_joint" && primary == "knuckle_joint"),
         "{e:?}"
     );
-    assert_names(&m, &["right_knuckle_joint", "knuckle_joint", "not in the URDF"]);
+    assert_names(
+        &m,
+        &["right_knuckle_joint", "knuckle_joint", "not in the URDF"],
+    );
     // A fixed joint moves nothing.
     let (e, m) = fail_str(
         &text.replacen(tag, r#"<mimic joint="gripper_mount_joint"/>"#, 1),

@@ -66,8 +66,14 @@ fn a_stray_macro_call_outside_the_kinematics_is_skipped_with_a_warning() {
     two_joints(&urdf);
     let warnings = urdf.warnings().join("\n");
     assert_eq!(urdf.warnings().len(), 2, "{warnings}");
-    assert!(warnings.contains("<xacro:head_camera>") && warnings.contains("line 16"), "{warnings}");
-    assert!(warnings.contains("<xacro:inertial_cuboid>") && warnings.contains("line 4"), "{warnings}");
+    assert!(
+        warnings.contains("<xacro:head_camera>") && warnings.contains("line 16"),
+        "{warnings}"
+    );
+    assert!(
+        warnings.contains("<xacro:inertial_cuboid>") && warnings.contains("line 4"),
+        "{warnings}"
+    );
     // The chain carries them for the CLI and the service to print.
     let chain = urdf.chain(&ChainSpec::default()).unwrap();
     assert_eq!(chain.warnings(), urdf.warnings());
@@ -95,7 +101,10 @@ fn kinematics_inside_xacro_elements_are_refused_with_the_line() {
     <joint name="joint_3" type="revolute"><parent link="${parent}"/><child link="w"/></joint>
   </xacro:macro>"#;
     let m = xacro_refusal(&arm(XACRO_NS, macro_joint, "", ""));
-    assert!(m.contains("line 17") && m.contains("<joint> inside <xacro:macro>"), "{m}");
+    assert!(
+        m.contains("line 17") && m.contains("<joint> inside <xacro:macro>"),
+        "{m}"
+    );
     assert!(m.contains("expand it with xacro first"), "{m}");
 
     let conditional_link = r#"  <xacro:if value="${gripper}"><link name="finger"/></xacro:if>"#;
@@ -116,25 +125,38 @@ fn substitutions_in_what_ikd_reads_are_refused() {
         ),
         (
             "joint",
-            arm(XACRO_NS, "", "", "").replace(r#"name="joint_2""#, r#"name="$(arg prefix)joint_2""#),
+            arm(XACRO_NS, "", "", "")
+                .replace(r#"name="joint_2""#, r#"name="$(arg prefix)joint_2""#),
         ),
         (
             "parent",
-            arm(XACRO_NS, "", "", "").replace(r#"<parent link="link_1"/>"#, r#"<parent link="${parent}"/>"#),
+            arm(XACRO_NS, "", "", "").replace(
+                r#"<parent link="link_1"/>"#,
+                r#"<parent link="${parent}"/>"#,
+            ),
         ),
     ] {
         let m = xacro_refusal(&text);
         assert!(m.contains(what) && m.contains("line "), "{what}: {m}");
     }
     // A substitution where kinematics does not look (a mesh path) does not matter.
-    let mesh = r#"<visual><geometry><mesh filename="$(find arm)/meshes/l1.stl"/></geometry></visual>"#;
+    let mesh =
+        r#"<visual><geometry><mesh filename="$(find arm)/meshes/l1.stl"/></geometry></visual>"#;
     two_joints(&load(&arm(XACRO_NS, "", "", mesh)).unwrap());
 }
 
 #[test]
 fn a_xacro_element_inside_a_joint_is_refused() {
-    let m = xacro_refusal(&arm(XACRO_NS, "", r#"<xacro:insert_block name="origin"/>"#, ""));
-    assert!(m.contains("<xacro:insert_block> inside joint 'joint_2'"), "{m}");
+    let m = xacro_refusal(&arm(
+        XACRO_NS,
+        "",
+        r#"<xacro:insert_block name="origin"/>"#,
+        "",
+    ));
+    assert!(
+        m.contains("<xacro:insert_block> inside joint 'joint_2'"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -227,10 +249,18 @@ fn a_device_is_not_read() {
 
 #[test]
 fn roots_and_leaves_list_every_chain_end() {
-    let text = arm("", r#"<link name="camera"/><joint name="cam" type="fixed"><parent link="link_1"/><child link="camera"/></joint>"#, "", "");
+    let text = arm(
+        "",
+        r#"<link name="camera"/><joint name="cam" type="fixed"><parent link="link_1"/><child link="camera"/></joint>"#,
+        "",
+        "",
+    );
     let urdf = load(&text).unwrap();
     assert_eq!(urdf.roots(), ["base_link"]);
     assert_eq!(urdf.leaves_below("base_link").unwrap(), ["tool0", "camera"]);
     assert_eq!(urdf.leaves_below("tool0").unwrap(), ["tool0"]);
-    assert!(matches!(urdf.leaves_below("nowhere"), Err(ModelError::UnknownLink(_))));
+    assert!(matches!(
+        urdf.leaves_below("nowhere"),
+        Err(ModelError::UnknownLink(_))
+    ));
 }

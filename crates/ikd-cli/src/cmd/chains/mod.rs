@@ -85,7 +85,10 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         }
         for file in files {
             let name = if path.is_dir() {
-                file.strip_prefix(path).unwrap_or(&file).display().to_string()
+                file.strip_prefix(path)
+                    .unwrap_or(&file)
+                    .display()
+                    .to_string()
             } else {
                 file.display().to_string()
             };
@@ -180,7 +183,13 @@ fn survey_chain(urdf: &Urdf, base: &str, tip: &str, configurations: usize) -> Ch
                 check_at(&chain, &configuration_in_range(&chain, &u)).worst()
             })
             // A NaN is kept (it fails the tolerance), not dropped as f64::max would.
-            .fold(0.0, |worst: f64, d| if worst >= d || worst.is_nan() { worst } else { d });
+            .fold(0.0, |worst: f64, d| {
+                if worst >= d || worst.is_nan() {
+                    worst
+                } else {
+                    d
+                }
+            });
         LoadedChain {
             joints: chain.dof(),
             mimics: chain.mimics().count(),

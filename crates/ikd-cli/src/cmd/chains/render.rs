@@ -46,7 +46,11 @@ pub fn text(surveys: &[FileSurvey], tolerance: f64) -> String {
                             l.joints,
                             mimic_note(l),
                             l.discrepancy,
-                            if l.discrepancy <= tolerance { "" } else { "  FAILED" }
+                            if l.discrepancy <= tolerance {
+                                ""
+                            } else {
+                                "  FAILED"
+                            }
                         ),
                         Err(r) => writeln!(out, "  {} → {}: refused: {}", c.base, c.tip, r.message),
                     };
@@ -115,7 +119,10 @@ pub fn markdown(label: &str, surveys: &[FileSurvey], args: &Args) -> String {
         .map(|(_, l)| l.discrepancy)
         .fold(0.0f64, f64::max);
     let mut reasons: BTreeMap<&str, usize> = BTreeMap::new();
-    for c in surveys.iter().flat_map(|s| s.outcome.iter().flat_map(|f| &f.chains)) {
+    for c in surveys
+        .iter()
+        .flat_map(|s| s.outcome.iter().flat_map(|f| &f.chains))
+    {
         if let Err(r) = &c.outcome {
             *reasons.entry(r.kind).or_default() += 1;
         }
@@ -142,11 +149,14 @@ pub fn markdown(label: &str, surveys: &[FileSurvey], args: &Args) -> String {
         "- chains root → leaf: {chains}, loaded {loaded}, refused {}",
         chains - loaded
     );
-    let _ = writeln!(out, "- largest discrepancy of a loaded chain: {worst:.1e}\n");
+    let _ = writeln!(
+        out,
+        "- largest discrepancy of a loaded chain: {worst:.1e}\n"
+    );
     if !reasons.is_empty() {
         out.push_str("| chains refused because | chains |\n|---|---|\n");
         for (reason, n) in &reasons {
-            let _ = writeln!(out, "| {reason} | {n} |");
+            let _ = writeln!(out, "| {} | {n} |", cell(reason));
         }
         out.push('\n');
     }
@@ -157,7 +167,12 @@ pub fn markdown(label: &str, surveys: &[FileSurvey], args: &Args) -> String {
     for s in surveys {
         match &s.outcome {
             Err(why) => {
-                let _ = writeln!(out, "| {} | – | – | – | – | – | whole file: {} |", s.name, cell(why));
+                let _ = writeln!(
+                    out,
+                    "| {} | – | – | – | – | – | whole file: {} |",
+                    s.name,
+                    cell(why)
+                );
             }
             Ok(f) => {
                 let most = loaded_chains(s)
@@ -170,7 +185,10 @@ pub fn markdown(label: &str, surveys: &[FileSurvey], args: &Args) -> String {
                         *why.entry(r.kind).or_default() += 1;
                     }
                 }
-                let why: Vec<String> = why.iter().map(|(k, n)| format!("{k} ({n})")).collect();
+                let why: Vec<String> = why
+                    .iter()
+                    .map(|(k, n)| format!("{} ({n})", cell(k)))
+                    .collect();
                 let _ = writeln!(
                     out,
                     "| {} | {} | {} | {} | {} | {} | {} |",
@@ -188,7 +206,9 @@ pub fn markdown(label: &str, surveys: &[FileSurvey], args: &Args) -> String {
     out
 }
 
-/// Text safe inside a Markdown table cell.
+/// Text safe inside a Markdown table cell (no column breaks, no HTML tags).
 fn cell(text: &str) -> String {
-    text.replace('|', "\\|").replace('\n', " ")
+    text.replace('|', "\\|")
+        .replace('<', "&lt;")
+        .replace('\n', " ")
 }
