@@ -319,3 +319,66 @@ fn weighted_components_follow_the_region_law() {
         "beyond the task's 5 rows",
     );
 }
+
+#[test]
+fn describe_lists_mimic_joints_with_their_primary() {
+    let urdf = repo().join("tests/urdf/mimic_gripper.urdf");
+    let args = [
+        "describe",
+        urdf.to_str().unwrap(),
+        "--base",
+        "base_link",
+        "--tip",
+        "right_inner_finger",
+    ];
+    let d = json(&args);
+    let mimics = d["mimics"].as_array().unwrap();
+    assert_eq!(mimics.len(), 2);
+    assert_eq!(mimics[1]["name"], "right_inner_finger_joint");
+    assert_eq!(mimics[1]["primary"], "left_knuckle_joint");
+    assert_eq!(mimics[1]["multiplier"].as_f64(), Some(-0.8));
+    assert_eq!(mimics[1]["offset"].as_f64(), Some(0.1));
+    let text = String::from_utf8(ikd(&args).stdout).unwrap();
+    assert!(
+        text.contains("mimic     right_inner_finger_joint = -0.8 × left_knuckle_joint +0.1  (primary off the chain)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn describe_keeps_its_columns_for_long_joint_names() {
+    let long = "left_arm_shoulder_flexion_extension_joint"; // 41 characters
+    let text = std::fs::read_to_string(repo().join("tests/urdf/fixed_tool.urdf")).unwrap();
+    let first = "shoulder_pan_joint";
+    assert!(text.contains(&format!("\"{first}\"")));
+    let urdf = std::env::temp_dir().join(format!("ikd-long-names-{}.urdf", std::process::id()));
+    std::fs::write(
+        &urdf,
+        text.replace(&format!("\"{first}\""), &format!("\"{long}\"")),
+    )
+    .unwrap();
+    let out = ikd(&["describe", urdf.to_str().unwrap()]);
+    std::fs::remove_file(&urdf).unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("joints"))
+        .take_while(|l| l.starts_with("joints") || l.starts_with("          "))
+        .collect();
+    assert!(
+        rows.len() >= 3 && rows.iter().any(|r| r.contains(long)),
+        "{text}"
+    );
+    // Every row's "type" column starts at the same place, right after the longest name.
+    let type_column = rows[0].find("type").unwrap();
+    assert!(type_column > 10 + long.len(), "{text}");
+    for row in &rows[1..] {
+        let kind = &row[type_column..];
+        assert!(
+            ["revolute", "continuous", "prismatic"]
+                .iter()
+                .any(|k| kind.starts_with(k)),
+            "misaligned row {row:?} in\n{text}"
+        );
+    }
+}

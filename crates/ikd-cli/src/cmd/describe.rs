@@ -64,6 +64,17 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
             })
         })
         .collect();
+    let mimics: Vec<Value> = chain
+        .mimics()
+        .map(|(joint, primary)| {
+            json!({
+                "name": joint.name,
+                "primary": primary.name,
+                "multiplier": joint.multiplier,
+                "offset": joint.offset,
+            })
+        })
+        .collect();
     let policy = policy_json(robot.defaults(), solver.rows(), &names);
     if global.json {
         println!(
@@ -77,6 +88,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
                 "tip": chain.tip(),
                 "rate_hz": robot.rate_hz(),
                 "joints": joints,
+                "mimics": mimics,
                 "task": task,
                 "policy": policy,
             })
@@ -92,8 +104,15 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         chain.dof()
     );
     println!("rate      {} Hz", robot.rate_hz());
+    // Public descriptions have joint names of 30 characters and more: the column fits them.
+    let width = names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(12);
     println!(
-        "joints    {:<12} {:<11} {:>9} {:>9} {:>9}",
+        "joints    {:<width$} {:<11} {:>9} {:>9} {:>9}",
         "name", "type", "lower", "upper", "vmax"
     );
     for (v, l) in chain.variables().iter().zip(solver.limits().joints()) {
@@ -103,9 +122,24 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
             .unwrap_or(("-".into(), "-".into()));
         let vmax = l.velocity.map(|x| format!("{x:.3}")).unwrap_or("-".into());
         println!(
-            "          {:<12} {:<11} {lo:>9} {hi:>9} {vmax:>9}",
+            "          {:<width$} {:<11} {lo:>9} {hi:>9} {vmax:>9}",
             v.name,
             v.kind.as_str()
+        );
+    }
+    for (joint, primary) in chain.mimics() {
+        let off_chain = !chain.joints().iter().any(|j| j.name == primary.name);
+        println!(
+            "mimic     {} = {} × {} {:+}{}",
+            joint.name,
+            joint.multiplier,
+            primary.name,
+            joint.offset,
+            if off_chain {
+                "  (primary off the chain)"
+            } else {
+                ""
+            }
         );
     }
     println!("task      {}", task.join(", "));
