@@ -67,7 +67,7 @@ pub struct Refusal {
 }
 
 pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
-    if !(args.tolerance > 0.0) {
+    if args.tolerance.is_nan() || args.tolerance <= 0.0 {
         bail!("--tolerance must be > 0, not {}", args.tolerance);
     }
     let mut surveys = Vec::new();
@@ -105,7 +105,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let failed = surveys
         .iter()
         .flat_map(|s| s.outcome.iter().flat_map(|f| &f.chains))
-        .filter(|c| matches!(&c.outcome, Ok(l) if !(l.discrepancy <= args.tolerance)))
+        .filter(|c| matches!(&c.outcome, Ok(l) if l.discrepancy.is_nan() || l.discrepancy > args.tolerance))
         .count();
     if failed > 0 {
         bail!(
