@@ -8,7 +8,7 @@ use crate::trajectory::{self, Scenario};
 use crate::{progress, robots};
 use anyhow::{bail, Context};
 use ikd_client::wire::StepRequest;
-use ikd_client::{step_request, Client, ClientOptions, WaitStrategy};
+use ikd_client::{step_request, Client, ClientError, ClientOptions, WaitStrategy};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -102,6 +102,26 @@ fn unix_ns() -> u128 {
         .map_or(0, |d| d.as_nanos())
 }
 
+/// Attempts at attaching before a client gives up on an instance.
+const ATTACH_ATTEMPTS: usize = 5;
+
+/// Connects to `name`, trying again when the attach is not answered in time: the server opens
+/// each client's boards on its serving thread, and with 64 instances on a loaded 2-core
+/// machine one attach can wait longer than a client's patience. Other errors end at once.
+fn connect_patiently(name: &str, options: &ClientOptions) -> anyhow::Result<Client> {
+    let mut attempt = 1;
+    loop {
+        match Client::connect(name, options.clone()) {
+            Ok(client) => return Ok(client),
+            Err(ClientError::Timeout { .. }) if attempt < ATTACH_ATTEMPTS => attempt += 1,
+            Err(e) => {
+                return Err(e)
+                    .with_context(|| format!("connecting to '{name}' (attempt {attempt})"))
+            }
+        }
+    }
+}
+
 /// One instance: its connection and its path, each step a prepared request.
 struct Stepped {
     client: Client,
@@ -145,8 +165,7 @@ pub fn run(job: &Job) -> anyhow::Result<Outcome> {
         .iter()
         .enumerate()
         .map(|(i, name)| {
-            let client = Client::connect(name, options.clone())
-                .with_context(|| format!("connecting to '{name}'"))?;
+            let client = connect_patiently(name, &options)?;
             // Instances start at different points of the path, as independent robots would.
             let next = i * PATH_STEPS / job.instances.len().max(1);
             Ok(Stepped {

@@ -71,6 +71,19 @@ pub enum ModelError {
 }
 
 impl ModelError {
+    /// Whether the message names the file (errors about the file as a whole, from
+    /// [`crate::Urdf::read`]); chain errors name elements only.
+    pub fn names_file(&self) -> bool {
+        matches!(
+            self,
+            ModelError::Io { .. }
+                | ModelError::NotAFile(_)
+                | ModelError::TooLarge { .. }
+                | ModelError::Xacro { .. }
+                | ModelError::Malformed(_)
+        )
+    }
+
     /// A short, stable name of what is wrong, for tables and counts.
     pub fn kind(&self) -> &'static str {
         match self {

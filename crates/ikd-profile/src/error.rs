@@ -21,7 +21,7 @@ pub enum ProfileError {
         dir: PathBuf,
         known: String,
     },
-    #[error("{path}: {source}")]
+    #[error("{}", in_file(path, source))]
     Model {
         path: PathBuf,
         source: ikd_model::ModelError,
@@ -31,4 +31,14 @@ pub enum ProfileError {
         path: PathBuf,
         source: ikd_solver::SolveError,
     },
+}
+
+/// A model error with the file it is about, named once: errors about the file as a whole
+/// name it themselves.
+fn in_file(path: &std::path::Path, error: &ikd_model::ModelError) -> String {
+    if error.names_file() {
+        error.to_string()
+    } else {
+        format!("{}: {error}", path.display())
+    }
 }
