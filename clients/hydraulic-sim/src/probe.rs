@@ -61,6 +61,17 @@ impl Probe {
         }
     }
 
+    /// The unit output singular vector of the smallest singular value of J(q) itself (W = I):
+    /// the degenerate direction the arm's configuration alone gives, to set beside the
+    /// solver's ũₘ of W J. `None` if the SVD fails.
+    pub fn degenerate_direction(&mut self, q: &[f64]) -> Option<Vec<f64>> {
+        self.evaluate(q);
+        let svd = self.jacobian.svd().ok()?;
+        let s = svd.S().column_vector();
+        let last = (0..s.nrows()).min_by(|&a, &b| s[a].total_cmp(&s[b]))?;
+        Some((0..self.task.rows()).map(|r| svd.U()[(r, last)]).collect())
+    }
+
     /// det J(q) of a square task Jacobian (m = n), whose sign flips when the arm passes
     /// through a singular configuration; `None` for a non-square task.
     pub fn determinant(&mut self, q: &[f64]) -> Option<f64> {

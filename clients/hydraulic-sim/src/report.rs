@@ -1,8 +1,8 @@
 //! The human-readable results: a plain-text table of the cases (what `ikd sim` and `ikd demo`
 //! print) and `report.md`, which tabulates the cases and embeds the plots.
 
-use crate::scenario::Scenario;
-use crate::summary::Summary;
+use crate::scenario::{PublishedValue, Scenario};
+use crate::summary::{Comparison, Summary};
 use std::fmt::Write;
 
 fn header(scenario: &Scenario) -> Vec<String> {
@@ -60,16 +60,59 @@ fn format_ratio(r: f64) -> String {
     }
 }
 
+const PAPER_HEADER: [&str; 5] = ["quantity", "case", "paper", "ikd", "difference"];
+
+/// One row of the paper-vs-ikd table.
+fn paper_row(case: &str, c: &Comparison) -> Vec<String> {
+    let paper = match &c.paper {
+        PublishedValue::Number(v) => v.to_string(),
+        PublishedValue::Words(w) => w.clone(),
+    };
+    let difference = c
+        .relative_difference
+        .map_or_else(|| "—".to_string(), |d| format!("{:+.1} %", 100.0 * d));
+    vec![
+        c.quantity.clone(),
+        case.to_string(),
+        paper,
+        c.ikd_text.clone(),
+        difference,
+    ]
+}
+
+fn paper_rows(summaries: &[Summary]) -> Vec<Vec<String>> {
+    summaries
+        .iter()
+        .flat_map(|s| s.paper.iter().map(|c| paper_row(&s.case, c)))
+        .collect()
+}
+
+/// The published figures beside the run's as aligned plain text (empty when the scenario
+/// gives none).
+pub fn paper_text_table(summaries: &[Summary]) -> String {
+    let rows = paper_rows(summaries);
+    if rows.is_empty() {
+        return String::new();
+    }
+    let head = PAPER_HEADER.map(String::from).to_vec();
+    aligned(&[vec![head], rows].concat())
+}
+
 /// The case table as aligned plain text.
 pub fn text_table(scenario: &Scenario, summaries: &[Summary]) -> String {
     let mut rows = vec![header(scenario)];
     rows.extend(summaries.iter().map(|s| row(scenario, s)));
+    aligned(&rows)
+}
+
+/// Rows of cells as left-aligned columns.
+fn aligned(rows: &[Vec<String>]) -> String {
     let columns = rows[0].len();
     let widths: Vec<usize> = (0..columns)
         .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
         .collect();
     let mut text = String::new();
-    for r in &rows {
+    for r in rows {
         let line: Vec<String> = r
             .iter()
             .zip(&widths)
@@ -87,6 +130,39 @@ fn markdown_table(scenario: &Scenario, summaries: &[Summary]) -> String {
         let _ = writeln!(text, "| {} |", row(scenario, s).join(" | "));
     }
     text
+}
+
+/// `## Paper vs ikd`: the published figures beside the run's, and what α is.
+fn paper_section(scenario: &Scenario, summaries: &[Summary]) -> String {
+    let rows = paper_rows(summaries);
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from("## Paper vs ikd\n\n");
+    let _ = writeln!(
+        md,
+        "| {} |\n|{}",
+        PAPER_HEADER.join(" | "),
+        "---|".repeat(PAPER_HEADER.len())
+    );
+    for r in &rows {
+        let _ = writeln!(md, "| {} |", r.join(" | "));
+    }
+    md.push('\n');
+    if let Some(row) = scenario.coupling_row {
+        let component = &scenario.robot.solver().task().components()[row];
+        let _ = writeln!(
+            md,
+            "α is |ũₘ| on `{component}`: ũₘ is the unit output singular vector of the smallest \
+             singular value of the weighted Jacobian W J the solver used (as the step reports \
+             it), taken at the step with the smallest σ̂, i.e. where the arm came closest to the \
+             singularity; W there is given, and so is α of J \
+             alone (W = I) at the same configuration. At the singularity ũₘ ∝ W⁻¹u₀, u₀ being \
+             J's own degenerate direction, so the weighting alone maps α of J to α of W J. \
+             *Difference* is (ikd − paper) / paper; the paper's figures are as published.\n"
+        );
+    }
+    md
 }
 
 /// Where the figures of a run are, relative to the output folder.
@@ -159,7 +235,9 @@ pub fn markdown(
             s.case, b.time, b.sigma_hat, b.reason
         );
     }
-    md.push_str("\n## Figures\n\n");
+    md.push('\n');
+    md.push_str(&paper_section(scenario, summaries));
+    md.push_str("## Figures\n\n");
     for f in figures.scenario {
         let _ = writeln!(md, "![{f}]({f})\n");
     }

@@ -10,7 +10,7 @@ use ikd_profile::Robot;
 use ikd_solver::{
     LambdaRule, Mode, Overrides, SolveError, StepSettings, WeightRule, MAX_TASK_ROWS,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The scenarios shipped with the simulator.
@@ -34,6 +34,17 @@ struct ScenarioFile {
     case: Vec<CaseSection>,
     #[serde(default)]
     figures: FiguresSection,
+    /// What the source publishes about this run, compared with it in the report.
+    paper: Option<PaperSection>,
+}
+
+/// `[paper]`: settings of the comparison with the published numbers; each case's own values
+/// are in its `paper = { .. }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PaperSection {
+    /// The task component α is measured on (the paper's eq. 14: `lin y base`).
+    coupling: String,
 }
 
 /// What a case asks of the solver, as [`ikd_solver::Overrides`] of the robot's defaults.
@@ -86,6 +97,54 @@ struct CaseSection {
     /// A maneuver of the case's own (e.g. one per singularity); default: the scenario's.
     #[serde(flatten)]
     maneuver: ManeuverSection,
+    /// What the source publishes about this case.
+    paper: Option<Published>,
+}
+
+/// A published figure: a number, or words where the source gives none (“a significant
+/// deviation”), so that the comparison says what was published instead of leaving a gap.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PublishedValue {
+    Number(f64),
+    Words(String),
+}
+
+impl PublishedValue {
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            Self::Number(v) => Some(*v),
+            Self::Words(_) => None,
+        }
+    }
+}
+
+/// What the source publishes about one case (any subset).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Published {
+    /// α: |ũₘ| on the scenario's `[paper] coupling` component where the arm is closest to
+    /// the singularity.
+    pub alpha: Option<PublishedValue>,
+    /// Largest deviation of the tool's base-frame y (m).
+    pub max_y0_error: Option<PublishedValue>,
+    /// When it occurred (s from the start).
+    pub max_y0_error_time: Option<PublishedValue>,
+    /// Whether and when the arm broke down (a number: the time in s).
+    pub breakdown: Option<PublishedValue>,
+}
+
+impl Published {
+    fn values(&self) -> impl Iterator<Item = (&'static str, &PublishedValue)> {
+        [
+            ("alpha", &self.alpha),
+            ("max_y0_error", &self.max_y0_error),
+            ("max_y0_error_time", &self.max_y0_error_time),
+            ("breakdown", &self.breakdown),
+        ]
+        .into_iter()
+        .filter_map(|(key, v)| Some((key, v.as_ref()?)))
+    }
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -119,6 +178,8 @@ pub struct Case {
     pub overrides: Overrides,
     /// The robot's defaults with the overrides applied: what the solver will use.
     pub settings: StepSettings,
+    /// What the source publishes about this case, if anything.
+    pub paper: Option<Published>,
 }
 
 /// What the scenario-level figures show.
@@ -146,6 +207,9 @@ pub struct Scenario {
     pub servo: ServoParams,
     pub cases: Vec<Case>,
     pub figures: Figures,
+    /// The task row α is measured on (`[paper] coupling`), when the scenario compares with a
+    /// publication.
+    pub coupling_row: Option<usize>,
 }
 
 /// The names of the built-in scenarios, sorted.
@@ -244,6 +308,19 @@ impl Checker<'_> {
             }
         }
         let figures = self.figures(file.figures, &cases)?;
+        let coupling_row = file
+            .paper
+            .map(|p| self.task_row(&p.coupling, "paper.coupling"))
+            .transpose()?;
+        for (i, c) in cases.iter().enumerate() {
+            let Some(paper) = &c.paper else { continue };
+            if paper.alpha.is_some() && coupling_row.is_none() {
+                return Err(self.bad(
+                    &format!("case[{i}].paper.alpha"),
+                    "needs `[paper] coupling`, the task component α is measured on",
+                ));
+            }
+        }
         Ok(Scenario {
             name,
             path: self.path.to_path_buf(),
@@ -254,7 +331,36 @@ impl Checker<'_> {
             servo,
             cases,
             figures,
+            coupling_row,
         })
+    }
+
+    /// The row of the task component `text` names.
+    fn task_row(&self, text: &str, key: &str) -> Result<usize, SimError> {
+        let task = self.robot.solver().task();
+        Component::parse(text)
+            .ok()
+            .and_then(|c| task.components().iter().position(|t| *t == c))
+            .ok_or_else(|| self.bad(key, format!("'{text}' is not a task component")))
+    }
+
+    fn published(&self, p: &Published, key: &str) -> Result<(), SimError> {
+        for (name, v) in p.values() {
+            let bad = |message: &str| self.bad(&format!("{key}.{name}"), message);
+            match v {
+                PublishedValue::Number(x) if !x.is_finite() || *x < 0.0 => {
+                    return Err(bad("must be a finite number ≥ 0"))
+                }
+                PublishedValue::Number(x) if name == "alpha" && *x > 1.0 => {
+                    return Err(bad("α is a component of a unit vector: at most 1"))
+                }
+                PublishedValue::Words(w) if w.trim().is_empty() => {
+                    return Err(bad("is empty: give a number or what the source says"))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
     }
 
     /// The case's maneuver, its own values before the scenario's. `key` names the case.
@@ -409,12 +515,16 @@ impl Checker<'_> {
             })
             .map_err(|e| self.bad(&key("solution"), e.to_string()))?;
         let maneuver = self.maneuver(c.maneuver, shared_maneuver, &format!("case[{index}]"))?;
+        if let Some(p) = &c.paper {
+            self.published(p, &key("paper"))?;
+        }
         Ok(Case {
             label: c.label.unwrap_or_else(|| c.name.clone()),
             name: c.name,
             maneuver,
             overrides,
             settings,
+            paper: c.paper,
         })
     }
 
@@ -449,16 +559,7 @@ impl Checker<'_> {
             Some(names) => {
                 let mut mask = [false; MAX_TASK_ROWS];
                 for text in names {
-                    let row = Component::parse(text)
-                        .ok()
-                        .and_then(|c| task.components().iter().position(|t| *t == c))
-                        .ok_or_else(|| {
-                            self.bad(
-                                &format!("{key}.weighted"),
-                                format!("'{text}' is not a task component"),
-                            )
-                        })?;
-                    mask[row] = true;
+                    mask[self.task_row(text, &format!("{key}.weighted"))?] = true;
                 }
                 Some(mask)
             }

@@ -1,9 +1,10 @@
 //! The figures of merit of one case, computed from its log and written as `summary.json`:
 //! what the paper compares (y₀ deviation, ω_y loss, joint speeds, breakdown, continuity).
 
+use crate::probe::Probe;
 use crate::runner::{CaseLog, Sample, StepStatus};
-use crate::scenario::Scenario;
-use ikd_model::JointKind;
+use crate::scenario::{PublishedValue, Scenario};
+use ikd_model::{JointKind, Task};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -14,6 +15,36 @@ pub struct Breakdown {
     /// σ̂ at that time: how close to the singularity the arm was.
     pub sigma_hat: f64,
     pub reason: String,
+}
+
+/// The paper's α (its eq. 14) measured where the arm came closest to the singularity: the
+/// step with the smallest σ̂ (with the TR400's σ̂ = |cos q₅|, the step closest to q₅ = π/2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Coupling {
+    /// The task component α is measured on.
+    pub component: String,
+    /// |ũₘ| on that component, ũₘ being the unit output singular vector of the smallest
+    /// singular value of the *weighted* Jacobian W J the solver used at that step.
+    pub alpha: f64,
+    /// The same for J alone (W = I) at the same configuration: what the weighting turned.
+    pub alpha_unweighted: f64,
+    pub t: f64,
+    pub sigma_hat: f64,
+    /// W at that step (its diagonal).
+    pub weights: Vec<f64>,
+}
+
+/// One published figure of a case beside the run's own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    pub quantity: String,
+    pub paper: PublishedValue,
+    /// The run's value (`None`: nothing to measure, e.g. no breakdown).
+    pub ikd: Option<f64>,
+    /// The run's value as the report prints it, with its context.
+    pub ikd_text: String,
+    /// (ikd − paper) / paper, where both are numbers.
+    pub relative_difference: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +68,8 @@ pub struct Summary {
     /// Largest deviation of the tool's base-frame y from its reference (the start value when
     /// ẏ₀ is not commanded, as in the paper's TR400 run), in metres.
     pub max_y0_error: f64,
+    /// When it occurred (s from the start).
+    pub max_y0_error_time: f64,
     /// Largest deviation of the tool point from its reference position (m).
     pub max_position_error: f64,
     /// Number of end-stop contacts of the simulated joints.
@@ -57,6 +90,10 @@ pub struct Summary {
     pub min_sigma_hat: Option<f64>,
     /// ũₘ where σ̂ was smallest: the paper's u₅ = (0, a, 0, √(1−a²), 0) on the TR400.
     pub degenerate_direction_at_min_sigma: Vec<f64>,
+    /// α at that step, when the scenario names the component (`[paper] coupling`).
+    pub coupling: Option<Coupling>,
+    /// The case's published figures beside the run's (empty when the scenario gives none).
+    pub paper: Vec<Comparison>,
     pub max_lambda: f64,
     /// Smallest entry of W over the run (`None` when no step was solved).
     pub min_weight: Option<f64>,
@@ -139,7 +176,113 @@ fn first_breakdown(scenario: &Scenario, samples: &[Sample]) -> Option<Breakdown>
     })
 }
 
+/// The largest |deviation| of the tool's base-frame y and when it occurred.
+fn max_y0_deviation(samples: &[Sample]) -> (f64, f64) {
+    samples
+        .iter()
+        .map(|s| ((s.pose.position.y - s.position_reference[1]).abs(), s.t))
+        .filter(|(d, _)| !d.is_nan())
+        .fold((0.0, 0.0), |best, x| if x.0 > best.0 { x } else { best })
+}
+
+fn coupling(scenario: &Scenario, closest: Option<&Sample>) -> Option<Coupling> {
+    let (row, s) = (scenario.coupling_row?, closest?);
+    let mut probe = Probe::new(scenario.robot.chain(), scenario.robot.solver().task());
+    Some(Coupling {
+        component: scenario.robot.solver().task().components()[row].to_string(),
+        alpha: s.degenerate_direction[row].abs(),
+        alpha_unweighted: probe
+            .degenerate_direction(&s.q)
+            .map_or(f64::NAN, |u| u[row].abs()),
+        t: s.t,
+        sigma_hat: s.sigma_hat,
+        weights: s.weights.clone(),
+    })
+}
+
+/// W in words: `W = I`, or its entries that differ from 1 (`w = 0.1000 on lin y base`).
+fn weighting(task: &Task, weights: &[f64]) -> String {
+    let entries: Vec<String> = task
+        .components()
+        .iter()
+        .zip(weights)
+        .filter(|(_, w)| **w != 1.0)
+        .map(|(c, w)| format!("w = {w:.4} on {c}"))
+        .collect();
+    if entries.is_empty() {
+        "W = I".into()
+    } else {
+        entries.join(", ")
+    }
+}
+
+/// A row of the comparison: the published value against the run's.
+fn compare(quantity: &str, paper: &PublishedValue, ikd: Option<f64>, text: String) -> Comparison {
+    let relative_difference = paper
+        .number()
+        .zip(ikd)
+        .filter(|(p, _)| *p != 0.0)
+        .map(|(p, v)| (v - p) / p);
+    Comparison {
+        quantity: quantity.to_string(),
+        paper: paper.clone(),
+        ikd,
+        ikd_text: text,
+        relative_difference,
+    }
+}
+
 impl Summary {
+    /// The case's published figures (`paper = { .. }` in the scenario) beside the run's.
+    fn comparisons(&self, scenario: &Scenario, log: &CaseLog) -> Vec<Comparison> {
+        let Some(paper) = &log.case.paper else {
+            return Vec::new();
+        };
+        let mut rows = Vec::new();
+        if let (Some(p), Some(c)) = (&paper.alpha, &self.coupling) {
+            rows.push(compare(
+                "α",
+                p,
+                Some(c.alpha),
+                format!(
+                    "{:.4} at t = {:.2} s (σ̂ = {:.1e}, {}; J alone: {:.4})",
+                    c.alpha,
+                    c.t,
+                    c.sigma_hat,
+                    weighting(scenario.robot.solver().task(), &c.weights),
+                    c.alpha_unweighted
+                ),
+            ));
+        }
+        if let Some(p) = &paper.max_y0_error {
+            rows.push(compare(
+                "max y₀ error (m)",
+                p,
+                Some(self.max_y0_error),
+                format!("{:.4}", self.max_y0_error),
+            ));
+        }
+        if let Some(p) = &paper.max_y0_error_time {
+            rows.push(compare(
+                "time of max y₀ error (s)",
+                p,
+                Some(self.max_y0_error_time),
+                format!("{:.2}", self.max_y0_error_time),
+            ));
+        }
+        if let Some(p) = &paper.breakdown {
+            let (time, text) = match &self.breakdown {
+                Some(b) => (
+                    Some(b.time),
+                    format!("t = {:.2} s (σ̂ = {:.4})", b.time, b.sigma_hat),
+                ),
+                None => (None, "no breakdown".to_string()),
+            };
+            rows.push(compare("breakdown", p, time, text));
+        }
+        rows
+    }
+
     pub fn of(scenario: &Scenario, log: &CaseLog) -> Self {
         let samples = &log.samples;
         let n = scenario.robot.chain().dof();
@@ -175,7 +318,8 @@ impl Summary {
             .filter(|w| w[0] * w[1] < 0.0)
             .count();
 
-        Self {
+        let (max_y0_error, max_y0_error_time) = max_y0_deviation(samples);
+        let mut summary = Self {
             case: log.case.name.clone(),
             label: log.case.label.clone(),
             solution: log.case.solution_text(task),
@@ -191,7 +335,8 @@ impl Summary {
             ),
             drive_speed_limits: limits.clone(),
             max_abs_task_error,
-            max_y0_error: max_abs(samples.iter().map(|s| deviation(s).y)),
+            max_y0_error,
+            max_y0_error_time,
             max_position_error: max_abs(samples.iter().map(|s| deviation(s).norm())),
             limit_hits: samples.last().map_or(0, |s| s.limit_hits),
             scaled_steps: samples.iter().filter(|s| s.velocity_scale < 1.0).count(),
@@ -212,6 +357,8 @@ impl Summary {
             min_sigma_hat: closest.map(|s| s.sigma_hat),
             degenerate_direction_at_min_sigma: closest
                 .map_or_else(Vec::new, |s| s.degenerate_direction.clone()),
+            coupling: coupling(scenario, closest),
+            paper: Vec::new(),
             max_lambda: max_abs(samples.iter().map(|s| s.lambda)),
             min_weight: samples
                 .iter()
@@ -224,6 +371,8 @@ impl Summary {
                 .first()
                 .and_then(|s| s.determinant)
                 .map(|_| crossings),
-        }
+        };
+        summary.paper = summary.comparisons(scenario, log);
+        summary
     }
 }

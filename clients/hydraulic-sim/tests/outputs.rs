@@ -74,6 +74,8 @@ fn a_run_writes_csv_summaries_plots_and_a_report() {
             (read.max_y0_error - flown.max_y0_error).abs() < 1e-12,
             "summary.json round-trips"
         );
+        assert_eq!(read.paper, flown.paper, "the paper comparison round-trips");
+        assert_eq!(read.coupling, flown.coupling);
     }
 
     let md = std::fs::read_to_string(&report).unwrap();
@@ -82,6 +84,12 @@ fn a_run_writes_csv_summaries_plots_and_a_report() {
         "wdls-w2/region.svg",
         "| wdls-w1 |",
         "pinv` broke down at t =",
+        "## Paper vs ikd",
+        "| quantity | case | paper | ikd | difference |",
+        "| α | dls | 0.064 | ",
+        "| max y₀ error (m) | wdls-w1 | 0.54 | ",
+        "| breakdown | pinv | yes, near the singularity (no time given) | t = ",
+        "α is |ũₘ| on `lin y base`",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle}");
     }

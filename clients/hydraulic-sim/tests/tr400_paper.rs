@@ -66,7 +66,7 @@ fn case_2_dls_crosses_with_bounded_speeds_and_a_clear_y0_deviation() {
 fn case_3_loses_y0_far_more_than_case_4() {
     let (w1, w2) = (summary("wdls-w1"), summary("wdls-w2"));
     let ratio = w1.max_y0_error / w2.max_y0_error;
-    // The paper: 0.54 m against 0.03 m (18×). Here about 0.54 m against 6 mm.
+    // The paper: 0.54 m against 0.03 m (18×). Here about 0.64 m against 4 mm.
     assert!(ratio > 10.0, "y0 error ratio case 3 / case 4 = {ratio}");
     assert!(
         w1.max_y0_error > 0.3,
@@ -142,6 +142,127 @@ fn degenerate_direction_couples_y0_and_omega_y_as_the_paper_says() {
         a("wdls-w2")
     );
     assert!(a("wdls-w2") < 0.01);
+}
+
+/// α (the paper's eq. 14) at the crossing: |ũₘ| on y₀ of W J where σ̂ is smallest.
+fn alpha(case: &str) -> f64 {
+    summary(case)
+        .coupling
+        .as_ref()
+        .expect("the scenario names y0")
+        .alpha
+}
+
+#[test]
+fn the_weightings_turn_alpha_at_the_crossing_as_the_paper_says() {
+    // The paper: 0.064 with W = I, 0.54 with W1, 0.0006 with W2. W1 turns the degenerate
+    // direction towards y0, W2 away from it.
+    let identity = alpha("dls");
+    assert!(alpha("wdls-w1") > 5.0 * identity, "{}", alpha("wdls-w1"));
+    assert!(alpha("wdls-w2") < identity / 10.0, "{}", alpha("wdls-w2"));
+    // ikd's wrist zero is calibrated towards the paper's 0.064 (0.34 uncalibrated); the paper's
+    // value itself costs its qualitative results in this model (robots/tr400/tr400.urdf).
+    assert!(
+        identity > 0.064 && identity < 2.5 * 0.064,
+        "α(W = I) = {identity}, the paper's 0.064"
+    );
+}
+
+#[test]
+fn the_weighting_alone_turns_the_degenerate_direction() {
+    // At the singularity the degenerate direction of W J is W⁻¹u₀ normalised, u₀ being J's:
+    // with u₀ = (0, a, 0, b, 0), W1 makes it (0, a/w, 0, b, 0) and W2 (0, a, 0, b/w, 0).
+    for (case, row) in [("wdls-w1", 1), ("wdls-w2", 3)] {
+        let c = summary(case).coupling.as_ref().unwrap();
+        let (a, w) = (c.alpha_unweighted, c.weights[row]);
+        let b = (1.0 - a * a).sqrt();
+        let (a, b) = if row == 1 { (a / w, b) } else { (a, b / w) };
+        let predicted = a / (a * a + b * b).sqrt();
+        assert!(
+            (c.alpha - predicted).abs() < 0.02 * predicted,
+            "{case}: α = {} but W⁻¹u₀ gives {predicted} (α of J {}, w {w})",
+            c.alpha,
+            c.alpha_unweighted
+        );
+    }
+    // W = I: the solver's direction is J's own.
+    let c = summary("dls").coupling.as_ref().unwrap();
+    assert!((c.alpha - c.alpha_unweighted).abs() < 1e-6, "{c:?}");
+}
+
+#[test]
+fn the_paper_comparison_is_computed_from_the_run() {
+    let rows = |case: &str| &summary(case).paper;
+    let quantities =
+        |case: &str| -> Vec<&str> { rows(case).iter().map(|c| c.quantity.as_str()).collect() };
+    assert_eq!(quantities("pinv"), ["breakdown"]);
+    assert_eq!(quantities("dls"), ["α", "max y₀ error (m)"]);
+    assert_eq!(
+        quantities("wdls-w1"),
+        ["α", "max y₀ error (m)", "time of max y₀ error (s)"]
+    );
+    assert_eq!(quantities("wdls-w2"), ["α", "max y₀ error (m)"]);
+    for case in ["pinv", "dls", "wdls-w1", "wdls-w2"] {
+        let s = summary(case);
+        for c in &s.paper {
+            let ikd = match c.quantity.as_str() {
+                "α" => s.coupling.as_ref().unwrap().alpha,
+                "max y₀ error (m)" => s.max_y0_error,
+                "time of max y₀ error (s)" => s.max_y0_error_time,
+                "breakdown" => s.breakdown.as_ref().unwrap().time,
+                other => panic!("{other}"),
+            };
+            assert_eq!(c.ikd, Some(ikd), "{case}: {c:?}");
+            match c.paper.number() {
+                Some(p) => assert_eq!(c.relative_difference, Some((ikd - p) / p)),
+                None => assert_eq!(c.relative_difference, None, "{case}: {c:?}"),
+            }
+        }
+    }
+    // The time of the largest y0 error is where the deviation is largest.
+    let s = summary("wdls-w1");
+    let run = common::find(&flown().1, "wdls-w1");
+    let at = run
+        .log
+        .samples
+        .iter()
+        .find(|x| x.t == s.max_y0_error_time)
+        .unwrap();
+    assert!(((at.pose.position.y - at.position_reference[1]).abs() - s.max_y0_error).abs() < 1e-15);
+}
+
+#[test]
+fn published_values_are_checked_when_the_scenario_loads() {
+    let text = std::fs::read_to_string(Scenario::locate("tr400-paper").unwrap()).unwrap();
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    for (name, edited, needle) in [
+        (
+            "no-coupling",
+            text.replace("[paper]\ncoupling = \"lin y base\"\n", ""),
+            "`case[1].paper.alpha`: needs `[paper] coupling`",
+        ),
+        (
+            "bad-coupling",
+            text.replace("coupling = \"lin y base\"", "coupling = \"lin w base\""),
+            "`paper.coupling`: 'lin w base' is not a task component",
+        ),
+        (
+            "alpha-above-1",
+            text.replace("alpha = 0.54,", "alpha = 5.4,"),
+            "`case[2].paper.alpha`: α is a component of a unit vector",
+        ),
+        (
+            "unknown-key",
+            text.replace("alpha = 0.54,", "beta = 0.54,"),
+            "unknown field `beta`",
+        ),
+    ] {
+        assert_ne!(edited, text, "{name}: the edit applies");
+        let path = dir.join(format!("tr400-paper-{name}.toml"));
+        std::fs::write(&path, edited).unwrap();
+        let e = Scenario::load(&path, std::path::Path::new(common::ROBOTS)).unwrap_err();
+        assert!(e.to_string().contains(needle), "{name}: {e}");
+    }
 }
 
 #[test]

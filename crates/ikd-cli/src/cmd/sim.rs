@@ -5,7 +5,9 @@
 use super::call::ConnectArgs;
 use crate::Global;
 use anyhow::Context;
-use ikd_hydraulic_sim::{run_scenario, text_table, InProcess, Ipc, Scenario, StepSource, Summary};
+use ikd_hydraulic_sim::{
+    paper_text_table, run_scenario, text_table, InProcess, Ipc, Scenario, StepSource, Summary,
+};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
@@ -85,7 +87,8 @@ impl Progress<'_> {
     }
 }
 
-/// Prints what a run produced: the case table and where the files are, or one JSON object.
+/// Prints what a run produced: the case table, the published figures beside the run's (when
+/// the scenario has them) and where the files are, or one JSON object.
 pub fn print_results(
     scenario: &Scenario,
     summaries: &[Summary],
@@ -104,6 +107,10 @@ pub fn print_results(
         return;
     }
     print!("{}", text_table(scenario, summaries));
+    let paper = paper_text_table(summaries);
+    if !paper.is_empty() {
+        print!("\npaper vs ikd\n{paper}");
+    }
     println!("\nreport   {}", report.display());
     println!(
         "figures  {}/fig*.svg, {}/<case>/*.svg",
