@@ -85,15 +85,31 @@ fn with_q5(arm: [f64; 4], q5: f64) -> [f64; 5] {
     [arm[0], arm[1], arm[2], arm[3], q5]
 }
 
-/// Guard on the geometry: at q = 0 the tool point is at (0.15 + 1.00 + 0.12, 0,
-/// 0.45 + 0.30 + 0.90 − 0.15), pointing down along axis 5.
+/// The wrist's zero: at q4 = 0 the wrist is pitched by this about y against the forearm
+/// (pointing 0.25 rad above it).
+const WRIST_ZERO: f64 = -0.25;
+
+/// Guard on the geometry: at q = 0 axis 2 is 0.30 m forward of axis 1 and 0.75 m up, the upper
+/// arm (0.90 m) points up, the forearm (1.00 m) forward, and the wrist (0.12 m to axis 5, then
+/// the tool 0.15 m along −axis 5) is pitched by the wrist zero.
 #[test]
 fn home_pose() {
     let chain = tr400();
     let mut data = ChainData::new(&chain);
     let pose = chain.forward_kinematics(&[0.0; 5], &mut data);
-    assert!((pose.position - Vector3::new(1.27, 0.0, 1.5)).norm() < 1e-12);
-    assert!((pose.rotation - nalgebra::Matrix3::identity()).norm() < 1e-12);
+    let (s, c) = WRIST_ZERO.sin_cos();
+    let expected = Vector3::new(
+        0.30 + 1.00 + 0.12 * c - 0.15 * s,
+        0.0,
+        0.75 + 0.90 - 0.12 * s - 0.15 * c,
+    );
+    assert!(
+        (pose.position - expected).norm() < 1e-12,
+        "{}",
+        pose.position
+    );
+    let pitched = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), WRIST_ZERO);
+    assert!((pose.rotation - pitched.matrix()).norm() < 1e-12);
     let names: Vec<&str> = chain.variables().iter().map(|v| v.name.as_str()).collect();
     assert_eq!(
         names,
@@ -226,13 +242,14 @@ fn degenerate_direction_at_the_paper_start_configuration() {
         "u5 = {u:?} is not (0, a, 0, ±√(1−a²), 0)"
     );
     // Closed form: uᵀJ = 0 on the q1 column gives a·r = b·(z0·x4), where r is the tool
-    // point's horizontal distance from axis 1 (here its x, q1 = 0) and z0·x4 = sin(0.1)
-    // (x4, the wrist's x axis, is tilted by q2 + q3 + q4 = −0.1), so
+    // point's horizontal distance from axis 1 (here its x, q1 = 0) and z0·x4 = −sin θ (x4,
+    // the wrist's x axis, is pitched by θ = q2 + q3 + q4 + the wrist zero), so
     // |a| = |z0·x4| / √(r² + (z0·x4)²).
     let (q2, q3, q4) = (q[1], q[2], q[3]);
-    let r = 0.15 + 0.90 * q2.sin() + 1.00 * (q2 + q3).cos() + 0.12 * (q2 + q3 + q4).cos()
-        - 0.15 * (q2 + q3 + q4).sin();
-    let tilt = -(q2 + q3 + q4).sin();
+    let theta = q2 + q3 + q4 + WRIST_ZERO;
+    let r =
+        0.30 + 0.90 * q2.sin() + 1.00 * (q2 + q3).cos() + 0.12 * theta.cos() - 0.15 * theta.sin();
+    let tilt = -theta.sin();
     let predicted = tilt.abs() / (r * r + tilt * tilt).sqrt();
     assert!(
         (a.abs() - predicted).abs() < 1e-9,
