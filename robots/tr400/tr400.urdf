@@ -31,13 +31,13 @@
   by joints 2-4 alone until the damping takes over), so with an in-line wrist zero the paper's
   q(0) crosses at t = 0.45 rad and alpha = 0.34 [v0]; link lengths alone would need r of about
   7 m for 0.064. The wrist zero, which the paper's q(0) depends on and does not publish, is the
-  calibrated value. A zero of -0.351 rad gives alpha = 0.064, but then the paper's qualitative
-  results no longer all hold in ikd's model: the DLS run's y0 deviation falls to 7 mm (1.9x the
-  W2 run's, not a clear deviation) and the W1 run loses more omega_y than the W2 run (0.18 against
-  0.15 rad), because W1's degenerate direction, alpha = 0.69, is still mostly omega_y and W1 stays
-  longer near the singularity. Over 700 geometries (shoulder offset, forearm, wrist, tool lengths
-  and the wrist zero) alpha = 0.11 was the smallest with every qualitative result; -0.25 gives
-  alpha = 0.14 with margin on all of them.
+  calibrated value. A zero of -0.351 rad (robots/tr400-alpha) gives alpha = 0.064, but then the
+  paper's qualitative results no longer all hold in ikd's model: the DLS run's y0 deviation
+  falls to 7 mm (1.9x the W2 run's, not a clear deviation) and the W1 run loses more omega_y
+  than the W2 run (0.18 against 0.15 rad), because W1's degenerate direction, alpha = 0.69, is
+  still mostly omega_y and W1 stays longer near the singularity. Over 700 geometries (shoulder
+  offset, forearm, wrist and tool lengths, wrist zero) alpha = 0.11 was the smallest with every
+  qualitative result; -0.25 gives alpha = 0.14 with margin on all of them.
 
   Lengths in metres, angles in radians, velocities in rad/s. No meshes: kinematics only; the
   inertials are placeholders.

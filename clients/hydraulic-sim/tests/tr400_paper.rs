@@ -168,6 +168,41 @@ fn the_weightings_turn_alpha_at_the_crossing_as_the_paper_says() {
     );
 }
 
+/// The paper's α = 0.064 is reached with the wrist zero alone (robots/tr400-alpha), and in this
+/// model it costs two of the paper's qualitative results: why robots/tr400 stops at 0.14.
+#[test]
+fn the_papers_alpha_costs_two_of_its_qualitative_results() {
+    let text = std::fs::read_to_string(Scenario::locate("tr400-paper").unwrap()).unwrap();
+    let edited = text.replace("robot = \"tr400\"", "robot = \"tr400-alpha\"");
+    assert_ne!(edited, text);
+    let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tr400-alpha.toml");
+    std::fs::write(&path, edited).unwrap();
+    let scenario = Scenario::load(&path, std::path::Path::new(common::ROBOTS)).unwrap();
+    let (_, runs) = common::fly_loaded(scenario);
+    let s = |case| &common::find(&runs, case).summary;
+    let a = |case| s(case).coupling.as_ref().unwrap().alpha;
+    let identity = a("dls");
+    assert!(
+        (identity - 0.064).abs() < 0.05 * 0.064,
+        "α(W = I) = {identity}, the paper's 0.064"
+    );
+    assert!(a("wdls-w1") > 5.0 * identity && a("wdls-w2") < identity / 10.0);
+    // What is lost: DLS's y0 deviation is no longer clear against W2's, and W1 gives up more
+    // ω_y than W2 (its degenerate direction is still mostly ω_y).
+    assert!(
+        s("dls").max_y0_error < 3.0 * s("wdls-w2").max_y0_error,
+        "{} vs {}",
+        s("dls").max_y0_error,
+        s("wdls-w2").max_y0_error
+    );
+    assert!(
+        error(s("wdls-w1"), "ang y tool") > error(s("wdls-w2"), "ang y tool"),
+        "ω_y error: W1 {} vs W2 {}",
+        error(s("wdls-w1"), "ang y tool"),
+        error(s("wdls-w2"), "ang y tool")
+    );
+}
+
 #[test]
 fn the_weighting_alone_turns_the_degenerate_direction() {
     // At the singularity the degenerate direction of W J is W⁻¹u₀ normalised, u₀ being J's:

@@ -12,7 +12,11 @@ pub fn load(name: &str) -> Scenario {
 
 /// Every case of the scenario, flown with the solver in this process.
 pub fn fly(name: &str) -> (Scenario, Vec<CaseRun>) {
-    let scenario = load(name);
+    fly_loaded(load(name))
+}
+
+/// Every case of a loaded scenario, flown with the solver in this process.
+pub fn fly_loaded(scenario: Scenario) -> (Scenario, Vec<CaseRun>) {
     let mut source = InProcess::new(&scenario.robot);
     let runs = scenario
         .cases
