@@ -82,6 +82,14 @@ fn demo_flies_the_paper_through_the_service_as_the_solver_does_in_process() {
     }
     let (w1, w2) = (find(&served, "wdls-w1"), find(&served, "wdls-w2"));
     assert!(w1.max_y0_error > 10.0 * w2.max_y0_error);
+    // The paper's figures beside the served run's, in each summary.json.
+    let alpha = |s: &Summary| s.coupling.as_ref().expect("α is measured").alpha;
+    let dls = find(&served, "dls");
+    assert!(alpha(w1) > 5.0 * alpha(dls) && alpha(w2) < alpha(dls) / 10.0);
+    assert!(
+        served.iter().all(|s| !s.paper.is_empty()),
+        "every case has paper rows"
+    );
     assert!(w2.max_abs_task_error["ang y tool"] > w1.max_abs_task_error["ang y tool"]);
 
     // The same numbers as the solver in-process: the service adds transport, nothing else.
@@ -108,6 +116,7 @@ fn demo_flies_the_paper_through_the_service_as_the_solver_does_in_process() {
             (a.max_joint_speed, b.max_joint_speed),
             (a.max_demanded_speed, b.max_demanded_speed),
             (a.max_step_rate_jump, b.max_step_rate_jump),
+            (alpha(a), alpha(b)),
         ] {
             assert!(
                 (x - y).abs() <= 1e-9 * x.abs().max(1.0),
@@ -135,10 +144,12 @@ fn demo_shows_progress_on_stderr() {
         );
     }
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        stdout.contains("wdls-w1") && stdout.contains("report.md"),
-        "{stdout}"
-    );
+    for needle in ["wdls-w1", "report.md", "paper vs ikd", "α "] {
+        assert!(
+            stdout.contains(needle),
+            "stdout lacks {needle:?}:\n{stdout}"
+        );
+    }
 }
 
 #[test]

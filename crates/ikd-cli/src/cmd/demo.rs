@@ -1,7 +1,8 @@
 //! `ikd demo`: the whole pipeline in three processes. It starts `ikd serve` for the scenario's
 //! robot in a private iceoryx2 namespace (so it neither sees nor disturbs another ikd server),
 //! runs `ikd sim` against it as a separate client process, stops the service and prints the
-//! case table and where the plots are.
+//! case table, the published figures beside the run's (when the scenario has them) and where
+//! the plots are.
 use super::sim::{load_scenario, print_results, DEFAULT_SCENARIO};
 use crate::Global;
 use anyhow::{bail, Context};
