@@ -59,14 +59,23 @@ fn floats(v: &Value) -> Vec<f64> {
 fn fk_json_has_position_and_rotation() {
     let v = json(&["fk", "tr400", "--q", "0,0,0,0,0"]);
     let p = floats(&v["position"]);
-    // q = 0: shoulder 0.45+0.30 up, 0.15 out; upper arm 0.9 up; forearm 1.0 + wrist 0.12 out; tool 0.15 down.
-    let expected = [0.15 + 1.0 + 0.12, 0.0, 0.45 + 0.30 + 0.90 - 0.15];
+    // q = 0: shoulder 0.45+0.30 up, 0.30 out; upper arm 0.9 up; forearm 1.0 out; the wrist
+    // pitched by its zero (−0.25 about y): 0.12 along its x to axis 5, the tool 0.15 down axis 5.
+    let (s, c) = (-0.25f64).sin_cos();
+    let expected = [
+        0.30 + 1.0 + 0.12 * c - 0.15 * s,
+        0.0,
+        0.45 + 0.30 + 0.90 - 0.12 * s - 0.15 * c,
+    ];
     for (a, b) in p.iter().zip(expected) {
         assert!((a - b).abs() < 1e-12, "{p:?}");
     }
     let r = v["rotation"].as_array().unwrap();
     assert_eq!(r.len(), 3);
-    assert_eq!(floats(&r[0]), vec![1.0, 0.0, 0.0]);
+    let row = floats(&r[0]);
+    for (a, b) in row.iter().zip([c, 0.0, s]) {
+        assert!((a - b).abs() < 1e-12, "{row:?}");
+    }
 }
 
 #[test]
