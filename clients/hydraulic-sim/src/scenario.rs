@@ -13,9 +13,6 @@ use ikd_solver::{
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// The scenarios shipped with the simulator.
-pub const BUILTIN_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
-
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
@@ -212,9 +209,9 @@ pub struct Scenario {
     pub coupling_row: Option<usize>,
 }
 
-/// The names of the built-in scenarios, sorted.
-pub fn builtin_names() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(BUILTIN_DIR)
+/// The names of the scenarios in `dir` (`*.toml`), sorted.
+pub fn scenario_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
         .filter_map(Result::ok)
@@ -236,19 +233,20 @@ impl Scenario {
             .fold(0.0, f64::max)
     }
 
-    /// The file `name_or_path` names: an existing file, else a built-in scenario's name.
-    pub fn locate(name_or_path: &str) -> Result<PathBuf, SimError> {
+    /// The file `name_or_path` names: an existing file, else the name of a scenario in
+    /// `scenarios_dir` (the simulator's `scenarios/`, shipped inside the `ikd` binary).
+    pub fn locate(name_or_path: &str, scenarios_dir: &Path) -> Result<PathBuf, SimError> {
         let path = Path::new(name_or_path);
         if path.is_file() {
             return Ok(path.to_path_buf());
         }
-        let builtin = Path::new(BUILTIN_DIR).join(format!("{name_or_path}.toml"));
-        if builtin.is_file() {
-            return Ok(builtin);
+        let named = scenarios_dir.join(format!("{name_or_path}.toml"));
+        if named.is_file() {
+            return Ok(named);
         }
         Err(SimError::UnknownScenario {
             name: name_or_path.to_string(),
-            known: builtin_names().join(", "),
+            known: scenario_names(scenarios_dir).join(", "),
         })
     }
 

@@ -172,7 +172,9 @@ fn the_weightings_turn_alpha_at_the_crossing_as_the_paper_says() {
 /// model it costs two of the paper's qualitative results: why robots/tr400 stops at 0.14.
 #[test]
 fn the_papers_alpha_costs_two_of_its_qualitative_results() {
-    let text = std::fs::read_to_string(Scenario::locate("tr400-paper").unwrap()).unwrap();
+    let text =
+        std::fs::read_to_string(Scenario::locate("tr400-paper", &common::scenarios_dir()).unwrap())
+            .unwrap();
     let edited = text.replace("robot = \"tr400\"", "robot = \"tr400-alpha\"");
     assert_ne!(edited, text);
     let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tr400-alpha.toml");
@@ -268,7 +270,9 @@ fn the_paper_comparison_is_computed_from_the_run() {
 
 #[test]
 fn published_values_are_checked_when_the_scenario_loads() {
-    let text = std::fs::read_to_string(Scenario::locate("tr400-paper").unwrap()).unwrap();
+    let text =
+        std::fs::read_to_string(Scenario::locate("tr400-paper", &common::scenarios_dir()).unwrap())
+            .unwrap();
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     for (name, edited, needle) in [
         (

@@ -1,6 +1,7 @@
 //! `ikd`: the command-line front end. Thin: every subcommand parses its arguments, calls the
 //! libraries and prints (human-readable by default, one JSON object with `--json`).
 
+mod bundled;
 mod cmd;
 mod output;
 
@@ -24,8 +25,8 @@ struct Cli {
 /// Options every subcommand understands.
 #[derive(clap::Args, Clone, Debug)]
 pub struct Global {
-    /// Folder of robot profiles (default: $IKD_ROBOTS, else ./robots, else the robots/ folder
-    /// of the ikd source tree).
+    /// Folder of robot profiles (default: $IKD_ROBOTS, else ./robots if it holds profiles,
+    /// else the profiles built into ikd).
     #[arg(long, global = true, value_name = "DIR")]
     pub robots: Option<PathBuf>,
     /// Print one JSON object instead of text.
@@ -42,10 +43,15 @@ impl Global {
             return dir.into();
         }
         let local = PathBuf::from("robots");
-        if local.is_dir() {
+        if ikd_profile::discover(&local).is_ok_and(|names| !names.is_empty()) {
             return local;
         }
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots"))
+        bundled::robots_dir().unwrap_or_else(|e| {
+            eprintln!(
+                "ikd: warning: cannot write the built-in robot profiles to the cache folder: {e}"
+            );
+            local
+        })
     }
 }
 

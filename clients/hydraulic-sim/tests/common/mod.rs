@@ -6,8 +6,17 @@ use std::path::Path;
 
 pub const ROBOTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots");
 
+/// The simulator's scenarios in the source tree.
+pub fn scenarios_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
 pub fn load(name: &str) -> Scenario {
-    Scenario::load(&Scenario::locate(name).unwrap(), Path::new(ROBOTS)).unwrap()
+    Scenario::load(
+        &Scenario::locate(name, &scenarios_dir()).unwrap(),
+        Path::new(ROBOTS),
+    )
+    .unwrap()
 }
 
 /// Every case of the scenario, flown with the solver in this process.

@@ -29,9 +29,14 @@ pub fn run(_args: Args, global: &Global) -> anyhow::Result<()> {
         println!("{}", json!({ "robots_dir": dir, "robots": list }));
     } else {
         println!("robots in {}:", dir.display());
+        let width = rows
+            .iter()
+            .map(|r| r.name().chars().count())
+            .max()
+            .unwrap_or(0);
         for r in &rows {
             println!(
-                "  {:<10} {} joints, {}-row task, {} Hz  {}",
+                "  {:<width$} {} joints, {}-row task, {} Hz  {}",
                 r.name(),
                 r.solver().joints(),
                 r.solver().rows(),

@@ -41,7 +41,9 @@ pub struct Args {
 
 /// Loads the scenario `name_or_path` names, its robot from the robots folder.
 pub fn load_scenario(name_or_path: &str, global: &Global) -> anyhow::Result<Scenario> {
-    let path = Scenario::locate(name_or_path)?;
+    let scenarios = crate::bundled::scenarios_dir()
+        .context("writing the built-in scenarios to the cache folder")?;
+    let path = Scenario::locate(name_or_path, &scenarios)?;
     Ok(Scenario::load(&path, &global.robots_dir())?)
 }
 
