@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
-  ABB Trallfa TR400, five-joint hydraulic industrial robot: ikd's first kinematic model (v0),
-  before the calibration of robots/tr400/tr400.urdf against the paper's alpha = 0.064.
+  ABB Trallfa TR400, five-joint hydraulic industrial robot: ikd's uncalibrated kinematic model (v0),
+  the geometry that robots/tr400/tr400.urdf calibrates against the paper's alpha = 0.064.
 
   UNOFFICIAL GEOMETRY. The source paper's Denavit-Hartenberg figure is not available, so every
   link length and joint limit below is CHOSEN, not taken from ABB data. Only the structure is

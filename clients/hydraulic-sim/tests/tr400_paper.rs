@@ -1,5 +1,5 @@
 //! The paper's TR400 experiment flown in-process: the qualitative results of its four
-//! solutions (METHOD.md, "What was observed"), asserted from the case summaries.
+//! solutions (docs/method.md, "The TR400 experiment"), asserted from the case summaries.
 
 mod common;
 
@@ -66,7 +66,7 @@ fn case_2_dls_crosses_with_bounded_speeds_and_a_clear_y0_deviation() {
 fn case_3_loses_y0_far_more_than_case_4() {
     let (w1, w2) = (summary("wdls-w1"), summary("wdls-w2"));
     let ratio = w1.max_y0_error / w2.max_y0_error;
-    // The paper: 0.54 m against 0.03 m (18×). Here about 0.64 m against 4 mm.
+    // The paper: 0.54 m against 0.03 m (18×); ikd's run: about 0.64 m against 4 mm.
     assert!(ratio > 10.0, "y0 error ratio case 3 / case 4 = {ratio}");
     assert!(
         w1.max_y0_error > 0.3,

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Joystick-style teleoperation of the TR400 through its wrist singularity, at 100 Hz.
 
-The paper's experiment (docs/METHOD.md, "The TR400 experiment"): from
+The paper's experiment (docs/method.md, "The TR400 experiment"): from
 q = (0, -0.1, 0.1, -0.1, pi/2 - 0.4) the operator holds the command
 xdot = (0, 0, 0, 0.07, 0.17) (rotation about the tool's y and z axes), which drives joint 5
 through q5 = pi/2, where cos q5 = 0 and the wrist is singular. Every 10 ms the loop asks the

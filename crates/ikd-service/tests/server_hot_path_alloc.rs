@@ -466,7 +466,7 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
     })
 }
 
-/// The claim of issue 5: nothing on the server thread allocates while it serves steps,
+/// The allocation claim of docs/performance.md: nothing on the server thread allocates while it serves steps,
 /// whatever the request, the wait strategy or the client, and nothing in the client library
 /// allocates for a step.
 #[test]

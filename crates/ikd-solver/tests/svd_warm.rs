@@ -651,7 +651,7 @@ fn run_trajectory(
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
-    /// The property of issue 5: along long random trajectories of every robot, through its
+    /// The warm SVD's property: along long random trajectories of every robot, through its
     /// singularities, with holds exactly at them and occasional jumps, the warm method gives
     /// faer's SVD and faer's δq. Except at the first step and at jumps, the warm start never
     /// needs the fallback: not through singularities, holds, crossings or region entries.

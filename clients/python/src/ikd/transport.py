@@ -52,10 +52,11 @@ DEFAULT_SPIN = 50e-6
 
 #: How long a connection's attach request may stay unanswered (s) before the client gives up
 #: on it (closes the connection, cleans up dead nodes, and attaches afresh on the next call).
-#: The server opens the client's boards before it answers, which took 3-25 ms here: more than
-#: a short step timeout (one 100 Hz period), so a call that finds the answer not yet there
-#: raises ``IkdTimeoutError`` but keeps the request for the next call to wait on. Creating a
-#: client waits this long (or its timeout, if longer) for the answer.
+#: The server opens the client's boards before it answers, which took 3-25 ms on a 2-vCPU AMD
+#: EPYC VM (2026-12-16): more than a short step timeout (one 100 Hz period), so a call that
+#: finds the answer not yet there raises ``IkdTimeoutError`` but keeps the request for the
+#: next call to wait on. Creating a client waits this long (or its timeout, if longer) for the
+#: answer.
 ATTACH_PATIENCE = 1.0
 
 WAIT_STRATEGIES = ("spin", "event", "hybrid")
