@@ -1,11 +1,11 @@
 //! Sines and cosines of all of a chain's joint angles at once.
 //!
 //! Forward kinematics needs (sin θ, cos θ) of every revolute joint, and one call of the C
-//! library's `sincos` per joint was half of its cost (≈ 8 ns each on the reference machine,
-//! where the rest of a 6-joint evaluation takes ≈ 40 ns). On a CPU with AVX2 and FMA, four
-//! angles go through one vectorised evaluation instead: the classic reduction by π/2 and
-//! minimax polynomials on [−π/4, π/4] (Cephes's coefficients), accurate to about one unit in
-//! the last place, like the C library. Angles beyond [`REDUCED_RANGE`], and NaN or ±∞, take
+//! library's `sincos` per joint is half of its cost (≈ 8 ns each where the rest of a 6-joint
+//! evaluation takes ≈ 40 ns, on a 2-vCPU Intel Xeon VM, 2026-12-15). On a CPU with AVX2 and
+//! FMA, four angles go through one vectorised evaluation instead: the classic reduction by
+//! π/2 and minimax polynomials on [−π/4, π/4] (Cephes's coefficients), accurate to about one
+//! unit in the last place, like the C library. Angles beyond [`REDUCED_RANGE`], and NaN or ±∞, take
 //! the C library's path, so the result is always defined and never less accurate than it.
 
 /// Angles (rad) the vector path reduces: far beyond any joint's range, and small enough that

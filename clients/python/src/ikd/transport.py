@@ -44,9 +44,9 @@ from .errors import (
 CONFIG_ENV = "IKD_ICEORYX_CONFIG"
 
 #: How long to poll before sleeping on the response-ready event under ``wait="hybrid"``. A
-#: TR400 round trip from Python took about 19 µs on a two-CPU machine (most of it the
-#: wheel's Python code: 3-4 µs each to write the request board, notify and read the reply
-#: board); catching it by polling saves a wake-up (15-60 µs, more on a VM), while a slow or
+#: TR400 round trip from Python took about 19 µs on a 2-vCPU AMD EPYC VM, 2026-12-16 (most of
+#: it the wheel's Python code: 3-4 µs each to write the request board, notify and read the
+#: reply board); catching it by polling saves a wake-up (15-60 µs, more on a VM), while a slow or
 #: dead server costs no CPU after this.
 DEFAULT_SPIN = 50e-6
 
