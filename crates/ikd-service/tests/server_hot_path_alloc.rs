@@ -466,9 +466,9 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
     })
 }
 
-/// The allocation claim of docs/performance.md: nothing on the server thread allocates while it serves steps,
-/// whatever the request, the wait strategy or the client, and nothing in the client library
-/// allocates for a step.
+/// The allocation claim of docs/performance.md: nothing on the server thread allocates while
+/// it serves steps, whatever the request, the wait strategy or the client, and nothing in the
+/// client library allocates for a step.
 #[test]
 fn a_step_allocates_nothing_in_the_server_or_the_client() {
     static SERVER: Counter = Counter::new();
