@@ -50,7 +50,13 @@ pub fn configuration_in_range(chain: &Chain, u: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Compares the chain's forward kinematics and Jacobian at `q` with the references.
+/// Columns of the Jacobian compared with finite differences, at most: each costs two forward
+/// kinematics passes, so a chain of thousands of joints would otherwise take seconds.
+pub const MAX_CHECKED_COLUMNS: usize = 64;
+
+/// Compares the chain's forward kinematics and Jacobian at `q` with the references (every
+/// column up to [`MAX_CHECKED_COLUMNS`], else that many evenly spaced ones, first and last
+/// included).
 pub fn check_at(chain: &Chain, q: &[f64]) -> Discrepancy {
     let n = chain.dof();
     let mut data = ChainData::new(chain);
@@ -68,7 +74,12 @@ pub fn check_at(chain: &Chain, q: &[f64]) -> Discrepancy {
     let mut largest = 1.0f64;
     let mut error = 0.0f64;
     let mut shifted = q.to_vec();
-    for j in 0..n {
+    let checked = n.min(MAX_CHECKED_COLUMNS);
+    let columns = (0..checked).map(|k| match checked {
+        1 => 0,
+        _ => k * (n - 1) / (checked - 1),
+    });
+    for j in columns {
         shifted[j] = q[j] + H;
         let plus = chain.forward_kinematics(&shifted, &mut data);
         shifted[j] = q[j] - H;
