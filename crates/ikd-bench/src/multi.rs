@@ -7,7 +7,7 @@
 //! controllers are (their clocks are not phase-locked). The largest level also runs with
 //! aligned ticks, every request of a period in one burst: one server thread answers a burst of
 //! N requests one after the other, so the last waits about N solves by construction (64 × ~2 µs
-//! > 100 µs here); that case is reported beside the staggered one, not judged by the targets.
+//! > 100 µs on a 2-vCPU AMD EPYC VM); that case is reported beside the staggered one, not judged by the targets.
 //!
 //! Every level runs in each placement, the real-time one (`rt-pinned`, SCHED_FIFO server and
 //! clients) included when the OS allows it, with that placement's server polling.

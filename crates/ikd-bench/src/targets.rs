@@ -1,4 +1,4 @@
-//! The performance targets, each judged against a run's results: stated, measured,
+//! The performance targets, each judged against a run's results: stated, measured,
 //! and met or not, so a report never leaves the comparison to the reader's arithmetic.
 
 use crate::inproc::StepResult;

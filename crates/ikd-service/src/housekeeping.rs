@@ -1,7 +1,7 @@
 //! Dead-node cleanup on a thread of its own, at the lowest priority (SCHED_IDLE).
 //!
 //! iceoryx2's `try_cleanup_dead_nodes` walks every node of the namespace and removes the
-//! resources of dead ones; measured here it takes up to ~12 ms with 64 instances' clients. On
+//! resources of dead ones; it takes up to ~12 ms with 64 instances' clients (2-vCPU AMD EPYC VM, 2026-12-16). On
 //! the serving thread that froze every instance once per cleanup period: at 64 instances ×
 //! 1 kHz it caused about 95 % of the deadline misses (3,335 of 192,000 ticks in a pinned run
 //! against 113 without it). Here it runs only when no serving work wants the CPU, and the

@@ -43,7 +43,7 @@ const _: () = assert!(ikd_solver::MAX_TASK_ROWS == ikd_wire::MAX_TASK_ROWS);
 const TICK: Duration = Duration::from_millis(100);
 
 /// While polling, how often the listener is drained for requests of endpoints not polled
-/// directly. A drain is two system calls (about a µs each here) during which a request waits,
+/// directly. A drain is two system calls (about a µs each on a 2-vCPU Xeon VM, 2026-12-15) during which a request waits,
 /// and it re-arms every client's notification as a system call: rare enough to keep both off
 /// the path of the requests the loop expects, often enough that any other request waits for
 /// less than a tenth of a 1 kHz controller's budget of 100 µs.
@@ -261,7 +261,7 @@ impl Server {
         // Clients' boards are opened on a node of their own that skips iceoryx2's dead-node
         // scan on every open: the boards are fresh (their client just created them), dead
         // nodes are cleaned up by the cleanup thread, and the scan was 40 % of the time an
-        // attach holds up the serving loop (about 2.8 -> 1.7 ms in release here).
+        // attach holds up the serving loop (about 2.8 -> 1.7 ms in release on a 2-vCPU AMD EPYC VM, 2026-12-16).
         let mut boards_config = iceoryx.clone();
         boards_config.global.service.cleanup_dead_nodes_on_open = false;
         let boards_node = NodeBuilder::new()

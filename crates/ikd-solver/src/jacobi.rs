@@ -26,7 +26,7 @@
 //! ([`Build`]): portable (baseline SSE2), AVX (the same operations in wider registers, so the
 //! same bits), and AVX2 + FMA, where every `a·b + c` of the dot products, the matrix products
 //! and the rotations is fused. Fusing shortens the dependent chains of a sweep and halves the
-//! instructions of the products (≈ 50 ns of an IRB 2000 decomposition), but it rounds once where
+//! instructions of the products (≈ 50 ns of an IRB 2000 decomposition on a 2-vCPU Xeon VM, 2026-12-15), but it rounds once where
 //! the others round twice, so the FMA build's bits differ from the portable one's. Each is as
 //! accurate as the other (the error bounds above count roundings, and fusing only removes
 //! some), and each is checked on its own: the tests that compare the warm SVD with faer run the
@@ -360,7 +360,7 @@ impl<const L: usize> Kernel<L> {
     }
 
     /// [`Kernel::solve`] with AVX2 and FMA enabled and its multiply–adds fused ([`mul_add`]).
-    /// (AVX-512 with a column of six or eight in one register was slower: ≈ 100 ns more.)
+    /// (AVX-512 with a column of six or eight in one register was slower: ≈ 100 ns more on a 2-vCPU Xeon VM, 2026-12-15.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2,fma")]
     fn solve_fma(&mut self, max_sweeps: u32) -> Outcome {
@@ -509,7 +509,7 @@ impl<const L: usize> Kernel<L> {
     /// independent of each other and overlap in the CPU, instead of each waiting for the
     /// previous pair's rotation: the sweeps are latency-bound, not arithmetic-bound, at k ≤ 6.
     /// (Each pair's angle and rotation in one pass was no faster at the median and put ≈ 1 % of
-    /// `ikd bench`'s IRB 2000 steps at 2.2 µs: the step's p99 went from 1.3–1.9 to 2.1–2.2 µs.)
+    /// `ikd bench`'s IRB 2000 steps at 2.2 µs: the step's p99 went from 1.3–1.9 to 2.1–2.2 µs on a 2-vCPU Xeon VM, 2026-12-15.)
     #[inline(always)]
     fn sweep_until_orthogonal<const FMA: bool>(
         &mut self,
