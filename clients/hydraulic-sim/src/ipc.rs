@@ -1,12 +1,12 @@
 //! The ikd service as a [`StepSource`]: each step is one request to a served instance over
-//! iceoryx2 shared memory. The only module that knows the wire; the conversions are the
-//! service's own (`ikd_service::convert`), so a served step equals an in-process one.
+//! iceoryx2 shared memory. The only module that knows the wire; the conversions are the ones
+//! the server uses (`ikd-codec`), so a served step equals an in-process one.
 
 use crate::source::{SourceError, StepCall, StepOutcome, StepSource};
 use ikd_client::wire::codes::status;
 use ikd_client::{step_request, Client, ClientError, ClientOptions};
+use ikd_codec::{encode_overrides, report_from_response};
 use ikd_profile::Robot;
-use ikd_service::convert::{encode_overrides, report_from_response};
 
 /// A connected client of one served instance.
 pub struct Ipc {

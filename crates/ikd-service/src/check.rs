@@ -7,8 +7,9 @@
 //! The order of the checks, and so which status a request with several faults gets, is part
 //! of the protocol (`docs/protocol.md`): the checks here, then the solver's.
 
-use ikd_solver::{Mode, Overrides, SolveError, Solver, MAX_TASK_ROWS};
-use ikd_wire::codes::{mode, overrides as bit, status};
+use ikd_codec::{decode_mode, decode_overrides, UnknownMode};
+use ikd_solver::{Overrides, SolveError, Solver};
+use ikd_wire::codes::{overrides as bit, status};
 use ikd_wire::{StepRequest, PROTOCOL_VERSION};
 use std::fmt;
 
@@ -116,13 +117,7 @@ pub fn check(req: &StepRequest, solver: &Solver, default_dt: f64) -> Result<Chec
     if req.version != PROTOCOL_VERSION {
         return Err(Refusal::BadVersion(req.version));
     }
-    let mode = match req.mode {
-        mode::DEFAULT => None,
-        mode::PINV => Some(Mode::Pinv),
-        mode::DLS => Some(Mode::Dls),
-        mode::WDLS => Some(Mode::Wdls),
-        other => return Err(Refusal::UnknownMode(other)),
-    };
+    let mode = decode_mode(req.mode).map_err(|UnknownMode(code)| Refusal::UnknownMode(code))?;
     // The instance's counts are within the wire arrays' capacity (MAX_JOINTS, MAX_TASK_ROWS),
     // so equal counts also make `req.q[..n]` and `req.dx[..m]` valid.
     let (n, m) = (solver.joints(), solver.rows());
@@ -151,34 +146,51 @@ pub fn check(req: &StepRequest, solver: &Solver, default_dt: f64) -> Result<Chec
         // 0 asks for the profile's period; a negative or non-finite dt goes on to the solver,
         // which refuses it.
         dt: if req.dt == 0.0 { default_dt } else { req.dt },
-        overrides: overrides(req, mode, m),
+        overrides: decode_overrides(req, mode, m),
     })
-}
-
-/// The solver overrides a request asks for.
-fn overrides(req: &StepRequest, mode: Option<Mode>, rows: usize) -> Overrides {
-    let has = |b: u32| req.overrides & b != 0;
-    let value = |b: u32, v: f64| has(b).then_some(v);
-    let mut weights = [1.0; MAX_TASK_ROWS];
-    weights[..rows].copy_from_slice(&req.weights[..rows]);
-    let mut weighted = [false; MAX_TASK_ROWS];
-    for (r, w) in weighted.iter_mut().enumerate() {
-        *w = req.weighted_mask & (1 << r) != 0;
-    }
-    Overrides {
-        mode,
-        lambda: value(bit::LAMBDA, req.lambda),
-        lambda_max: value(bit::LAMBDA_MAX, req.lambda_max),
-        epsilon: value(bit::EPSILON, req.epsilon),
-        w_min: value(bit::W_MIN, req.w_min),
-        weights: has(bit::WEIGHTS).then_some(weights),
-        weighted: has(bit::WEIGHTED).then_some(weighted),
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ikd_solver::{Mode, MAX_TASK_ROWS};
+
+    #[test]
+    fn overrides_survive_the_wire() {
+        let robot = crate::tr400();
+        let mut weights = [1.0; MAX_TASK_ROWS];
+        weights[..5].copy_from_slice(&[1.0, 0.5, 1.0, 2.0, 1.0]);
+        let cases = [
+            Overrides::default(),
+            Overrides {
+                mode: Some(Mode::Dls),
+                lambda: Some(0.1),
+                epsilon: Some(0.3),
+                ..Default::default()
+            },
+            Overrides {
+                mode: Some(Mode::Wdls),
+                weights: Some(weights),
+                ..Default::default()
+            },
+            Overrides {
+                lambda_max: Some(0.2),
+                w_min: Some(0.1),
+                weighted: Some([false, true, false, false, false, false]),
+                ..Default::default()
+            },
+        ];
+        for o in cases {
+            let mut req = StepRequest::zeroed();
+            req.version = PROTOCOL_VERSION;
+            req.n_joints = 5;
+            req.n_rows = 5;
+            req.q[4] = 1.0;
+            ikd_codec::encode_overrides(&o, &mut req);
+            let checked = check(&req, robot.solver(), robot.dt()).unwrap();
+            assert_eq!(checked.overrides, o);
+        }
+    }
 
     #[test]
     fn every_solver_error_has_its_status() {

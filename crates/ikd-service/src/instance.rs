@@ -1,13 +1,14 @@
 //! One served robot instance: a robot (possibly shared with other instances), its own solver
-//! workspace, and the pure request → response function the server loop calls.
+//! workspace, the pure request → response function the server loop calls, and its discovery
+//! entry.
 
 use crate::check::{check, Refusal};
-use crate::convert::fill_response;
-use crate::fixed_text::FixedText;
+use crate::fixed_text::{write_text, FixedText};
 use crate::stats::Stats;
+use ikd_codec::{fill_response, task_code};
 use ikd_profile::Robot;
 use ikd_solver::StepInput;
-use ikd_wire::{StepRequest, StepResponse, PROTOCOL_VERSION};
+use ikd_wire::{InstanceInfo, StepRequest, StepResponse, PROTOCOL_VERSION};
 use std::fmt::Write;
 use std::sync::Arc;
 use std::time::Instant;
@@ -43,6 +44,29 @@ impl Instance {
 
     pub fn robot(&self) -> &Robot {
         &self.robot
+    }
+
+    /// This instance's discovery entry. It is built here rather than in `ikd-codec` because
+    /// it describes a served instance (its name, the profile's name and rate), which only a
+    /// server has; clients read it with `ikd-wire`'s accessors alone.
+    pub fn info(&self) -> InstanceInfo {
+        let solver = self.robot.solver();
+        let mut info = InstanceInfo::zeroed();
+        write_text(&mut info.name, &self.name);
+        write_text(&mut info.profile, self.robot.name());
+        info.n_joints = solver.joints() as u32;
+        info.n_rows = solver.rows() as u32;
+        info.rate_hz = self.robot.rate_hz();
+        for (code, c) in info.task.iter_mut().zip(solver.task().components()) {
+            *code = task_code(c);
+        }
+        for (j, limit) in solver.limits().joints().iter().enumerate() {
+            let (lower, upper) = limit.position.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+            info.lower[j] = lower;
+            info.upper[j] = upper;
+            info.velocity[j] = limit.velocity.unwrap_or(f64::INFINITY);
+        }
+        info
     }
 
     /// What this instance has handled since it was created.
@@ -89,5 +113,23 @@ impl Instance {
         let report = solver.step(&mut self.workspace, &input, &settings)?;
         fill_response(report, resp);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn info_describes_the_robot() {
+        let info = Instance::new("left", Arc::new(crate::tr400())).info();
+        assert_eq!(info.name_str(), "left");
+        assert_eq!(info.profile_str(), "tr400");
+        assert_eq!((info.n_joints, info.n_rows), (5, 5));
+        assert_eq!(
+            ikd_wire::codes::task::label(info.task[3]),
+            Some("ang y tool")
+        );
+        assert_eq!(info.task[5], 0);
     }
 }

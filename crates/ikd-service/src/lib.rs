@@ -1,7 +1,7 @@
 //! The ikd server: robot instances loaded from profiles, each served over iceoryx2 shared
 //! memory (clients attach on `ikd/<instance>/attach`, then step on two blackboards of their
 //! own), plus a discovery endpoint listing them. Wire layout and names: `ikd-wire` and
-//! `docs/protocol.md`.
+//! `docs/protocol.md`; the conversions between wire and solver types: `ikd-codec`.
 //!
 //! The request → response computation ([`Instance::handle`]) is pure and allocation-free;
 //! the loop around it ([`Server`]) owns all IPC. Logging setup is the caller's job: this
@@ -10,7 +10,6 @@
 mod attached;
 mod cadence;
 mod check;
-pub mod convert;
 mod endpoint;
 mod error;
 mod fixed_text;
@@ -28,3 +27,13 @@ pub use instance::Instance;
 pub use realtime::{Realtime, RealtimeError, Setting};
 pub use server::{serve, InstanceReport, InstanceSpec, Limits, ServeConfig, Server};
 pub use stats::{Histogram, Stats};
+
+/// The TR400 of the source tree, for the unit tests.
+#[cfg(test)]
+fn tr400() -> ikd_profile::Robot {
+    let profile = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/tr400/profile.toml"
+    );
+    ikd_profile::Robot::from_profile(std::path::Path::new(profile)).unwrap()
+}

@@ -16,7 +16,6 @@
 //! never per request.
 
 use crate::cadence::{Cadence, Watch};
-use crate::convert::instance_info;
 use crate::endpoint::{Owner, ServedEndpoint};
 use crate::housekeeping;
 use crate::instance::Instance;
@@ -35,9 +34,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::ThreadId;
 use std::time::{Duration, Instant};
-
-const _: () = assert!(ikd_solver::MAX_JOINTS == ikd_wire::MAX_JOINTS);
-const _: () = assert!(ikd_solver::MAX_TASK_ROWS == ikd_wire::MAX_TASK_ROWS);
 
 /// Longest sleep between checks of the shutdown flag and of termination signals.
 const TICK: Duration = Duration::from_millis(100);
@@ -284,9 +280,10 @@ impl Server {
         {
             by_id[names.request_id].push(steps.len());
             steps.push(StepEndpoint::open(&node, &spec.name, names, &limits)?);
-            *info = instance_info(&spec.name, &spec.robot);
+            let instance = Instance::new(spec.name.clone(), Arc::clone(&spec.robot));
+            *info = instance.info();
             slots.push(Slot {
-                instance: Instance::new(spec.name.clone(), Arc::clone(&spec.robot)),
+                instance,
                 cadence: Cadence::default(),
             });
         }

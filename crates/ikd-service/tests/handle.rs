@@ -84,7 +84,7 @@ fn an_ok_step_equals_the_solver_and_echoes_seq() {
             .solver()
             .step(&mut ws, &input, robot.defaults())
             .unwrap();
-        assert_eq!(&ikd_service::convert::report_from_response(&resp), expected);
+        assert_eq!(&ikd_codec::report_from_response(&resp), expected);
         q.iter_mut().zip(expected.dq()).for_each(|(qj, d)| *qj += d);
     }
 }

@@ -113,7 +113,7 @@ fn steps_equal_the_in_process_solver_for_every_wait_strategy() {
                 .solver()
                 .step(&mut ws, &input, robot.defaults())
                 .unwrap();
-            assert_eq!(ikd_service::convert::report_from_response(&resp), expected);
+            assert_eq!(ikd_codec::report_from_response(&resp), expected);
             for (qj, dqj) in q.iter_mut().zip(expected.dq()) {
                 *qj += dqj;
             }
@@ -136,7 +136,7 @@ fn overrides_reach_the_solver() {
         ..Default::default()
     };
     let mut req = step_request(&Q, &DX).unwrap();
-    ikd_service::convert::encode_overrides(&o, &mut req);
+    ikd_codec::encode_overrides(&o, &mut req);
     req.dt = 0.02;
     let mut client = Client::connect("left", options(&ns, WaitStrategy::default())).unwrap();
     let resp = client.step(&req).unwrap();
@@ -147,7 +147,7 @@ fn overrides_reach_the_solver() {
         dt: 0.02,
     };
     let expected = *robot.solver().step(&mut ws, &input, &settings).unwrap();
-    assert_eq!(ikd_service::convert::report_from_response(&resp), expected);
+    assert_eq!(ikd_codec::report_from_response(&resp), expected);
     assert_eq!(resp.lambda, 0.05);
 }
 

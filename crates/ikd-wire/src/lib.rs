@@ -27,7 +27,7 @@ pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 /// (`..._v2`). Version 1 sent steps over request-response; version 2 sends them on
 /// blackboards (see [`Boards`]).
 pub const PROTOCOL_VERSION: u32 = 2;
-/// Joint capacity of a request or response (the solver's limit; the service asserts they agree).
+/// Joint capacity of a request or response (the solver's limit; `ikd-codec` asserts they agree).
 pub const MAX_JOINTS: usize = 16;
 /// Task-row capacity (the full twist).
 pub const MAX_TASK_ROWS: usize = 6;

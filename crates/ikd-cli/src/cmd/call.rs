@@ -3,7 +3,7 @@ use super::args::StepArgs;
 use crate::{output, Global};
 use anyhow::Context;
 use ikd_client::{step_request, Client, ClientOptions, WaitStrategy};
-use ikd_service::convert::{encode_overrides, report_from_response};
+use ikd_codec::{encode_overrides, report_from_response};
 use std::path::PathBuf;
 use std::time::Duration;
 
