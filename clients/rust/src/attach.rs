@@ -54,7 +54,7 @@ impl Attaching {
         wait: WaitStrategy,
         timeout: Duration,
     ) -> Result<Self, ClientError> {
-        let reply_tag = crate::client::new_reply_tag();
+        let reply_tag = crate::reply_tag::new_reply_tag();
         let boards = ClientBoards::create(node, instance, reply_tag)?;
         let connection = Connection::open(node, names, reply_tag, wait)?;
         let (pending, servers) = connection.send(AttachRequest {

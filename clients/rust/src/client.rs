@@ -3,18 +3,12 @@
 use crate::attach::{Attached, Attaching, Attachment};
 use crate::connection::create_node;
 use crate::discovery::{discover, InstanceDescription};
+use crate::reply_tag::new_reply_tag;
 use crate::{ClientError, ClientOptions, WaitStrategy};
 use iceoryx2::prelude::*;
 use ikd_wire::codes::status;
 use ikd_wire::{Endpoint, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS, PROTOCOL_VERSION};
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
-
-/// A reply tag unique among live processes: the pid and a per-process counter.
-pub(crate) fn new_reply_tag() -> u64 {
-    static NEXT: AtomicU32 = AtomicU32::new(1);
-    (u64::from(std::process::id()) << 32) | u64::from(NEXT.fetch_add(1, Ordering::Relaxed))
-}
 
 /// A step request for `q` and `dx` with every setting left at the instance's defaults.
 pub fn step_request(q: &[f64], dx: &[f64]) -> Result<StepRequest, ClientError> {

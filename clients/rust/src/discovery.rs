@@ -99,5 +99,5 @@ pub(crate) fn discover(
 /// to ask through an existing client).
 pub fn list_instances(options: &ClientOptions) -> Result<Vec<InstanceDescription>, ClientError> {
     let node = create_node("ikd-discover", options)?;
-    discover(&node, options, crate::client::new_reply_tag())
+    discover(&node, options, crate::reply_tag::new_reply_tag())
 }

@@ -19,6 +19,7 @@ mod discovery;
 mod error;
 mod namespace;
 mod options;
+mod reply_tag;
 
 pub use attach::ATTACH_PATIENCE;
 pub use client::{step_request, Client};
