@@ -20,6 +20,7 @@ mod process;
 mod procfs;
 pub mod python;
 mod report;
+pub mod results;
 mod robots;
 mod served;
 mod stages;

@@ -1,7 +1,7 @@
 //! The files of a run besides the plots: the JSON of everything measured, and the markdown
 //! tables (printed by `ikd bench`, and written next to the JSON).
 
-use crate::suite::Results;
+use crate::results::Results;
 use anyhow::Context;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -15,44 +15,46 @@ fn times(ratio: Option<f64>) -> String {
     ratio.map_or("–".into(), |r| format!("{r:.1}×"))
 }
 
-/// Every table of the run.
-pub fn markdown(r: &Results) -> String {
-    let mut out = String::new();
-    let m = &r.machine;
-    let _ = writeln!(
-        out,
-        "Machine: {} logical cores, {}, kernel {}, load average {:.2} at start and {:.2} at end, {} build{}; one clock read {} ns.\n",
-        m.cores,
-        m.cpu_model,
-        m.kernel,
-        m.load_average,
-        r.load_average_end,
-        m.build,
-        if r.quick { ", quick run" } else { "" },
-        m.clock_read_ns,
-    );
-    if !r.step.is_empty() {
-        out.push_str(&step_table(r));
-    }
-    let served = !r.ipc.is_empty() || !r.multi.is_empty();
-    if let Some(placements) = r.methods["placement"].as_object().filter(|_| served) {
-        for (label, meaning) in placements {
-            let meaning = meaning.as_str().unwrap_or_default();
-            let _ = writeln!(out, "Placement *{label}*: {meaning}.");
+impl Results {
+    /// Every table of the run (what `ikd bench` prints, and `results.md`).
+    pub fn markdown(&self) -> String {
+        let mut out = String::new();
+        let m = &self.machine;
+        let _ = writeln!(
+            out,
+            "Machine: {} logical cores, {}, kernel {}, load average {:.2} at start and {:.2} at end, {} build{}; one clock read {} ns.\n",
+            m.cores,
+            m.cpu_model,
+            m.kernel,
+            m.load_average,
+            self.load_average_end,
+            m.build,
+            if self.quick { ", quick run" } else { "" },
+            m.clock_read_ns,
+        );
+        if !self.step.is_empty() {
+            out.push_str(&step_table(self));
         }
-        out.push('\n');
+        let served = !self.ipc.is_empty() || !self.multi.is_empty();
+        if let Some(placements) = self.methods["placement"].as_object().filter(|_| served) {
+            for (label, meaning) in placements {
+                let meaning = meaning.as_str().unwrap_or_default();
+                let _ = writeln!(out, "Placement *{label}*: {meaning}.");
+            }
+            out.push('\n');
+        }
+        if !self.ipc.is_empty() {
+            out.push_str(&ipc_table(self));
+        }
+        if !self.multi.is_empty() || self.multi_realtime_skipped.is_some() {
+            out.push_str(&multi_table(self));
+        }
+        if !self.python.is_empty() || self.python_skipped.is_some() {
+            out.push_str(&python_table(self));
+        }
+        out.push_str(&targets_table(self));
+        out
     }
-    if !r.ipc.is_empty() {
-        out.push_str(&ipc_table(r));
-    }
-    if !r.multi.is_empty() || r.multi_realtime_skipped.is_some() {
-        out.push_str(&multi_table(r));
-    }
-    if !r.python.is_empty() || r.python_skipped.is_some() {
-        out.push_str(&python_table(r));
-    }
-    out.push_str(&targets_table(r));
-    out
 }
 
 fn ipc_table(r: &Results) -> String {
@@ -235,5 +237,5 @@ pub fn write(results: &Results, dir: &Path) -> anyhow::Result<()> {
     let [json, md] = paths(dir);
     let text = serde_json::to_string_pretty(results).context("serialising the results")?;
     std::fs::write(&json, text).with_context(|| format!("writing {}", json.display()))?;
-    std::fs::write(&md, markdown(results)).with_context(|| format!("writing {}", md.display()))
+    std::fs::write(&md, results.markdown()).with_context(|| format!("writing {}", md.display()))
 }

@@ -1,17 +1,12 @@
 //! The whole suite: which sections run, how big each is (full or `--quick`), and where the
 //! results go.
 
-use crate::inproc::{self, StepResult};
-use crate::ipc::{self, IpcResult};
 use crate::machine::{self, Machine};
-use crate::multi::{self, MultiResult};
 use crate::placement::Placement;
-use crate::python::{self, PythonResult};
+use crate::results::Results;
 use crate::served::{self, Launcher};
-use crate::targets::{self, Target};
-use crate::{plots, progress, report, robots};
+use crate::{inproc, ipc, multi, plots, progress, python, report, robots, targets};
 use anyhow::{bail, Context};
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -68,46 +63,6 @@ pub struct Options {
 pub fn default_robots(robots_dir: &Path) -> Vec<String> {
     let arm7 = robots_dir.join("../tests/urdf/arm7_continuous.urdf");
     vec!["tr400".into(), "irb2000".into(), arm7.display().to_string()]
-}
-
-/// Everything one run measured.
-#[derive(Debug, Clone, Serialize)]
-pub struct Results {
-    pub machine: Machine,
-    /// Seconds since the Unix epoch at the start of the run.
-    pub started_unix_s: u64,
-    pub quick: bool,
-    /// The 1-minute load average when the run ended (the start's is in `machine`).
-    pub load_average_end: f64,
-    /// What each timed quantity contains.
-    pub methods: serde_json::Value,
-    pub step: Vec<StepResult>,
-    pub ipc: Vec<IpcResult>,
-    /// Many robots, staggered ticks (the targets' case).
-    pub multi: Vec<MultiResult>,
-    /// The largest many-robot level again with aligned ticks (every request in one burst).
-    pub multi_aligned: Vec<MultiResult>,
-    /// Why the many-robot section, selected, has no real-time (`rt-pinned`) rows.
-    pub multi_realtime_skipped: Option<String>,
-    /// The Python client's round trips, per wait mode.
-    pub python: Vec<PythonResult>,
-    /// Why the Python section, selected, did not run (no interpreter with `iceoryx2`).
-    pub python_skipped: Option<String>,
-    /// The targets, each met or not by this run.
-    pub targets: Vec<Target>,
-    /// Files the run wrote (plots, JSON, markdown).
-    pub files: Vec<PathBuf>,
-}
-
-impl Results {
-    /// The results as one JSON object (what `--json` prints).
-    pub fn to_json(&self) -> String {
-        serde_json::to_string(self).expect("results serialise")
-    }
-
-    pub fn markdown(&self) -> String {
-        report::markdown(self)
-    }
 }
 
 /// Sizes of a full and of a quick run.

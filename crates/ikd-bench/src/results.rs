@@ -1,0 +1,47 @@
+//! What one run of the suite measured: filled by `suite`, written out by `report` (its own
+//! module so that the two depend on it rather than on each other).
+
+use crate::inproc::StepResult;
+use crate::ipc::IpcResult;
+use crate::machine::Machine;
+use crate::multi::MultiResult;
+use crate::python::PythonResult;
+use crate::targets::Target;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Everything one run measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Results {
+    pub machine: Machine,
+    /// Seconds since the Unix epoch at the start of the run.
+    pub started_unix_s: u64,
+    pub quick: bool,
+    /// The 1-minute load average when the run ended (the start's is in `machine`).
+    pub load_average_end: f64,
+    /// What each timed quantity contains.
+    pub methods: serde_json::Value,
+    pub step: Vec<StepResult>,
+    pub ipc: Vec<IpcResult>,
+    /// Many robots, staggered ticks (the targets' case).
+    pub multi: Vec<MultiResult>,
+    /// The largest many-robot level again with aligned ticks (every request in one burst).
+    pub multi_aligned: Vec<MultiResult>,
+    /// Why the many-robot section, selected, has no real-time (`rt-pinned`) rows.
+    pub multi_realtime_skipped: Option<String>,
+    /// The Python client's round trips, per wait mode.
+    pub python: Vec<PythonResult>,
+    /// Why the Python section, selected, did not run (no interpreter with `iceoryx2`).
+    pub python_skipped: Option<String>,
+    /// The targets, each met or not by this run.
+    pub targets: Vec<Target>,
+    /// Files the run wrote (plots, JSON, markdown).
+    pub files: Vec<PathBuf>,
+}
+
+impl Results {
+    /// The results as one JSON object (what `--json` prints).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("results serialise")
+    }
+}
