@@ -9,6 +9,7 @@ use crate::process::Guarded;
 use anyhow::Context;
 use ikd_client::{Client, ClientOptions, Namespace};
 use ikd_profile::{Robot, RobotSource};
+use ikd_service::ServeConfig;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -47,8 +48,8 @@ pub struct Polling {
 impl Polling {
     /// `ikd serve`'s defaults.
     pub const DEFAULT: Polling = Polling {
-        spin_us: 50,
-        anticipate_us: 50,
+        spin_us: ServeConfig::DEFAULT_SPIN.as_micros() as u64,
+        anticipate_us: ServeConfig::DEFAULT_ANTICIPATE.as_micros() as u64,
     };
 
     /// Short windows for a SCHED_FIFO server: at 64 instances × 1 kHz the defaults' windows
@@ -297,7 +298,27 @@ pub fn work_dir(out_dir: &Path) -> anyhow::Result<PathBuf> {
 
 #[cfg(test)]
 mod tests {
-    use super::split;
+    use super::{split, Polling};
+
+    /// The recorded method texts restate `ikd serve`'s default polling in words: they must
+    /// still say what the server does.
+    #[test]
+    fn the_method_texts_state_the_default_polling() {
+        let Polling {
+            spin_us,
+            anticipate_us,
+        } = Polling::DEFAULT;
+        let multi =
+            format!("default polling: {spin_us} us poll window, {anticipate_us} us anticipation");
+        assert!(crate::multi::METHOD.contains(&multi), "{multi}");
+        for ipc in [
+            format!("server polls {spin_us} us after a request"),
+            format!("sleeps until {anticipate_us} us before the next is due"),
+            format!("polls for it until {anticipate_us} us after"),
+        ] {
+            assert!(crate::ipc::METHOD.contains(&ipc), "{ipc}");
+        }
+    }
 
     #[test]
     fn split_shares_instances_round_robin() {

@@ -113,19 +113,26 @@ pub struct ServeConfig {
     pub realtime: Realtime,
 }
 
+/// The serving defaults, one source for [`ServeConfig::new`], the flags of `ikd serve` and the
+/// bench's record of how the server polled.
 impl ServeConfig {
-    /// Defaults for everything but the instances: iceoryx2's config lookup, 50 µs spin,
-    /// anticipation 50 µs ahead, cleanup every second, a sweep every 10 ms, a summary every
-    /// 10 s.
+    pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
+    pub const DEFAULT_ANTICIPATE: Duration = Duration::from_micros(50);
+    pub const DEFAULT_CLEANUP_INTERVAL: Duration = Duration::from_secs(1);
+    pub const DEFAULT_SWEEP_INTERVAL: Duration = Duration::from_millis(10);
+    pub const DEFAULT_SUMMARY_INTERVAL: Duration = Duration::from_secs(10);
+
+    /// Defaults for everything but the instances: iceoryx2's config lookup, the `DEFAULT_*`
+    /// periods and windows, [`Limits::default`] and no real-time scheduling.
     pub fn new(instances: Vec<InstanceSpec>) -> Self {
         Self {
             instances,
             iceoryx: None,
-            spin: Duration::from_micros(50),
-            anticipate: Duration::from_micros(50),
-            cleanup_interval: Duration::from_secs(1),
-            sweep_interval: Duration::from_millis(10),
-            summary_interval: Duration::from_secs(10),
+            spin: Self::DEFAULT_SPIN,
+            anticipate: Self::DEFAULT_ANTICIPATE,
+            cleanup_interval: Self::DEFAULT_CLEANUP_INTERVAL,
+            sweep_interval: Self::DEFAULT_SWEEP_INTERVAL,
+            summary_interval: Self::DEFAULT_SUMMARY_INTERVAL,
             limits: Limits::default(),
             realtime: Realtime::default(),
         }

@@ -20,22 +20,22 @@ pub struct Args {
     /// Keep polling an instance this long (µs) after its last request before sleeping; 0
     /// sleeps at once. Instances anticipated as periodic (--anticipate-us) are not polled after
     /// their requests, but before the next one.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = ServeConfig::DEFAULT_SPIN.as_micros() as u64)]
     spin_us: u64,
     /// Anticipate periodic clients: once an instance's requests keep coming a steady period
     /// apart (at least 4× this), sleep until this long (µs) before the next is due and poll
     /// for it until this long after, instead of waking when it arrives; 0 turns it off.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = ServeConfig::DEFAULT_ANTICIPATE.as_micros() as u64)]
     anticipate_us: u64,
     /// Period (s) of the per-instance latency summary log line.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = ServeConfig::DEFAULT_SUMMARY_INTERVAL.as_secs_f64())]
     summary_secs: f64,
     /// Period (ms) of the cleanup of dead clients' resources.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = ServeConfig::DEFAULT_CLEANUP_INTERVAL.as_millis() as u64)]
     cleanup_ms: u64,
     /// Period (ms) of the sweep that polls every instance whatever the notifications said (it
     /// answers a request whose wake-up was lost, or a client that never notifies).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = ServeConfig::DEFAULT_SWEEP_INTERVAL.as_millis() as u64)]
     sweep_ms: u64,
     /// Clients each instance serves at once (attached clients, and client ports of its attach
     /// service).
