@@ -33,7 +33,7 @@ pub struct Results {
     pub python: Vec<PythonResult>,
     /// Why the Python section, selected, did not run (no interpreter with `iceoryx2`).
     pub python_skipped: Option<String>,
-    /// The targets, each met or not by this run.
+    /// The performance targets, each met or not by this run.
     pub targets: Vec<Target>,
     /// Files the run wrote (plots, JSON, markdown).
     pub files: Vec<PathBuf>,

@@ -4,7 +4,7 @@
 //! Each robot follows a smooth, closed joint path sampled at its control rate (consecutive
 //! steps, no jumps; the path is periodic so that wrapping round is smooth too). After the
 //! criterion groups, a per-step latency table (median, p99) and the warm start's fallback rate
-//! are printed, measured in the same run for both methods, since the target is about
+//! are printed, measured in the same run for both methods, since the targets are about
 //! single steps and a noisy shared machine makes only same-run ratios meaningful.
 
 use criterion::{BenchmarkId, Criterion};
