@@ -2,7 +2,9 @@
 //!
 //! A [`Solver`] (immutable: chain, task, joint limits) is built once per robot; a
 //! [`Workspace`] holds every matrix and the SVD state for one caller and is reused each
-//! step, so [`Solver::step`] allocates nothing after set-up. The SVD ([`Svd`]) is by default
+//! step, so [`Solver::step`] allocates nothing after set-up. A step is public stages run in
+//! order (evaluate, decompose, policy, solve, limit, report; see [`Solver::step`]), which
+//! a caller may also run one by one, e.g. to time each. The SVD ([`Svd`]) is by default
 //! warm-started from the previous step's singular vectors (one-sided Jacobi), with faer's SVD
 //! as cold start and fallback; [`SvdMethod::Faer`] uses faer every step. The SVD form
 //! `δq = Σ σ̃ᵢ/(σ̃ᵢ²+λ²) ṽᵢ ũᵢᵀ W δx` is used throughout; λ and W come from [`StepSettings`],
@@ -19,6 +21,7 @@ mod svd;
 
 pub use error::SolveError;
 pub use limits::{JointLimit, JointLimits};
+pub use region::Policy;
 pub use report::StepReport;
 pub use settings::{LambdaRule, Mode, Overrides, SigmaHat, StepSettings, WeightRule};
 pub use solver::{Solver, StepInput, Workspace};

@@ -64,6 +64,17 @@ pub enum SigmaHat {
     AbsCosJoint(usize),
 }
 
+impl SigmaHat {
+    /// σ̂ at `q`: `|cos q[joint]|`, or for [`SigmaHat::Exact`] the value `smallest` computes
+    /// (the smallest singular value of W₀J), which is called only then.
+    pub fn estimate(self, q: &[f64], smallest: impl FnOnce() -> f64) -> f64 {
+        match self {
+            SigmaHat::Exact => smallest(),
+            SigmaHat::AbsCosJoint(j) => q[j].cos().abs(),
+        }
+    }
+}
+
 /// Everything that chooses a step's λ and W. A profile gives the defaults; a request may
 /// override any part.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -151,6 +162,16 @@ impl StepSettings {
             )?;
         }
         Ok(())
+    }
+
+    /// W₀, the weighting outside the singular region, which σ̂ is measured with: the first
+    /// `rows` entries of the fixed W of a WDLS step, otherwise 1 (every entry past `rows` is 1).
+    pub fn base_weights(&self, rows: usize) -> [f64; MAX_TASK_ROWS] {
+        let mut weights = [1.0; MAX_TASK_ROWS];
+        if let (Mode::Wdls, WeightRule::Fixed(w)) = (self.mode, self.weights) {
+            weights[..rows].copy_from_slice(&w[..rows]);
+        }
+        weights
     }
 
     /// Whether any part of the step depends on the singular region.

@@ -1,8 +1,7 @@
 use crate::settings::{all_finite, domain};
 use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
-    region, JointLimits, LambdaRule, Mode, Overrides, SigmaHat, SolveError, StepReport,
-    StepSettings, WeightRule, MAX_JOINTS, MAX_TASK_ROWS,
+    JointLimits, Overrides, Policy, SolveError, StepReport, StepSettings, MAX_JOINTS, MAX_TASK_ROWS,
 };
 use faer::Mat;
 use ikd_model::{Chain, ChainData, Task};
@@ -35,15 +34,32 @@ pub struct Workspace {
     geometric: Mat<f64>,
     task_jacobian: Mat<f64>,
     weighted: Mat<f64>,
-    /// SVD of W₀J, the weighting outside the singular region.
-    svd: Svd,
-    /// SVD of W(σ̂)J inside the region. A second instance so that each warm start follows its
-    /// own matrix from step to step: W(σ̂)J's vectors differ from W₀J's as w → w_min.
-    weighted_svd: Svd,
-    /// Whether the previous step decomposed W(σ̂)J, i.e. `weighted_svd` is a warm start for it.
-    weighted_svd_recent: bool,
+    svds: Decompositions,
     weighted_dx: [f64; MAX_TASK_ROWS],
     report: StepReport,
+}
+
+/// A step's two decompositions.
+#[derive(Debug)]
+struct Decompositions {
+    /// SVD of W₀J, the weighting outside the singular region.
+    base: Svd,
+    /// SVD of W(σ̂)J inside the region. A second instance so that each warm start follows its
+    /// own matrix from step to step: W(σ̂)J's vectors differ from W₀J's as w → w_min.
+    reweighted: Svd,
+    /// Whether the previous step decomposed W(σ̂)J, i.e. `reweighted` is a warm start for it.
+    reweighted_recent: bool,
+}
+
+impl Decompositions {
+    /// The decomposition of the W that `policy` chose.
+    fn chosen(&self, policy: &Policy) -> &Svd {
+        if policy.reweighted {
+            &self.reweighted
+        } else {
+            &self.base
+        }
+    }
 }
 
 impl Workspace {
@@ -65,17 +81,17 @@ impl Workspace {
     }
     /// The SVD method of the steps (default [`SvdMethod::Warm`]).
     pub fn svd_method(&self) -> SvdMethod {
-        self.svd.method()
+        self.svds.base.method()
     }
     /// Chooses the SVD method of the following steps; a warm method starts cold.
     pub fn set_svd_method(&mut self, method: SvdMethod) {
-        self.svd.set_method(method);
-        self.weighted_svd.set_method(method);
+        self.svds.base.set_method(method);
+        self.svds.reweighted.set_method(method);
     }
     /// How the steps' decompositions went (both W₀J and W(σ̂)J), e.g. how often the warm
     /// start fell back to faer.
     pub fn svd_stats(&self) -> SvdStats {
-        self.svd.stats() + self.weighted_svd.stats()
+        self.svds.base.stats() + self.svds.reweighted.stats()
     }
 }
 
@@ -122,9 +138,11 @@ impl Solver {
             geometric: Mat::zeros(6, n),
             task_jacobian: Mat::zeros(m, n),
             weighted: Mat::zeros(m, n),
-            svd: Svd::new(m, n, SvdMethod::default()),
-            weighted_svd: Svd::new(m, n, SvdMethod::default()),
-            weighted_svd_recent: false,
+            svds: Decompositions {
+                base: Svd::new(m, n, SvdMethod::default()),
+                reweighted: Svd::new(m, n, SvdMethod::default()),
+                reweighted_recent: false,
+            },
             weighted_dx: [0.0; MAX_TASK_ROWS],
             report: StepReport::empty(n, m),
         }
@@ -161,13 +179,11 @@ impl Solver {
         Ok(settings)
     }
 
-    /// [`Solver::resolve`]'s order without the overrides: counts, finiteness (q, dx, dt,
-    /// settings), domains (dt, settings), joint ranges.
-    fn check_input(
-        &self,
-        input: &StepInput<'_>,
-        settings: &StepSettings,
-    ) -> Result<(), SolveError> {
+    /// Checks a step's input against its settings, in [`Solver::resolve`]'s order without the
+    /// override steps: counts, finiteness (q, dx, dt, settings), domains (dt, settings), joint
+    /// ranges. The first thing [`Solver::step`] does; the stages after it assume input this
+    /// accepted (given other input they panic or compute meaningless numbers).
+    pub fn check(&self, input: &StepInput<'_>, settings: &StepSettings) -> Result<(), SolveError> {
         self.check_counts(input)?;
         check_finite_input(input)?;
         settings.check_finite(self.rows())?;
@@ -202,78 +218,108 @@ impl Solver {
 
     /// One weighted DLS step: δq for the task increment `input.dx` at `input.q`, with λ and W
     /// chosen by `settings`, then limited to the joints' speed and range. Allocates nothing.
+    ///
+    /// It is [`Solver::check`] followed by the public stages in order, and nothing else, so
+    /// that whoever times or reuses a stage runs the product's code:
+    /// [`Solver::evaluate`] → [`Solver::decompose`] → [`Solver::policy`] →
+    /// [`Solver::decompose_reweighted`] → [`Solver::solve`] → [`Solver::limit`] →
+    /// [`Solver::report`].
     pub fn step<'w>(
         &self,
         ws: &'w mut Workspace,
         input: &StepInput<'_>,
         settings: &StepSettings,
     ) -> Result<&'w StepReport, SolveError> {
-        self.check_input(input, settings)?;
-        let (m, n) = (self.rows(), self.joints());
-        let k = m.min(n);
+        self.check(input, settings)?;
+        self.evaluate(ws, input);
+        self.decompose(ws, settings)?;
+        let policy = self.policy(ws, input, settings);
+        self.decompose_reweighted(ws, &policy)?;
+        self.solve(ws, input, &policy, settings);
+        self.limit(ws, input);
+        Ok(self.report(ws, input, &policy))
+    }
 
+    /// Stage 1, evaluate: forward kinematics at `input.q`, the 6×n geometric Jacobian (base
+    /// axes, tip origin) and from it the m×n task Jacobian J, into `ws`.
+    pub fn evaluate(&self, ws: &mut Workspace, input: &StepInput<'_>) {
         self.chain
             .jacobian(input.q, &mut ws.chain_data, ws.geometric.as_mut());
         let rotation = ws.chain_data.tip_pose().rotation;
         self.task
             .task_jacobian(ws.geometric.as_ref(), &rotation, ws.task_jacobian.as_mut());
+    }
 
-        // The weighting outside the region decides σ̂; inside, W may move away from it.
-        let mut weights = [1.0; MAX_TASK_ROWS];
-        if let (Mode::Wdls, WeightRule::Fixed(w)) = (settings.mode, settings.weights) {
-            weights[..m].copy_from_slice(&w[..m]);
-        }
-        decompose(&mut ws.svd, &mut ws.weighted, &ws.task_jacobian, &weights)?;
-        let sigma_hat = match settings.sigma_hat {
-            SigmaHat::Exact => ws.svd.smallest(),
-            SigmaHat::AbsCosJoint(j) => input.q[j].cos().abs(),
-        };
-        let in_region = settings.uses_region() && sigma_hat < settings.epsilon;
+    /// Stage 2, decompose: the SVD of W₀J, W₀ being the weighting outside the singular region
+    /// ([`StepSettings::base_weights`]), which decides σ̂. Refuses weights that make W₀J
+    /// non-finite ([`SolveError::InvalidSetting`]) and an SVD that fails
+    /// ([`SolveError::SvdFailed`]).
+    pub fn decompose(&self, ws: &mut Workspace, settings: &StepSettings) -> Result<(), SolveError> {
+        let weights = settings.base_weights(self.rows());
+        weigh_and_decompose(
+            &mut ws.svds.base,
+            &mut ws.weighted,
+            &ws.task_jacobian,
+            &weights,
+        )
+    }
 
-        let lambda = match (settings.mode, settings.lambda) {
-            (Mode::Pinv, _) => 0.0,
-            (_, LambdaRule::Fixed(l)) => l,
-            (_, LambdaRule::Region { lambda_max }) => {
-                region::damping(sigma_hat, settings.epsilon, lambda_max)
+    /// Stage 3, policy: σ̂ (from the SVD of W₀J or from q, as the settings define it), then λ
+    /// and W ([`Policy::choose`]).
+    pub fn policy(&self, ws: &Workspace, input: &StepInput<'_>, settings: &StepSettings) -> Policy {
+        let sigma_hat = settings
+            .sigma_hat
+            .estimate(input.q, || ws.svds.base.smallest());
+        Policy::choose(settings, sigma_hat, self.rows())
+    }
+
+    /// The second half of stage 2, after the policy: when the policy moved W away from W₀
+    /// ([`Policy::reweighted`]), the SVD of W(σ̂)J, into the workspace's second decomposition
+    /// so that each warm start follows its own matrix from step to step; otherwise nothing.
+    /// Fails as [`Solver::decompose`] does.
+    pub fn decompose_reweighted(
+        &self,
+        ws: &mut Workspace,
+        policy: &Policy,
+    ) -> Result<(), SolveError> {
+        let svds = &mut ws.svds;
+        if policy.reweighted {
+            // On entering the region W(σ̂) ≈ W₀: W₀J's vectors are the better warm start.
+            if !svds.reweighted_recent {
+                svds.reweighted.warm_start_from(&svds.base);
             }
-        };
-        let mut reweighted = false;
-        if let (Mode::Wdls, WeightRule::Region { w_min, variable }) =
-            (settings.mode, settings.weights)
-        {
-            let w = region::weight(sigma_hat, settings.epsilon, w_min);
-            if w != 1.0 {
-                for (weight, _) in weights[..m].iter_mut().zip(variable).filter(|(_, v)| *v) {
-                    *weight = w;
-                }
-                // On entering the region W(σ̂) ≈ W₀: W₀J's vectors are the better warm start.
-                if !ws.weighted_svd_recent {
-                    ws.weighted_svd.warm_start_from(&ws.svd);
-                }
-                decompose(
-                    &mut ws.weighted_svd,
-                    &mut ws.weighted,
-                    &ws.task_jacobian,
-                    &weights,
-                )?;
-                reweighted = true;
-            }
+            weigh_and_decompose(
+                &mut svds.reweighted,
+                &mut ws.weighted,
+                &ws.task_jacobian,
+                &policy.weights,
+            )?;
         }
-        ws.weighted_svd_recent = reweighted;
-        let svd = if reweighted {
-            &ws.weighted_svd
-        } else {
-            &ws.svd
-        };
+        svds.reweighted_recent = policy.reweighted;
+        Ok(())
+    }
 
-        for ((weighted, w), dx) in ws.weighted_dx.iter_mut().zip(&weights).zip(input.dx) {
+    /// Stage 4, solve: the SVD form `δq = Σ gᵢ (ũᵢᵀ W δx) ṽᵢ` over the decomposition the policy
+    /// chose, with `gᵢ = σ̃ᵢ/(σ̃ᵢ² + λ²)`, or for λ = 0 the pseudo-inverse's `1/σ̃ᵢ` with singular
+    /// values at or below `rank_tolerance · σ̃₁` dropped. Writes the report's δq.
+    pub fn solve(
+        &self,
+        ws: &mut Workspace,
+        input: &StepInput<'_>,
+        policy: &Policy,
+        settings: &StepSettings,
+    ) {
+        let (m, n) = (self.rows(), self.joints());
+        for ((weighted, w), dx) in ws.weighted_dx.iter_mut().zip(&policy.weights).zip(input.dx) {
             *weighted = w * dx;
         }
-        let report = &mut ws.report;
-        report.dq = [0.0; MAX_JOINTS];
+        let svd = ws.svds.chosen(policy);
+        let dq = &mut ws.report.dq;
+        *dq = [0.0; MAX_JOINTS];
         // Column slices rather than indexing (one bounds check per column, not per entry).
         let (u, s, v) = (svd.u(), svd.singular_values(), svd.v());
         let sigma_max = s[0];
+        let lambda = policy.lambda;
         for (i, &sigma) in s.iter().enumerate() {
             let gain = if lambda == 0.0 {
                 if sigma > settings.rank_tolerance * sigma_max && sigma > 0.0 {
@@ -286,16 +332,36 @@ impl Solver {
             };
             let projection = dot(column(u, i), &ws.weighted_dx[..m]);
             let coefficient = gain * projection;
-            for (d, x) in report.dq[..n].iter_mut().zip(column(v, i)) {
+            for (d, x) in dq[..n].iter_mut().zip(column(v, i)) {
                 *d += coefficient * x;
             }
         }
+    }
 
+    /// Stage 5, limit: scales the report's δq uniformly to the joints' speed limits over
+    /// `input.dt`, then clips it so that q + δq stays in range.
+    pub fn limit(&self, ws: &mut Workspace, input: &StepInput<'_>) {
+        let n = self.joints();
+        let report = &mut ws.report;
         report.velocity_scale = self.limits.scale_to_velocity(&mut report.dq[..n], input.dt);
         report.scaled = report.velocity_scale < 1.0;
         report.clipped_joints = self.limits.clip_to_range(input.q, &mut report.dq[..n]);
         report.clipped = report.clipped_joints != 0;
+    }
 
+    /// The last stage, report: what the limited δq achieves (J δq, δx − J δq), the singular
+    /// values, degenerate direction and condition number of the decomposition the policy chose,
+    /// and the policy's σ̂, λ and W. Completes and returns the report the stages wrote.
+    pub fn report<'w>(
+        &self,
+        ws: &'w mut Workspace,
+        input: &StepInput<'_>,
+        policy: &Policy,
+    ) -> &'w StepReport {
+        let (m, n) = (self.rows(), self.joints());
+        let k = m.min(n);
+        let svd = ws.svds.chosen(policy);
+        let report = &mut ws.report;
         // J δq column by column: each row still sums over j in order.
         let achieved = &mut report.achieved_dx[..m];
         achieved.fill(0.0);
@@ -307,6 +373,7 @@ impl Solver {
         for ((error, a), dx) in report.task_error.iter_mut().zip(&*achieved).zip(input.dx) {
             *error = dx - a;
         }
+        let (u, s) = (svd.u(), svd.singular_values());
         report.singular_values[..k].copy_from_slice(s);
         let degenerate = column(u, k - 1);
         let largest = degenerate
@@ -316,12 +383,12 @@ impl Solver {
         for (d, x) in report.degenerate_direction.iter_mut().zip(degenerate) {
             *d = sign * x;
         }
-        report.lambda = lambda;
-        report.weights = weights;
-        report.sigma_hat = sigma_hat;
-        report.in_singular_region = in_region;
-        report.condition_number = sigma_max / s[k - 1];
-        Ok(report)
+        report.lambda = policy.lambda;
+        report.weights = policy.weights;
+        report.sigma_hat = policy.sigma_hat;
+        report.in_singular_region = policy.in_region;
+        report.condition_number = s[0] / s[k - 1];
+        report
     }
 }
 
@@ -360,7 +427,7 @@ fn check_finite_input(input: &StepInput<'_>) -> Result<(), SolveError> {
 /// (in the SVD and in the step's gains) is not finite and the step is meaningless. A finite
 /// ‖W·J‖² bounds every σ². If no weight exceeds 1, the Jacobian itself is to blame and the
 /// SVD reports it.
-fn decompose(
+fn weigh_and_decompose(
     svd: &mut Svd,
     weighted: &mut Mat<f64>,
     task_jacobian: &Mat<f64>,

@@ -1,4 +1,5 @@
-//! After set-up, a step allocates nothing: proven with a counting global allocator.
+//! After set-up, a step allocates nothing, whether run by `Solver::step` or stage by stage:
+//! proven with a counting global allocator.
 //!
 //! The count is per thread: the test harness's own thread allocates while a test runs (it
 //! books the running test in a map), which is no allocation of the step's.
@@ -6,7 +7,7 @@
 mod common;
 
 use common::*;
-use ikd_solver::SvdMethod;
+use ikd_solver::{Solver, StepReport, StepSettings, SvdMethod, Workspace};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -43,6 +44,19 @@ static GLOBAL: Counting = Counting;
 /// a CPU that has it) and faer's every step (factors in faer's matrices).
 #[test]
 fn ten_thousand_steps_allocate_nothing() {
+    ten_thousand_allocate_nothing("steps", step);
+}
+
+/// The same for the public stages called one by one, as the benchmark calls them.
+#[test]
+fn ten_thousand_staged_steps_allocate_nothing() {
+    ten_thousand_allocate_nothing("staged steps", staged_step);
+}
+
+type StepFn = fn(&Solver, &mut Workspace, &[f64], &[f64], &StepSettings) -> StepReport;
+
+/// 10⁴ runs of `run` on every robot with both SVD methods allocate no byte.
+fn ten_thousand_allocate_nothing(what: &str, run: StepFn) {
     for robot in all_robots() {
         for method in [SvdMethod::Warm, SvdMethod::Faer] {
             let solver = robot.solver();
@@ -59,14 +73,14 @@ fn ten_thousand_steps_allocate_nothing() {
             let mut checksum = 0.0;
             for i in 0..10_000 {
                 let (q, dx) = &inputs[i % inputs.len()];
-                let report = step(solver, &mut ws, q, dx, &settings);
+                let report = run(solver, &mut ws, q, dx, &settings);
                 checksum += report.dq[0];
             }
             let allocated = ALLOCATED.with(Cell::get) - before;
             assert_eq!(
                 allocated,
                 0,
-                "{} ({method:?}): 10⁴ steps allocated {allocated} bytes",
+                "{} ({method:?}): 10⁴ {what} allocated {allocated} bytes",
                 robot.name()
             );
             assert!(checksum.is_finite());

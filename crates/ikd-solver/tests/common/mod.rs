@@ -3,7 +3,9 @@
 
 use ikd_model::{ChainSpec, Task};
 use ikd_profile::Robot;
-use ikd_solver::{JointLimit, JointLimits, Solver, StepInput, StepReport, StepSettings, Workspace};
+use ikd_solver::{
+    JointLimit, JointLimits, SolveError, Solver, StepInput, StepReport, StepSettings, Workspace,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -81,6 +83,29 @@ pub fn step(
     *solver
         .step(ws, &StepInput { q, dx, dt: DT }, settings)
         .unwrap_or_else(|e| panic!("step at q {q:?}, dx {dx:?}: {e}"))
+}
+
+/// The same step as [`step`], run as the solver's public stages, one call each in the order
+/// `Solver::step` documents.
+pub fn staged_step(
+    solver: &Solver,
+    ws: &mut Workspace,
+    q: &[f64],
+    dx: &[f64],
+    settings: &StepSettings,
+) -> StepReport {
+    let input = StepInput { q, dx, dt: DT };
+    let mut stages = || -> Result<StepReport, SolveError> {
+        solver.check(&input, settings)?;
+        solver.evaluate(ws, &input);
+        solver.decompose(ws, settings)?;
+        let policy = solver.policy(ws, &input, settings);
+        solver.decompose_reweighted(ws, &policy)?;
+        solver.solve(ws, &input, &policy, settings);
+        solver.limit(ws, &input);
+        Ok(*solver.report(ws, &input, &policy))
+    };
+    stages().unwrap_or_else(|e| panic!("stages at q {q:?}, dx {dx:?}: {e}"))
 }
 
 /// Largest |aᵢ − bᵢ|.
