@@ -28,11 +28,13 @@ pub struct Options {
 /// Stage costs of the staged ikd step (see `stages`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Stages {
-    /// Forward kinematics + geometric Jacobian + task rows.
+    /// `Solver::evaluate`: forward kinematics + geometric Jacobian + task rows.
     pub jacobian: Summary,
-    /// SVD of W₀J, plus of W(σ̂)J inside the region when the weights vary.
+    /// `Solver::decompose` + `Solver::decompose_reweighted`: SVD of W₀J, plus of W(σ̂)J
+    /// inside the region when the weights vary.
     pub svd: Summary,
-    /// σ̂, λ and W, SVD-form δq, speed and range limits, J δq.
+    /// `Solver::policy` + `solve` + `limit` + `report`: σ̂, λ and W, SVD-form δq, speed and
+    /// range limits, J δq and the rest of the report.
     pub policy: Summary,
 }
 
@@ -43,7 +45,7 @@ pub struct Agreement {
     pub jacobian_max_abs: f64,
     /// Largest ‖δq_ikd − δq_k‖∞ / max(‖δq_ikd‖∞, 1e-9) over the steps.
     pub dq_max_rel: f64,
-    /// Largest ‖δq_staged − δq_step‖∞: the staged pipeline does the solver's work.
+    /// Largest ‖δq_staged − δq_step‖∞: the stages called one by one do what the step does.
     pub staged_dq_max_abs: f64,
 }
 
@@ -139,7 +141,7 @@ impl<'r> Subjects<'r> {
         let mut in_region = 0usize;
         let dt = self.robot.dt();
         for s in steps {
-            self.staged.run(&s.q, &s.dx, dt);
+            self.staged.run(&s.q, &s.dx, dt)?;
             step(self.robot, &mut self.warm, s)?;
             let report = self.warm.report();
             in_region += usize::from(report.in_singular_region);
@@ -196,7 +198,7 @@ fn measure(subjects: &mut Subjects<'_>, steps: &[Step], passes: usize) -> anyhow
     let dt = subjects.robot.dt();
     for _ in 0..passes {
         for s in steps {
-            let t = subjects.staged.run(&s.q, &s.dx, dt);
+            let t = subjects.staged.run(&s.q, &s.dx, dt)?;
             out.jacobian.push(t.jacobian_ns);
             out.svd.push(t.svd_ns);
             out.policy.push(t.policy_ns);
@@ -281,7 +283,7 @@ pub fn methods() -> serde_json::Value {
     serde_json::json!({
         "ikd_step": "Solver::step with the robot's default settings (warm-started SVD), one call per configuration, timed with std::time::Instant",
         "ikd_step_faer_svd": "the same with Workspace::set_svd_method(SvdMethod::Faer)",
-        "ikd_stages": "the step rebuilt from public pieces (Chain::jacobian + Task::task_jacobian | ikd_solver::Svd | region laws + SVD-form dq + limits + J dq), each stage timed",
+        "ikd_stages": "the solver's stages that Solver::step runs, called in its order on a workspace of their own, input check untimed: Solver::evaluate | Solver::decompose + Solver::decompose_reweighted | Solver::policy + solve + limit + report",
         "peer_step": peer::STEP_METHOD,
         "peer_jacobian": peer::JACOBIAN_METHOD,
     })

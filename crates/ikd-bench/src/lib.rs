@@ -15,7 +15,6 @@ pub mod multi;
 mod peer;
 mod placement;
 mod plots;
-mod policy;
 mod process;
 mod procfs;
 pub mod python;

@@ -1,14 +1,13 @@
 //! The peer: openrr's `k` crate (with its own urdf-rs and nalgebra) on the same URDF and the
 //! same configurations. Its step is built the straightforward way from k's API and nalgebra,
-//! and computes the same δq as ikd: k's Jacobian, the same task rows, σ̂ and the same
-//! region laws for λ and W, the DLS normal equations, and ikd's own speed and range limits
+//! and computes the same δq as ikd: k's Jacobian, the same task rows, σ̂ and the solver's own
+//! policy for λ and W (`ikd_solver::Policy`), the DLS normal equations, and ikd's own speed and range limits
 //! (shared code, so the limits cost the same on both sides).
 
-use crate::policy;
 use anyhow::{anyhow, bail, Context};
 use ikd_model::{Axis, Component, Frame, Motion};
 use ikd_profile::Robot;
-use ikd_solver::{JointLimits, StepSettings};
+use ikd_solver::{JointLimits, Policy, StepSettings};
 use k::nalgebra::{DMatrix, DVector};
 
 /// Exactly what a timed peer step does, recorded with the results.
@@ -108,10 +107,10 @@ impl Peer {
         let task = self.task_rows(&self.jacobian(q)?)?;
         let m = task.nrows();
         let weigh = |w: &[f64]| DMatrix::from_fn(m, task.ncols(), |r, c| w[r] * task[(r, c)]);
-        let base = policy::base_weights(&self.settings);
+        let base = self.settings.base_weights(m);
         let sigma_hat =
-            policy::sigma_hat(&self.settings, q, || weigh(&base).singular_values().min());
-        let choice = policy::choose(&self.settings, sigma_hat, m);
+            (self.settings.sigma_hat).estimate(q, || weigh(&base).singular_values().min());
+        let choice = Policy::choose(&self.settings, sigma_hat, m);
         let jw = weigh(&choice.weights);
         let wdx = DVector::from_fn(m, |r, _| choice.weights[r] * dx[r]);
         let normal =

@@ -1,15 +1,11 @@
-//! The ikd step cut into its stages, rebuilt from the crates' public pieces so that each
-//! stage can be timed without hooks in the solver: (1) forward kinematics + geometric
-//! Jacobian (`Chain::jacobian`) + task rows (`Task::task_jacobian`); (2) the SVD of W J
-//! (`ikd_solver::Svd`, the solver's own decomposition, warm-started the same way: one instance
-//! for W₀J, one for W(σ̂)J inside the region); (3) the policy and δq (σ̂, the region laws for
-//! λ and W, the SVD-form δq, speed and range limits, J δq). The whole step is timed separately
-//! through `Solver::step`; the suite checks that both give the same δq.
+//! The ikd step timed stage by stage: the solver's own stages, called in the order
+//! `Solver::step` calls them, with a clock read between groups of them: (1) evaluate (forward
+//! kinematics, geometric Jacobian, task rows); (2) decompose (the SVD of W₀J, plus the SVD of
+//! W(σ̂)J inside the region when the weights vary); (3) policy (σ̂, λ, W), solve (δq), limit
+//! (speed and range) and report (J δq, task error, degenerate direction). The whole step is
+//! timed separately through `Solver::step`; the suite checks that both give the same δq.
 
-use crate::policy;
-use faer::Mat;
-use ikd_model::ChainData;
-use ikd_solver::{Solver, StepSettings, Svd, SvdMethod, MAX_JOINTS, MAX_TASK_ROWS};
+use ikd_solver::{Solver, StepInput, StepSettings, SvdMethod, Workspace};
 use std::time::Instant;
 
 /// Nanoseconds of each stage of one step.
@@ -20,128 +16,58 @@ pub struct StageTimes {
     pub policy_ns: u64,
 }
 
-/// Scratch for the staged step of one solver.
+/// The staged step of one solver, with a workspace of its own (so that its warm starts follow
+/// the same history as those of a workspace stepped by `Solver::step`).
 pub struct StagedStep<'a> {
     solver: &'a Solver,
     settings: StepSettings,
-    data: ChainData,
-    geometric: Mat<f64>,
-    task: Mat<f64>,
-    weighted: Mat<f64>,
-    svd: Svd,
-    weighted_svd: Svd,
-    /// Whether the previous step decomposed W(σ̂)J (then `weighted_svd` is its warm start).
-    weighted_recent: bool,
-    dq: [f64; MAX_JOINTS],
+    ws: Workspace,
 }
 
 fn nanos(from: Instant, to: Instant) -> u64 {
     u64::try_from(to.duration_since(from).as_nanos()).unwrap_or(u64::MAX)
 }
 
-/// `weighted = diag(weights) · task`, then its SVD.
-fn decompose(svd: &mut Svd, weighted: &mut Mat<f64>, task: &Mat<f64>, weights: &[f64]) {
-    for r in 0..task.nrows() {
-        for c in 0..task.ncols() {
-            weighted[(r, c)] = weights[r] * task[(r, c)];
-        }
-    }
-    svd.compute(weighted.as_ref())
-        .expect("the SVD of a finite Jacobian converges");
-}
-
 impl<'a> StagedStep<'a> {
     pub fn new(solver: &'a Solver, settings: StepSettings, method: SvdMethod) -> Self {
-        let (m, n) = (solver.rows(), solver.joints());
+        let mut ws = solver.workspace();
+        ws.set_svd_method(method);
         Self {
             solver,
             settings,
-            data: ChainData::new(solver.chain()),
-            geometric: Mat::zeros(6, n),
-            task: Mat::zeros(m, n),
-            weighted: Mat::zeros(m, n),
-            svd: Svd::new(m, n, method),
-            weighted_svd: Svd::new(m, n, method),
-            weighted_recent: false,
-            dq: [0.0; MAX_JOINTS],
+            ws,
         }
     }
 
     /// δq of the last [`StagedStep::run`].
     pub fn dq(&self) -> &[f64] {
-        &self.dq[..self.solver.joints()]
+        self.ws.report().dq()
     }
 
-    /// One step at `q` for `dx` over `dt`, timing each stage (each boundary is one clock read).
-    pub fn run(&mut self, q: &[f64], dx: &[f64], dt: f64) -> StageTimes {
-        let (m, n) = (self.solver.rows(), self.solver.joints());
+    /// One step at `q` for `dx` over `dt`, timing each stage (each boundary is one clock
+    /// read; the input check before the first is not timed). Fails as `Solver::step` would.
+    pub fn run(&mut self, q: &[f64], dx: &[f64], dt: f64) -> anyhow::Result<StageTimes> {
+        let (solver, settings, ws) = (self.solver, &self.settings, &mut self.ws);
+        let input = StepInput { q, dx, dt };
+        solver.check(&input, settings)?;
         let t0 = Instant::now();
-        self.solver
-            .chain()
-            .jacobian(q, &mut self.data, self.geometric.as_mut());
-        let rotation = self.data.tip_pose().rotation;
-        self.solver
-            .task()
-            .task_jacobian(self.geometric.as_ref(), &rotation, self.task.as_mut());
+        solver.evaluate(ws, &input);
         let t1 = Instant::now();
-        let base = policy::base_weights(&self.settings);
-        decompose(&mut self.svd, &mut self.weighted, &self.task, &base[..m]);
+        solver.decompose(ws, settings)?;
         let t2 = Instant::now();
-        let sigma_hat = policy::sigma_hat(&self.settings, q, || self.svd.smallest());
-        let choice = policy::choose(&self.settings, sigma_hat, m);
-        let mut reweigh_ns = 0;
-        if choice.reweighted {
-            let t = Instant::now();
-            if !self.weighted_recent {
-                self.weighted_svd.warm_start_from(&self.svd);
-            }
-            decompose(
-                &mut self.weighted_svd,
-                &mut self.weighted,
-                &self.task,
-                &choice.weights[..m],
-            );
-            reweigh_ns = nanos(t, Instant::now());
-        }
-        self.weighted_recent = choice.reweighted;
-        let svd = if choice.reweighted {
-            &self.weighted_svd
-        } else {
-            &self.svd
-        };
-        self.dq = [0.0; MAX_JOINTS];
-        let (s, u, v) = (svd.s(), svd.u(), svd.v());
-        let lambda2 = choice.lambda * choice.lambda;
-        for i in 0..m.min(n) {
-            let sigma = s[i];
-            let gain = if choice.lambda == 0.0 {
-                if sigma > self.settings.rank_tolerance * s[0] && sigma > 0.0 {
-                    1.0 / sigma
-                } else {
-                    0.0
-                }
-            } else {
-                sigma / (sigma * sigma + lambda2)
-            };
-            let projection: f64 = (0..m).map(|r| u[(r, i)] * choice.weights[r] * dx[r]).sum();
-            for j in 0..n {
-                self.dq[j] += gain * projection * v[(j, i)];
-            }
-        }
-        let limits = self.solver.limits();
-        limits.scale_to_velocity(&mut self.dq[..n], dt);
-        limits.clip_to_range(q, &mut self.dq[..n]);
-        // J δq, as the solver reports it (black_box: nothing here reads it).
-        let mut achieved = [0.0; MAX_TASK_ROWS];
-        for (r, a) in achieved[..m].iter_mut().enumerate() {
-            *a = (0..n).map(|j| self.task[(r, j)] * self.dq[j]).sum();
-        }
-        std::hint::black_box(&achieved);
+        let policy = solver.policy(ws, &input, settings);
+        // The clock is read around the second decomposition only when there is one.
+        let reweigh_start = policy.reweighted.then(Instant::now);
+        solver.decompose_reweighted(ws, &policy)?;
+        let reweigh_ns = reweigh_start.map_or(0, |t| nanos(t, Instant::now()));
+        solver.solve(ws, &input, &policy, settings);
+        solver.limit(ws, &input);
+        std::hint::black_box(solver.report(ws, &input, &policy));
         let t3 = Instant::now();
-        StageTimes {
+        Ok(StageTimes {
             jacobian_ns: nanos(t0, t1),
             svd_ns: nanos(t1, t2) + reweigh_ns,
             policy_ns: nanos(t2, t3).saturating_sub(reweigh_ns),
-        }
+        })
     }
 }
