@@ -749,27 +749,42 @@ fn factors_stay_orthonormal_over_long_runs() {
     assert!(jumps > 0, "the runs are to include jumps");
 }
 
-/// Fallback rates and sweeps on fixed trajectories, printed for the record
-/// (`cargo test --test svd_warm -- --nocapture fallback_rates`).
+/// Cold starts, fallbacks and sweeps on fixed trajectories (seeded, so the same every run on
+/// one CPU), printed for the record (`cargo test --test svd_warm -- --nocapture fallback_rates`)
+/// and bounded, which protects what makes the warm start worth having:
+/// - each SVD instance starts cold once, at its first decomposition, and never again (two per
+///   run: the workspace's W₀J, and the comparison's; W(σ̂)J starts from W₀J's vectors);
+/// - the warm start falls back to faer rarely: measured at most 0.025 % of the decompositions
+///   (at jumps to new configurations), bounded at 0.1 %;
+/// - a warm decomposition costs few sweeps (its cost grows with them): measured 3.01–3.27 on
+///   average, bounded at 4.
 #[test]
 fn fallback_rates() {
+    const SEEDS: u64 = 4;
     for robot in robots() {
         for (dt, weighted) in [(0.01, false), (0.001, false), (0.01, true)] {
             let mut total = SvdStats::default();
-            for seed in 0..4 {
+            for seed in 0..SEEDS {
                 total = total + run_trajectory(&robot, 100 + seed, 2000, dt, weighted).0;
             }
             let decompositions = total.cold + total.warm + total.fallbacks;
-            println!(
-                "{:<16} dt {dt:<5} {:<8}: {decompositions} SVDs, {:.2} sweeps per warm one, \
-                 {} cold starts, {} fallbacks ({:.3} %)",
+            let sweeps_per_warm = total.sweeps as f64 / total.warm as f64;
+            let fallback_rate = total.fallbacks as f64 / decompositions as f64;
+            let case = format!(
+                "{:<16} dt {dt:<5} {:<8}",
                 robot.name(),
-                if weighted { "weighted" } else { "defaults" },
-                total.sweeps as f64 / total.warm as f64,
+                if weighted { "weighted" } else { "defaults" }
+            );
+            println!(
+                "{case}: {decompositions} SVDs, {sweeps_per_warm:.2} sweeps per warm one, \
+                 {} cold starts, {} fallbacks ({:.3} %)",
                 total.cold,
                 total.fallbacks,
-                100.0 * total.fallbacks as f64 / decompositions as f64
+                100.0 * fallback_rate
             );
+            assert_eq!(total.cold, 2 * SEEDS, "{case}: {total:?}");
+            assert!(fallback_rate <= 1e-3, "{case}: {total:?}");
+            assert!(sweeps_per_warm <= 4.0, "{case}: {total:?}");
         }
     }
 }
