@@ -1,19 +1,38 @@
-//! Processes dying and competing: a killed server is reported within the client's timeout
-//! and the same client resumes after a restart; a killed client disturbs nobody; a second
+//! Processes dying and competing: a call to a killed server fails as a lost connection and
+//! returns (within a bound loose enough for a loaded machine), and the same client resumes
+//! after a restart; a killed client disturbs nobody; a second
 //! server for an instance is refused; SIGTERM shuts the server down cleanly.
 
 mod service_support;
 
-use ikd_client::{step_request, ClientError, WaitStrategy};
+use ikd_client::wire::StepRequest;
+use ikd_client::{step_request, Client, ClientError, WaitStrategy};
 use service_support::*;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-/// Slack on top of the client timeout for a failing call (scheduling on a loaded machine).
-const SLACK: Duration = Duration::from_millis(300);
+/// The longest a failing call may take: it gives up after the client timeout, but on a loaded
+/// 2-core machine a debug build may be descheduled for a good while on top of that, so the
+/// bound is loose enough for scheduling never to cross it and tight enough to catch a call
+/// that waits for a response that never comes.
+const GIVES_UP_WITHIN: Duration = CLIENT_TIMEOUT.saturating_mul(10);
+
+/// A step to a server that is gone: it fails as a lost connection (so the client reconnects on
+/// a later call) and returns, within [`GIVES_UP_WITHIN`].
+fn fails_as_lost(client: &mut Client, req: &StepRequest) -> ClientError {
+    let start = Instant::now();
+    let err = client.step(req).unwrap_err();
+    assert!(
+        start.elapsed() <= GIVES_UP_WITHIN,
+        "{err} after {:?}",
+        start.elapsed()
+    );
+    assert!(err.is_connection_lost(), "{err}");
+    err
+}
 
 #[test]
-fn a_killed_server_is_an_error_within_the_timeout_and_a_restart_resumes_the_same_client() {
+fn a_killed_server_is_a_lost_connection_and_a_restart_resumes_the_same_client() {
     let sandbox = Sandbox::new();
     let mut server = sandbox.serve(&["left=tr400"]);
     let req = step_request(&TR400_Q, &TR400_DX).unwrap();
@@ -22,29 +41,21 @@ fn a_killed_server_is_an_error_within_the_timeout_and_a_restart_resumes_the_same
         WaitStrategy::Spin,
         WaitStrategy::Event,
     ] {
-        let mut client = ikd_client::Client::connect("left", sandbox.options(wait)).unwrap();
+        let mut client = Client::connect("left", sandbox.options(wait)).unwrap();
         for _ in 0..100 {
             client.step(&req).unwrap();
         }
         server.kill();
-        let start = Instant::now();
-        let err = client.step(&req).unwrap_err();
-        assert!(
-            start.elapsed() <= CLIENT_TIMEOUT + SLACK,
-            "{wait:?}: {err} after {:?}",
-            start.elapsed()
-        );
+        let err = fails_as_lost(&mut client, &req);
         assert!(
             matches!(
                 err,
                 ClientError::Timeout { .. } | ClientError::NoServer { .. }
             ),
-            "{err}"
+            "{wait:?}: {err}"
         );
-        // Still down: every further call fails within the timeout too.
-        let start = Instant::now();
-        assert!(client.step(&req).is_err());
-        assert!(start.elapsed() <= CLIENT_TIMEOUT + SLACK);
+        // Still down: every further call fails and returns too.
+        fails_as_lost(&mut client, &req);
 
         server = sandbox.serve(&["left=tr400"]);
         if let Err(failures) = step_until_ok(&mut client, &req, 20) {
@@ -140,7 +151,7 @@ fn a_second_server_for_an_instance_is_refused_and_the_first_keeps_serving() {
         "{log}"
     );
     // It served nothing, not even the instance nobody else serves.
-    assert!(ikd_client::Client::connect("other", sandbox.options(WaitStrategy::Event)).is_err());
+    assert!(Client::connect("other", sandbox.options(WaitStrategy::Event)).is_err());
 
     for _ in 0..100 {
         client.step(&req).unwrap();
@@ -177,8 +188,6 @@ fn sigterm_shuts_the_server_down_cleanly() {
                 wait_exit(&mut pinger, Duration::from_secs(5)).expect("the pinger gives up");
             assert!(!status.success());
         }
-        let start = Instant::now();
-        assert!(client.step(&req).is_err());
-        assert!(start.elapsed() <= CLIENT_TIMEOUT + SLACK);
+        fails_as_lost(&mut client, &req);
     }
 }

@@ -215,12 +215,19 @@ fn a_second_server_for_an_instance_is_refused() {
 #[test]
 fn a_missing_server_is_reported_at_once() {
     let ns = namespace();
+    // A timeout six times the bound below: a connect that waited for it, rather than finding
+    // at once that no server is there, misses the bound by more than any scheduling delay of
+    // a loaded machine, which a bound near the timeout would not tell apart.
+    let mut opts = options(&ns, WaitStrategy::default());
+    opts.timeout = Duration::from_secs(60);
     let start = Instant::now();
-    let err = Client::connect("nobody", options(&ns, WaitStrategy::default()))
-        .err()
-        .unwrap();
+    let err = Client::connect("nobody", opts).err().unwrap();
     assert!(matches!(err, ClientError::NoServer { .. }), "{err}");
-    assert!(start.elapsed() < Duration::from_secs(2));
+    assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "{err} after {:?}",
+        start.elapsed()
+    );
 }
 
 /// A client speaking protocol version 2 through bare iceoryx2 ports, to send what the
