@@ -8,6 +8,13 @@ echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
+if [ -x clients/python/run-tests.sh ]; then
+    # Before `cargo test`: the benchmark's test measures the Python client from this venv
+    # (and under CI may not skip that section).
+    echo "== python client venv"
+    clients/python/setup-venv.sh
+    export IKD_VENV_READY=1
+fi
 echo "== cargo test"
 cargo test --workspace --all-targets
 if [ -x clients/python/run-tests.sh ]; then

@@ -1,25 +1,19 @@
 #!/usr/bin/env bash
-# The Python client's tests, from a clean machine: a venv of its own (target/python-venv),
-# the package with pytest and numpy (iceoryx2 from PyPI), the `ikd` binary (cargo build),
-# then pytest against real `ikd serve` processes. Extra arguments go to pytest.
+# The Python client's tests, from a clean machine: a venv of its own (target/python-venv,
+# made by setup-venv.sh), the `ikd` binary (cargo build), then pytest against real
+# `ikd serve` processes. Extra arguments go to pytest.
 # Environment: PYTHON (interpreter for the venv, default python3), IKD_BIN (a prebuilt ikd
 # to test instead of building target/debug/ikd; tests/run-all.sh passes the one its
-# `cargo test` built, so the suite builds no second binary).
+# `cargo test` built, so the suite builds no second binary), IKD_VENV_READY=1 (setup-venv.sh
+# has just run for this source: tests/run-all.sh runs it before `cargo test`).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
 venv="$repo/target/python-venv"
 
-if [ ! -x "$venv/bin/python" ]; then
-    echo "== creating $venv"
-    "${PYTHON:-python3}" -m venv "$venv" || {
-        echo "run-tests.sh: cannot create a venv (on Debian/Ubuntu: apt-get install python3-venv)" >&2
-        exit 1
-    }
+if [ "${IKD_VENV_READY:-}" != 1 ]; then
+    "$here/setup-venv.sh"
 fi
-echo "== installing ikd-client with its test extras"
-# A local directory is rebuilt and reinstalled on every run, so the tests see this source.
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "$here[test]"
 
 if [ -z "${IKD_BIN:-}" ]; then
     echo "== cargo build -p ikd-cli"

@@ -58,7 +58,7 @@ struct Samples {
     solve_ns: Vec<u64>,
 }
 
-/// The interpreter of the venv `clients/python/run-tests.sh` creates (`target/python-venv` of
+/// The interpreter of the venv `clients/python/setup-venv.sh` creates (`target/python-venv` of
 /// the source tree `robots_dir` lies in).
 fn venv_python(robots_dir: &Path) -> PathBuf {
     robots_dir.join("../target/python-venv/bin/python")
@@ -84,7 +84,7 @@ pub fn run(
     let script = client_dir.join("examples/latency.py");
     let Some(python) = python else {
         return Ok(Err(format!(
-            "no Python given (--python) and no {} (clients/python/run-tests.sh creates it)",
+            "no Python given (--python) and no {} (clients/python/setup-venv.sh creates it)",
             venv_python(&launcher.robots_dir).display()
         )));
     };

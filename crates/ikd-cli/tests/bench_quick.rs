@@ -1,7 +1,11 @@
 //! `ikd bench --quick --json` as CI runs it: the real binary starts its own server and client
 //! processes. Checks the shape and sanity of the results (every number positive, quantiles in
 //! order, ikd and the peer agreeing, files written), never how fast anything was: speed is
-//! measured by the suite, not asserted by a test on a shared machine.
+//! measured by the suite, not asserted by a test on a shared machine. A section the machine
+//! does not allow is reported on the terminal ("SKIPPED …"); under CI the Python section may
+//! not be skipped (`tests/run-all.sh` makes its venv before `cargo test`).
+
+mod skip;
 
 use serde_json::Value;
 use std::path::PathBuf;
@@ -115,7 +119,10 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
     // The real-time rows run where the OS allows SCHED_FIFO (and two CPUs are at hand), and
     // otherwise say why not: never neither.
     match results["multi_realtime_skipped"].as_str() {
-        Some(why) => assert!(!why.is_empty() && !placements.contains(&"rt-pinned")),
+        Some(why) => {
+            assert!(!why.is_empty() && !placements.contains(&"rt-pinned"));
+            skip::skipped("the bench's real-time many-robot rows", why);
+        }
         None => assert!(placements.contains(&"rt-pinned"), "{placements:?}"),
     }
     let md = std::fs::read_to_string(out.0.join("results.md")).unwrap();
@@ -152,11 +159,14 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
         assert_eq!(m["errors"], 0, "{m}");
     }
 
-    // The Python section runs when a Python with iceoryx2 is at hand (a venv made by
-    // clients/python/run-tests.sh), and otherwise says why not: never neither.
+    // The Python section runs when a Python with iceoryx2 is at hand (the venv that
+    // clients/python/setup-venv.sh makes), and otherwise says why not: never neither.
     let python = list(&results, "python");
     match results["python_skipped"].as_str() {
-        Some(why) => assert!(python.is_empty() && !why.is_empty(), "{why}"),
+        Some(why) => {
+            assert!(python.is_empty() && !why.is_empty(), "{why}");
+            skip::skipped_outside_ci("the bench's Python section", why);
+        }
         None => {
             assert_eq!(python.len(), 3, "one row per wait mode");
             for p in python {

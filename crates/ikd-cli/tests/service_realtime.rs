@@ -2,9 +2,11 @@
 //! `--lock-memory` the serving thread runs under SCHED_FIFO on that CPU with its memory
 //! locked, and answers steps; bad values are refused with one line before anything is served.
 //! Where the OS refuses real-time priority (no root, CAP_SYS_NICE or rtprio limit), the
-//! serving test says so and passes: it tests ikd, not the machine's permissions.
+//! serving test says so on the terminal ("SKIPPED …") and passes: it tests ikd, not the
+//! machine's permissions (CI machines may refuse too).
 
 mod service_support;
+mod skip;
 
 use ikd_client::step_request;
 use service_support::*;
@@ -50,7 +52,10 @@ fn a_realtime_server_runs_under_sched_fifo_on_its_cpu_and_answers() {
             log.contains("was refused"),
             "exited without saying why: {log}"
         );
-        eprintln!("skipped: the OS refuses real-time settings here: {log}");
+        skip::skipped(
+            "the real-time server",
+            &format!("the OS refuses real-time settings here: {}", log.trim()),
+        );
         return;
     }
     server.wait_until_serving(&sandbox, "rt");

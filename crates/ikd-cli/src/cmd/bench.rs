@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, value_name = "SECONDS")]
     duration: Option<f64>,
     /// Python interpreter with the `iceoryx2` package for the Python section (default:
-    /// target/python-venv/bin/python, which clients/python/run-tests.sh creates, if present).
+    /// target/python-venv/bin/python, which clients/python/setup-venv.sh creates, if present).
     #[arg(long, value_name = "PATH")]
     python: Option<PathBuf>,
     /// Internal: run as one of the suite's client processes, with this job (JSON).
