@@ -1,8 +1,8 @@
 //! The peer: openrr's `k` crate (with its own urdf-rs and nalgebra) on the same URDF and the
 //! same configurations. Its step is built the straightforward way from k's API and nalgebra,
 //! and computes the same δq as ikd: k's Jacobian, the same task rows, σ̂ and the solver's own
-//! policy for λ and W (`ikd_solver::Policy`), the DLS normal equations, and ikd's own speed and range limits
-//! (shared code, so the limits cost the same on both sides).
+//! policy for λ and W (`ikd_solver::Policy`), the DLS normal equations, and ikd's own speed
+//! and range limits (shared code, so the policy and the limits cost the same on both sides).
 
 use anyhow::{anyhow, bail, Context};
 use ikd_model::{Axis, Component, Frame, Motion};
