@@ -9,7 +9,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
-venv="$repo/target/python-venv"
+venv="${CARGO_TARGET_DIR:-$repo/target}/python-venv"
 
 if [ "${IKD_VENV_READY:-}" != 1 ]; then
     "$here/setup-venv.sh"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The Python client's venv (target/python-venv): created if missing, then the package with
+# The Python client's venv (python-venv in the cargo target folder: $CARGO_TARGET_DIR or target/): created if missing, then the package with
 # its test extras (pytest, numpy; iceoryx2 from PyPI) installed into it from this source.
 # run-tests.sh runs this first; tests/run-all.sh runs it before `cargo test`, whose benchmark
 # test measures the Python client from this venv, and tells run-tests.sh not to repeat it.
@@ -7,7 +7,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
-venv="$repo/target/python-venv"
+venv="${CARGO_TARGET_DIR:-$repo/target}/python-venv"
 
 if [ ! -x "$venv/bin/python" ]; then
     echo "== creating $venv"

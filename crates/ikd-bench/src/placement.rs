@@ -1,7 +1,7 @@
 //! Where the server and its clients run. Left to the scheduler on two cores, a waking client
 //! is put on the CPU of the server that woke it (wake-affine), and a client that then spins
 //! keeps that server off its own CPU until it gives up and sleeps: a hybrid round trip of
-//! ~4 µs becomes ~30 µs. Pinning the server to one core and the clients to another is what a
+//! ~4 µs becomes ~30 µs (2-vCPU Intel Xeon VM, 2026-12-14). Pinning the server to one core and the clients to another is what a
 //! deployment that spins does. The suite measures both, so neither hides the other.
 //!
 //! Either way every process is a normal task, which any other task on its CPU may delay by a

@@ -58,10 +58,14 @@ struct Samples {
     solve_ns: Vec<u64>,
 }
 
-/// The interpreter of the venv `clients/python/setup-venv.sh` creates (`target/python-venv` of
-/// the source tree `robots_dir` lies in).
+/// The interpreter of the venv `clients/python/setup-venv.sh` creates: `python-venv` in the
+/// cargo target folder (`$CARGO_TARGET_DIR`, else `target/` of the source tree `robots_dir`
+/// lies in).
 fn venv_python(robots_dir: &Path) -> PathBuf {
-    robots_dir.join("../target/python-venv/bin/python")
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| robots_dir.join("../target"));
+    target.join("python-venv/bin/python")
 }
 
 /// The interpreter `--python` names, else the venv's, if there is one.

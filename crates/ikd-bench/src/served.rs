@@ -54,8 +54,8 @@ impl Polling {
 
     /// Short windows for a SCHED_FIFO server: at 64 instances × 1 kHz the defaults' windows
     /// overlap and the server polls all the time (≈ 95 % of a core), which the kernel throttles
-    /// in a real-time task; these keep it at ≈ 75–85 % (the best of the settings tried, see
-    /// docs/performance.md).
+    /// in a real-time task; these keep it at ≈ 75–85 % (the best of the settings measured at 64
+    /// instances, docs/bench/2026-12-15-xeon-2vcpu/results.md).
     pub const REALTIME: Polling = Polling {
         spin_us: 5,
         anticipate_us: 5,

@@ -1,4 +1,4 @@
-//! Weighted damped least-squares steps with user-defined accuracy (see METHOD.md).
+//! Weighted damped least-squares steps with user-defined accuracy (see docs/method.md).
 //!
 //! A [`Solver`] (immutable: chain, task, joint limits) is built once per robot; a
 //! [`Workspace`] holds every matrix and the SVD state for one caller and is reused each

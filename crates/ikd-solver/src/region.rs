@@ -1,4 +1,4 @@
-//! The singular-region policy of METHOD.md: inside the region σ̂ < ε, damping and weighting
+//! The singular-region policy of docs/method.md: inside the region σ̂ < ε, damping and weighting
 //! rise smoothly from their outside values (λ = 0, w = 1) so that δq is continuous at σ̂ = ε.
 //! [`Policy::choose`] applies these laws (or the fixed λ and W) to a step's settings.
 
