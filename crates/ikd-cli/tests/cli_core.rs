@@ -391,3 +391,31 @@ fn describe_keeps_its_columns_for_long_joint_names() {
         );
     }
 }
+
+#[test]
+fn chains_refuses_bad_arguments_with_one_line_and_surveys_broken_files() {
+    let empty = std::env::temp_dir().join(format!("ikd-chains-empty-{}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    fails_with(&["chains", empty.to_str().unwrap()], "no .urdf file there");
+    std::fs::remove_dir_all(&empty).unwrap();
+    let tr400 = repo().join("robots/tr400/tr400.urdf");
+    for bad in ["0", "-1", "NaN"] {
+        fails_with(
+            &["chains", tr400.to_str().unwrap(), "--tolerance", bad],
+            "--tolerance must be > 0",
+        );
+    }
+    // A broken file is reported as refused, with the reason, beside the good ones.
+    let urdf = repo().join("tests/urdf");
+    let v = json(&["chains", urdf.to_str().unwrap()]);
+    let files = v["files"].as_array().unwrap();
+    let file = |name: &str| files.iter().find(|f| f["file"] == name).unwrap();
+    let malformed = file("bad_malformed.urdf")["refused"].as_str().unwrap();
+    assert!(malformed.contains("malformed URDF"), "{malformed}");
+    let floating = &file("bad_floating.urdf")["chains"][0];
+    assert_eq!(
+        floating["kind"], "floating joint on the chain",
+        "{floating}"
+    );
+    assert_eq!(file("fixed_tool.urdf")["chains"][0]["ok"], true);
+}

@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, default_value_t = 3)]
     configurations: usize,
     /// Largest relative discrepancy a loaded chain may show.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     tolerance: f64,
     /// Print a Markdown report (file names relative to the folder given).
     #[arg(long, conflicts_with = "json")]
