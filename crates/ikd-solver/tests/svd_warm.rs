@@ -22,6 +22,7 @@ use ikd_solver::{
     WeightRule,
 };
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -450,7 +451,7 @@ fn workspace_defaults_to_warm_and_switches() {
     };
     let faer = *solver.step(&mut ws, &input, robot.defaults()).unwrap();
     assert_eq!((ws.svd_stats().cold, ws.svd_stats().warm), (2, 2));
-    check_steps(&reports[2], &faer, "tr400 q5 = 0.31");
+    check_steps(&reports[2], &faer, ws.task_jacobian(), "tr400 q5 = 0.31");
 }
 
 // --- Robot trajectories -------------------------------------------------------------------
@@ -564,7 +565,13 @@ fn max_abs(a: &[f64]) -> f64 {
 }
 
 /// The same step with both methods: equal δq (1e-10 relative), λ², W and singular values.
-fn check_steps(warm: &StepReport, faer: &StepReport, context: &str) {
+/// `task_jacobian` is J, the matrix both steps weighted.
+fn check_steps(
+    warm: &StepReport,
+    faer: &StepReport,
+    task_jacobian: MatRef<'_, f64>,
+    context: &str,
+) {
     let scale = max_abs(faer.dq());
     assert!(
         max_abs_diff(warm.dq(), faer.dq()) <= 1e-10 * scale,
@@ -585,15 +592,33 @@ fn check_steps(warm: &StepReport, faer: &StepReport, context: &str) {
         max_abs_diff(warm.weights(), faer.weights()) <= 1e-10,
         "{context}: W"
     );
+    // The reported σ are those of W(σ̂)J, and W is not the same matrix on both sides: the weight
+    // law w = w_min + (1 − w_min)(1 − √depth) has an infinite slope at the region's boundary too,
+    // so just inside it σ̂'s rounding moves W by up to ~1e-12 (|dw/dσ̂| ~ 1e4 at depth 4e-7).
+    // By Weyl's inequality the singular values of W_a J and W_b J differ by at most
+    // ‖(W_a − W_b)J‖₂ ≤ ‖(W_a − W_b)J‖_F, which is added to the SVDs' own tolerance (and is 0
+    // when the two W are equal).
+    let weights_apart = weighting_difference(warm.weights(), faer.weights(), task_jacobian);
     let largest = faer.singular_values()[0];
     for (s, expected) in warm.singular_values().iter().zip(faer.singular_values()) {
         assert!(
-            (s - expected).abs() <= sigma_tolerance(*expected, largest),
+            (s - expected).abs() <= sigma_tolerance(*expected, largest) + weights_apart,
             "{context}: σ {:?} vs faer {:?}",
             warm.singular_values(),
             faer.singular_values()
         );
     }
+}
+
+/// ‖(W_a − W_b) J‖_F for the row weights `a` and `b` of J.
+fn weighting_difference(a: &[f64], b: &[f64], task_jacobian: MatRef<'_, f64>) -> f64 {
+    let mut squares = 0.0;
+    for r in 0..task_jacobian.nrows() {
+        for c in 0..task_jacobian.ncols() {
+            squares += ((a[r] - b[r]) * task_jacobian[(r, c)]).powi(2);
+        }
+    }
+    squares.sqrt()
 }
 
 /// One trajectory of one robot: every step with both methods (and the bare SVD of J with both),
@@ -633,7 +658,7 @@ fn run_trajectory(
         let before = warm_ws.svd_stats().fallbacks + warm_svd.stats().fallbacks;
         let warm = *solver.step(&mut warm_ws, &input, &settings).unwrap();
         let faer = *solver.step(&mut faer_ws, &input, &settings).unwrap();
-        check_steps(&warm, &faer, &context);
+        check_steps(&warm, &faer, warm_ws.task_jacobian(), &context);
         compare(
             &mut warm_svd,
             &mut faer_svd,
@@ -649,7 +674,15 @@ fn run_trajectory(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    // The failures proptest has found are kept beside this file and re-run first. (Its default
+    // place is found from the crate's lib.rs or main.rs, which an integration test has not.)
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "tests/svd_warm.proptest-regressions"
+        ))),
+        ..ProptestConfig::default()
+    })]
 
     /// The warm SVD's property: along long random trajectories of every robot, through its
     /// singularities, with holds exactly at them and occasional jumps, the warm method gives
@@ -669,6 +702,17 @@ proptest! {
             prop_assert_eq!(unexpected, 0, "{}: {:?}", robot.name(), stats);
         }
     }
+}
+
+/// A case the property found: the TR400, weighted, at step 1136 just inside the region, where
+/// the two methods' W differ by 2.4e-12 and so do the singular values of W(σ̂)J (the warm SVD's
+/// are the exact ones to 1e-16, checked with 50-digit arithmetic).
+#[test]
+fn weighted_steps_just_inside_the_region_agree_up_to_their_weights() {
+    let robot = robots().into_iter().find(|r| r.name() == "tr400").unwrap();
+    let (stats, unexpected) = run_trajectory(&robot, 13244479403403146638, 1137, 0.001, true);
+    assert!(stats.warm > 0);
+    assert_eq!(unexpected, 0, "{stats:?}");
 }
 
 /// Largest entry of |XᵀX − I| for a matrix X with orthonormal columns expected.
