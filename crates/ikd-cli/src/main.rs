@@ -1,6 +1,24 @@
 //! `ikd`: the command-line front end. Thin: every subcommand parses its arguments, calls the
 //! libraries and prints (human-readable by default, one JSON object with `--json`).
 
+/// `print!` that returns the write's error instead of panicking: stdout may be a pipe its
+/// reader has closed (`ikd describe tr400 | head -1`), which ends the program quietly in
+/// [`main`].
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+
+/// `println!` that returns the write's error instead of panicking (see [`out!`]).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+
 mod bundled;
 mod cmd;
 mod output;
@@ -129,11 +147,22 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of stdout has gone (`| head`): what it wanted it has, as for any tool
+        // writing to a pipe; nothing to report.
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("ikd: {}", one_line(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// The error and its causes on one line, each said once: an error whose message already
@@ -149,5 +178,15 @@ fn one_line(e: &anyhow::Error) -> String {
         }
         line.push_str(&cause);
     }
-    line.replace('\n', " ")
+    // Causes may quote the input (names, values, a file's text): its line breaks become
+    // spaces, and any other control byte is shown escaped rather than sent to the terminal.
+    let mut shown = String::with_capacity(line.len());
+    for c in line.chars() {
+        match c {
+            '\n' => shown.push(' '),
+            c if c.is_control() => shown.extend(c.escape_default()),
+            c => shown.push(c),
+        }
+    }
+    shown
 }

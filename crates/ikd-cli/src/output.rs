@@ -19,12 +19,13 @@ pub fn pose_json(pose: &Pose) -> Value {
     })
 }
 
-pub fn print_pose(pose: &Pose, json: bool) {
+pub fn print_pose(pose: &Pose, json: bool) -> std::io::Result<()> {
     if json {
-        println!("{}", pose_json(pose));
+        outln!("{}", pose_json(pose))?;
     } else {
-        print!("{}", pose_text(pose));
+        out!("{}", pose_text(pose))?;
     }
+    Ok(())
 }
 
 fn pose_text(pose: &Pose) -> String {
@@ -44,7 +45,12 @@ fn pose_text(pose: &Pose) -> String {
 }
 
 /// Prints the 6×n Jacobian (rows vx vy vz wx wy wz) after the pose.
-pub fn print_jacobian(pose: &Pose, jacobian: faer::MatRef<'_, f64>, tip_axes: bool, json: bool) {
+pub fn print_jacobian(
+    pose: &Pose,
+    jacobian: faer::MatRef<'_, f64>,
+    tip_axes: bool,
+    json: bool,
+) -> std::io::Result<()> {
     let axes = if tip_axes { "tip" } else { "base" };
     let rows: Vec<Vec<f64>> = (0..6)
         .map(|r| (0..jacobian.ncols()).map(|c| jacobian[(r, c)]).collect())
@@ -53,14 +59,15 @@ pub fn print_jacobian(pose: &Pose, jacobian: faer::MatRef<'_, f64>, tip_axes: bo
         let mut value = pose_json(pose);
         value["jacobian"] = json!(rows);
         value["axes"] = json!(axes);
-        println!("{value}");
+        outln!("{value}")?;
     } else {
-        print!("{}", pose_text(pose));
-        println!("jacobian (rows vx vy vz wx wy wz, {axes} axes, tip origin)");
+        out!("{}", pose_text(pose))?;
+        outln!("jacobian (rows vx vy vz wx wy wz, {axes} axes, tip origin)")?;
         for (label, row) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&rows) {
-            println!("  {label}  {}", fmt_vec(row));
+            outln!("  {label}  {}", fmt_vec(row))?;
         }
     }
+    Ok(())
 }
 
 /// The JSON object of a step (see the README for the keys).
@@ -84,18 +91,18 @@ pub fn step_json(report: &StepReport) -> Value {
 }
 
 /// Prints a step; `task` labels the task rows (e.g. "lin x base").
-pub fn print_step(report: &StepReport, task: &[String], json: bool) {
+pub fn print_step(report: &StepReport, task: &[String], json: bool) -> std::io::Result<()> {
     if json {
-        println!("{}", step_json(report));
-        return;
+        outln!("{}", step_json(report))?;
+        return Ok(());
     }
-    println!("dq                    {}", fmt_vec(report.dq()));
-    println!(
+    outln!("dq                    {}", fmt_vec(report.dq()))?;
+    outln!(
         "singular values       {}",
         fmt_vec(report.singular_values())
-    );
-    println!("condition number      {:.4e}", report.condition_number);
-    println!(
+    )?;
+    outln!("condition number      {:.4e}", report.condition_number)?;
+    outln!(
         "sigma_hat             {:.6}  ({})",
         report.sigma_hat,
         if report.in_singular_region {
@@ -103,33 +110,40 @@ pub fn print_step(report: &StepReport, task: &[String], json: bool) {
         } else {
             "outside the singular region"
         }
-    );
-    println!("lambda                {:.6}", report.lambda);
-    println!("weights               {}", fmt_vec(report.weights()));
-    println!(
+    )?;
+    outln!("lambda                {:.6}", report.lambda)?;
+    outln!("weights               {}", fmt_vec(report.weights()))?;
+    outln!(
         "{:<20}  {:>12}  {:>12}  {:>10}",
-        "task component", "achieved", "error", "u_m"
-    );
+        "task component",
+        "achieved",
+        "error",
+        "u_m"
+    )?;
     for (r, label) in task.iter().enumerate() {
-        println!(
+        outln!(
             "  {:<18}  {:>+12.6}  {:>+12.3e}  {:>+10.4}",
-            label, report.achieved_dx[r], report.task_error[r], report.degenerate_direction[r]
-        );
+            label,
+            report.achieved_dx[r],
+            report.task_error[r],
+            report.degenerate_direction[r]
+        )?;
     }
     if report.scaled {
-        println!(
+        outln!(
             "scaled by {:.4} to respect joint speed limits",
             report.velocity_scale
-        );
+        )?;
     }
     if report.clipped {
         let joints: Vec<String> = (0..report.joints)
             .filter(|j| report.clipped_joints & (1 << j) != 0)
             .map(|j| j.to_string())
             .collect();
-        println!(
+        outln!(
             "clipped at the position limits of joint(s) {}",
             joints.join(", ")
-        );
+        )?;
     }
+    Ok(())
 }

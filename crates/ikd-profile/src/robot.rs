@@ -85,6 +85,12 @@ impl Robot {
                 Self::from_urdf(path, spec)
             };
         }
+        // Something that is there but no file (a device, a FIFO), or a path (no profile
+        // name has a separator) that is not there: the URDF reader says what is wrong with it.
+        let looks_like_path = name_or_path.contains(std::path::MAIN_SEPARATOR);
+        if (path.exists() && !path.is_dir()) || (looks_like_path && !path.exists()) {
+            return Self::from_urdf(path, spec);
+        }
         let known = discover(robots_dir)
             .map(|n| n.join(", "))
             .unwrap_or_default();
@@ -136,7 +142,7 @@ impl Robot {
         })?;
         let file: ProfileFile = toml::from_str(&text).map_err(|e| ProfileError::Parse {
             path: profile_path.to_path_buf(),
-            message: e.to_string(),
+            message: toml_message(&text, &e),
         })?;
         let dir = profile_path.parent().unwrap_or(Path::new("."));
         let name = dir
@@ -191,8 +197,16 @@ impl Builder<'_> {
     }
 
     fn build(&self, name: String, dir: &Path, file: ProfileFile) -> Result<Robot, ProfileError> {
-        if !(file.rate_hz.is_finite() && file.rate_hz > 0.0) {
-            return Err(self.bad("rate_hz", format!("must be > 0, not {}", file.rate_hz)));
+        // The period 1/rate_hz is every step's default dt: it must be a finite number too
+        // (5e-324 Hz is > 0, but its period is infinite).
+        if !(file.rate_hz.is_finite() && file.rate_hz > 0.0 && (1.0 / file.rate_hz).is_finite()) {
+            return Err(self.bad(
+                "rate_hz",
+                format!(
+                    "must be > 0 with a finite period 1/rate_hz, not {:?}",
+                    file.rate_hz
+                ),
+            ));
         }
         let urdf = dir.join(&file.urdf);
         let spec = ChainSpec {
@@ -371,4 +385,32 @@ impl Builder<'_> {
             )),
         }
     }
+}
+
+/// A TOML error on one line: where (line, column and the line itself, which names the key)
+/// and what, instead of the excerpt and caret that toml's own message draws over several
+/// lines.
+fn toml_message(text: &str, error: &toml::de::Error) -> String {
+    const MOST_QUOTED: usize = 80;
+    let message = error.message().trim();
+    let Some(span) = error.span() else {
+        return message.to_string();
+    };
+    let mut start = span.start.min(text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
+    let before = &text[..start];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    let source: String = text[line_start..]
+        .lines()
+        .next()
+        .unwrap_or("")
+        .trim()
+        .chars()
+        .take(MOST_QUOTED)
+        .collect();
+    format!("line {line}, column {column} (`{source}`): {message}")
 }

@@ -101,7 +101,9 @@ impl Attached {
         let read = self.request.get();
         let request = *read;
         self.last_read = Some(read);
-        if request.seq == self.answered_seq {
+        // Each seq is answered once, and only a seq beyond the last answered one: a request
+        // rewritten with an old seq (or seq 0) is not a new step.
+        if request.seq <= self.answered_seq {
             return None;
         }
         self.answered_seq = request.seq;

@@ -1,6 +1,6 @@
 //! Reading a wire request for an instance, and the wire status of every refusal.
 //!
-//! Only what is wire-specific is checked here: the version, the mode code, `n_joints` and
+//! Only what is wire-specific is checked here: the version, the wake and mode codes, `n_joints` and
 //! `n_rows` (which size the request's arrays), the override bits and the weighted mask. Every
 //! number is the solver's to check ([`Solver::resolve`]); its errors are plain data, so a
 //! refusal costs no allocation either way, and [`solve_status`] maps them to wire statuses.
@@ -9,7 +9,7 @@
 
 use ikd_codec::{decode_mode, decode_overrides, UnknownMode};
 use ikd_solver::{Overrides, SolveError, Solver};
-use ikd_wire::codes::{overrides as bit, status};
+use ikd_wire::codes::{overrides as bit, status, wake};
 use ikd_wire::{StepRequest, PROTOCOL_VERSION};
 use std::fmt;
 
@@ -17,6 +17,7 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 pub enum Refusal {
     BadVersion(u32),
+    UnknownWake(u32),
     UnknownMode(u32),
     WrongJointCount {
         expected: usize,
@@ -48,7 +49,7 @@ pub fn solve_status(e: &SolveError) -> u32 {
     match e {
         SolveError::WrongJointCount { .. } => status::WRONG_JOINT_COUNT,
         SolveError::WrongTaskSize { .. } => status::WRONG_TASK_SIZE,
-        SolveError::NonFinite { .. } => status::NON_FINITE,
+        SolveError::NonFinite { .. } | SolveError::Overflow { .. } => status::NON_FINITE,
         SolveError::InvalidSetting { .. } | SolveError::Conflict { .. } => status::INVALID_SETTING,
         SolveError::OutOfRange { .. } => status::OUT_OF_RANGE,
         SolveError::UnknownMode(_)
@@ -66,9 +67,9 @@ impl Refusal {
             Refusal::UnknownMode(_) => status::UNKNOWN_MODE,
             Refusal::WrongJointCount { .. } => status::WRONG_JOINT_COUNT,
             Refusal::WrongTaskSize { .. } => status::WRONG_TASK_SIZE,
-            Refusal::UnknownOverrideBits(_) | Refusal::WeightedBeyondTask { .. } => {
-                status::INVALID_SETTING
-            }
+            Refusal::UnknownWake(_)
+            | Refusal::UnknownOverrideBits(_)
+            | Refusal::WeightedBeyondTask { .. } => status::INVALID_SETTING,
             Refusal::Solver(e) => solve_status(e),
         }
     }
@@ -81,6 +82,9 @@ impl fmt::Display for Refusal {
                 f,
                 "request version {v}, this server speaks version {PROTOCOL_VERSION}"
             ),
+            Refusal::UnknownWake(w) => {
+                write!(f, "wake {w} is not 0 (none), 1 (tagged) or 2 (broadcast)")
+            }
             Refusal::UnknownMode(m) => write!(
                 f,
                 "mode {m} is not 0 (default), 1 (pinv), 2 (dls) or 3 (wdls)"
@@ -111,11 +115,14 @@ impl From<SolveError> for Refusal {
 }
 
 /// Checks the wire-specific part of `req` for `solver` (whose default period is
-/// `default_dt`), in protocol order: version, mode, joint count, task size, override bits,
-/// weighted mask. The numbers are left to [`Solver::resolve`].
+/// `default_dt`), in protocol order: version, wake, mode, joint count, task size, override
+/// bits, weighted mask. The numbers are left to [`Solver::resolve`].
 pub fn check(req: &StepRequest, solver: &Solver, default_dt: f64) -> Result<Checked, Refusal> {
     if req.version != PROTOCOL_VERSION {
         return Err(Refusal::BadVersion(req.version));
+    }
+    if !wake::ALL.contains(&req.wake) {
+        return Err(Refusal::UnknownWake(req.wake));
     }
     let mode = decode_mode(req.mode).map_err(|UnknownMode(code)| Refusal::UnknownMode(code))?;
     // The instance's counts are within the wire arrays' capacity (MAX_JOINTS, MAX_TASK_ROWS),
@@ -242,6 +249,7 @@ mod tests {
                 },
                 status::OUT_OF_RANGE,
             ),
+            (SolveError::Overflow { what: "dq" }, status::NON_FINITE),
             (SolveError::SvdFailed, status::INTERNAL),
             (SolveError::TooManyJoints(17), status::INTERNAL),
         ];

@@ -272,6 +272,11 @@ impl Server {
             .config(&boards_config)
             .create::<ipc::Service>()
             .map_err(|e| node_error("creating the boards node", e))?;
+        // Services are created in the order a client uses them backwards: request-ready
+        // (every client notifies it), then the instances' endpoints, then discovery, so
+        // that a client that can discover an instance finds everything it needs to reach
+        // it (a server seen half-started otherwise refuses a client with DoesNotExist).
+        let request_ready = RequestReady::open(&node)?;
         let mut directory = Box::new(DiscoveryResponse::zeroed());
         directory.version = PROTOCOL_VERSION;
         directory.server_pid = std::process::id();
@@ -308,8 +313,6 @@ impl Server {
             discovery_limits.max_discovery_servers,
             1,
         )?;
-        // Opened last: a client's notification then always finds every endpoint it may name.
-        let request_ready = RequestReady::open(&node)?;
         // Installs iceoryx2's capture now (if no port did yet): from here on SIGINT/SIGTERM
         // mean a clean shutdown.
         termination_requested();

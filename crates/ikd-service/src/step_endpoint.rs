@@ -7,7 +7,7 @@ use crate::endpoint::{Owner, ServedEndpoint, WakeRequest};
 use crate::fixed_text::write_text;
 use crate::{Limits, ServeError};
 use iceoryx2::prelude::*;
-use ikd_wire::codes::status;
+use ikd_wire::codes::{status, wake};
 use ikd_wire::{
     AttachRequest, AttachResponse, Endpoint, StepRequest, StepResponse, PROTOCOL_VERSION,
 };
@@ -125,6 +125,22 @@ impl StepEndpoint {
 }
 
 /// Attaches the client `req` names, unless it is attached already.
+/// An attach refusal's detail travels in 96 bytes: the board and what is wrong with it come
+/// first (iceoryx2's error variant without its type's name), what the server was doing last.
+fn board_detail(e: &ServeError) -> String {
+    match e {
+        ServeError::Ipc {
+            what,
+            service,
+            error,
+        } => {
+            let variant = error.rsplit("::").next().unwrap_or(error);
+            format!("{service}: {variant} ({what})")
+        }
+        other => other.to_string(),
+    }
+}
+
 fn attach_client(
     node: &Node<ipc::Service>,
     instance: &str,
@@ -138,6 +154,15 @@ fn attach_client(
             format!(
                 "version is {}, this server speaks {PROTOCOL_VERSION}",
                 req.version
+            ),
+        ));
+    }
+    if !wake::ALL.contains(&req.wake) {
+        return Err((
+            status::INVALID_SETTING,
+            format!(
+                "wake {} is not 0 (none), 1 (tagged) or 2 (broadcast)",
+                req.wake
             ),
         ));
     }
@@ -160,7 +185,7 @@ fn attach_client(
     }
     let opening = std::time::Instant::now();
     let client = Attached::open(node, instance, req.reply_tag)
-        .map_err(|e| (status::NO_BOARDS, e.to_string()))?;
+        .map_err(|e| (status::NO_BOARDS, board_detail(&e)))?;
     // Opening the boards holds up the serving loop, every instance's steps included: logged,
     // so that a deployment sees what a connecting client costs.
     tracing::info!(

@@ -168,6 +168,8 @@ fn refusals_carry_their_status_and_the_server_keeps_serving() {
     bad(&|r| r.n_rows = 6, status::WRONG_TASK_SIZE);
     bad(&|r| r.q[2] = f64::NAN, status::NON_FINITE);
     bad(&|r| r.dx[0] = f64::INFINITY, status::NON_FINITE);
+    // Finite, but the step overflows: refused, never a NaN δq with status ok.
+    bad(&|r| r.dx[..5].fill(1e308), status::NON_FINITE);
     bad(&|r| r.mode = 9, status::UNKNOWN_MODE);
     bad(&|r| r.q[4] = 7.0, status::OUT_OF_RANGE);
     bad(
@@ -405,6 +407,53 @@ fn a_request_whose_notification_is_lost_is_answered_by_the_sweep() {
     }
 }
 
+/// A step request is answered once per `seq`, and only for a `seq` beyond the last answered
+/// (docs/protocol.md): rewriting an old one is not a new step. A wake code beyond 2 is
+/// refused (invalid_setting), the refusal written without a notification.
+#[test]
+fn each_seq_is_answered_once_and_an_unknown_wake_is_refused() {
+    let ns = namespace();
+    let mut c = config(&ns, &["left"]);
+    c.sweep_interval = Duration::from_millis(10);
+    let _server = Running::start(c);
+    let raw = raw::RawClient::open(&ns, "left");
+    let tag = 0x5e9_0000_0001;
+    let boards = raw.boards("left", tag);
+    assert_eq!(raw.attach(attach_request(tag), true).status, status::OK);
+    let step = |seq: u64, wake: u32| {
+        let mut req = step_request(&Q, &DX).unwrap();
+        req.seq = seq;
+        req.wake = wake;
+        req.reply_tag = tag;
+        boards.request.update_with_copy(req);
+        raw.notify();
+    };
+    step(5, 0);
+    let five = boards.reply_to(5);
+    assert_eq!(five.status, status::OK);
+    // Lower and equal seqs: the reply board keeps the answer to 5 through several sweeps.
+    for old in [3, 5, 0] {
+        step(old, 0);
+        std::thread::sleep(Duration::from_millis(60));
+        let reply = *boards.reply.get();
+        assert_eq!(
+            (reply.seq, reply.instance_seq),
+            (5, five.instance_seq),
+            "seq {old}"
+        );
+    }
+    step(6, 7);
+    let refused = boards.reply_to(6);
+    assert_eq!(refused.status, status::INVALID_SETTING);
+    assert!(
+        refused.detail_str().contains("wake 7 is not"),
+        "{}",
+        refused.detail_str()
+    );
+    step(7, 0);
+    assert_eq!(boards.reply_to(7).status, status::OK);
+}
+
 /// Every bad attach request gets its status and a detail, and the server keeps serving: a
 /// wrong version (bad_version), reply tag 0, boards that do not exist or hold another type
 /// (no_boards). Attaching twice under one tag is fine (a lost answer may be asked for again).
@@ -427,7 +476,15 @@ fn bad_attach_requests_are_refused_with_their_status() {
     old.version = 1;
     refused(old, status::BAD_VERSION, "version is 1");
     refused(attach_request(0), status::NO_BOARDS, "must not be 0");
-    refused(attach_request(0x11), status::NO_BOARDS, "DoesNotExist");
+    let mut loud = attach_request(0x10);
+    loud.wake = 3;
+    refused(loud, status::INVALID_SETTING, "wake 3 is not");
+    // The detail says which board and what is wrong with it first (it is cut at 96 bytes).
+    refused(
+        attach_request(0x11),
+        status::NO_BOARDS,
+        "the request board: DoesNotExist",
+    );
     let _wrong = raw.wrong_request_board("left", 0x12);
     refused(
         attach_request(0x12),

@@ -11,7 +11,8 @@ use std::fmt;
 /// (`WrongJointCount`, `WrongTaskSize`), finiteness of q, dx, dt and then of every setting
 /// value (`NonFinite`), conflicting overrides (`Conflict`), setting domains, dt first
 /// (`InvalidSetting`), joint ranges (`OutOfRange`). Weights that make W·J non-finite are an
-/// `InvalidSetting` found when W·J is formed, i.e. after every check above.
+/// `InvalidSetting` found when W·J is formed, i.e. after every check above; finite input
+/// that overflows inside the step is an `Overflow`, found last.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolveError {
     /// q does not have one entry per joint.
@@ -48,6 +49,10 @@ pub enum SolveError {
     TooManyJoints(usize),
     /// A solver was given a number of joint limits other than the chain's joint count.
     LimitCount { limits: usize, joints: usize },
+    /// The step overflowed: finite input whose magnitudes (dx, W, a mimic joint's
+    /// multiplier) exceed what f64 arithmetic through the step can hold, so that the report's
+    /// `what` came out NaN or infinite. Nothing non-finite is ever reported as a result.
+    Overflow { what: &'static str },
     /// The SVD did not converge.
     SvdFailed,
 }
@@ -121,6 +126,10 @@ impl fmt::Display for SolveError {
             SolveError::LimitCount { limits, joints } => {
                 write!(f, "{limits} joint limits for a {joints}-joint chain")
             }
+            SolveError::Overflow { what } => write!(
+                f,
+                "{what} is not finite although every input is: the arithmetic overflows f64 (too large a dx, weight or mimic multiplier)"
+            ),
             SolveError::SvdFailed => f.write_str("the SVD did not converge"),
         }
     }

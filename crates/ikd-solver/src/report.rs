@@ -82,4 +82,34 @@ impl StepReport {
     pub fn degenerate_direction(&self) -> &[f64] {
         &self.degenerate_direction[..self.rows]
     }
+
+    /// The first quantity of the report that is NaN or infinite, if any: finite input can
+    /// still overflow inside a step (dx or W near f64's limit, a mimic joint whose
+    /// multiplier · q overflows), and such a report must not pass for a result. The condition
+    /// number is not checked: +∞ is its value for a rank-deficient J̃.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let scalars = [
+            ("lambda", self.lambda),
+            ("sigma_hat", self.sigma_hat),
+            ("velocity_scale", self.velocity_scale),
+        ];
+        let arrays: [(&'static str, &[f64]); 6] = [
+            ("dq", self.dq()),
+            ("singular_values", self.singular_values()),
+            ("weights", self.weights()),
+            ("achieved_dx", self.achieved_dx()),
+            ("task_error", self.task_error()),
+            ("degenerate_direction", self.degenerate_direction()),
+        ];
+        arrays
+            .into_iter()
+            .find(|(_, values)| !values.iter().all(|x| x.is_finite()))
+            .map(|(name, _)| name)
+            .or_else(|| {
+                scalars
+                    .into_iter()
+                    .find(|(_, x)| !x.is_finite())
+                    .map(|(name, _)| name)
+            })
+    }
 }

@@ -223,7 +223,8 @@ impl Solver {
     /// that whoever times or reuses a stage runs the product's code:
     /// [`Solver::evaluate`] → [`Solver::decompose`] → [`Solver::policy`] →
     /// [`Solver::decompose_reweighted`] → [`Solver::solve`] → [`Solver::limit`] →
-    /// [`Solver::report`].
+    /// [`Solver::report`], whose report is refused ([`SolveError::Overflow`]) if the
+    /// arithmetic overflowed on the way.
     pub fn step<'w>(
         &self,
         ws: &'w mut Workspace,
@@ -237,7 +238,11 @@ impl Solver {
         self.decompose_reweighted(ws, &policy)?;
         self.solve(ws, input, &policy, settings);
         self.limit(ws, input);
-        Ok(self.report(ws, input, &policy))
+        let report = self.report(ws, input, &policy);
+        match report.first_non_finite() {
+            None => Ok(report),
+            Some(what) => Err(SolveError::Overflow { what }),
+        }
     }
 
     /// Stage 1, evaluate: forward kinematics at `input.q`, the 6×n geometric Jacobian (base
@@ -456,6 +461,15 @@ fn weigh_and_decompose(
                 index: Some(r),
                 value: w,
                 rule: "small enough that |W·J|² is finite",
+            });
+        }
+        // Finite q through finite kinematics can still overflow (a mimic joint's
+        // multiplier · q beyond f64).
+        let jacobian_finite = (0..task_jacobian.ncols())
+            .all(|j| task_jacobian.col_as_slice(j).iter().all(|x| x.is_finite()));
+        if !jacobian_finite {
+            return Err(SolveError::Overflow {
+                what: "the task Jacobian",
             });
         }
     }

@@ -103,6 +103,8 @@ pub mod wake {
     /// Notify every response-ready listener of the service (for bindings that cannot name a
     /// listener: every other waiting client then wakes spuriously).
     pub const BROADCAST: u32 = 2;
+    /// Every wake code; the server refuses any other (status `invalid_setting`).
+    pub const ALL: [u32; 3] = [NONE, TAGGED, BROADCAST];
 }
 
 /// `InstanceInfo::task`: one byte per task row, `1 + axis + 3·motion + 6·frame` with axis

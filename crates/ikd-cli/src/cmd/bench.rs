@@ -66,9 +66,9 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     };
     let results = suite::run(&options)?;
     if global.json {
-        println!("{}", results.to_json());
+        outln!("{}", results.to_json())?;
     } else {
-        print!("{}", results.markdown());
+        out!("{}", results.markdown())?;
     }
     Ok(())
 }

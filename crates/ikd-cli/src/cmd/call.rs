@@ -71,6 +71,6 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let response = client
         .step(&request)
         .with_context(|| format!("instance '{}'", args.instance))?;
-    output::print_step(&report_from_response(&response), &served.task, global.json);
+    output::print_step(&report_from_response(&response), &served.task, global.json)?;
     Ok(())
 }

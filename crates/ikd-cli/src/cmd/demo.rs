@@ -183,6 +183,6 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         &args.out,
         &args.out.join(REPORT_FILE),
         global,
-    );
+    )?;
     Ok(())
 }

@@ -77,7 +77,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         .collect();
     let policy = policy_json(robot.defaults(), solver.rows(), &names);
     if global.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "name": robot.name(),
@@ -92,18 +92,18 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
                 "task": task,
                 "policy": policy,
             })
-        );
+        )?;
         return Ok(());
     }
-    println!("{} — {}", robot.name(), robot.description());
-    println!("urdf      {}", robot.urdf_path().display());
-    println!(
+    outln!("{} — {}", robot.name(), robot.description())?;
+    outln!("urdf      {}", robot.urdf_path().display())?;
+    outln!(
         "chain     {} → {} ({} joints)",
         chain.base(),
         chain.tip(),
         chain.dof()
-    );
-    println!("rate      {} Hz", robot.rate_hz());
+    )?;
+    outln!("rate      {} Hz", robot.rate_hz())?;
     // Public descriptions have joint names of 30 characters and more: the column fits them.
     let width = names
         .iter()
@@ -111,25 +111,29 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         .max()
         .unwrap_or(0)
         .max(12);
-    println!(
+    outln!(
         "joints    {:<width$} {:<11} {:>9} {:>9} {:>9}",
-        "name", "type", "lower", "upper", "vmax"
-    );
+        "name",
+        "type",
+        "lower",
+        "upper",
+        "vmax"
+    )?;
     for (v, l) in chain.variables().iter().zip(solver.limits().joints()) {
         let (lo, hi) = l
             .position
             .map(|(a, b)| (format!("{a:.3}"), format!("{b:.3}")))
             .unwrap_or(("-".into(), "-".into()));
         let vmax = l.velocity.map(|x| format!("{x:.3}")).unwrap_or("-".into());
-        println!(
+        outln!(
             "          {:<width$} {:<11} {lo:>9} {hi:>9} {vmax:>9}",
             v.name,
             v.kind.as_str()
-        );
+        )?;
     }
     for (joint, primary) in chain.mimics() {
         let off_chain = !chain.joints().iter().any(|j| j.name == primary.name);
-        println!(
+        outln!(
             "mimic     {} = {} × {} {:+}{}",
             joint.name,
             joint.multiplier,
@@ -140,21 +144,21 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
             } else {
                 ""
             }
-        );
+        )?;
     }
-    println!("task      {}", task.join(", "));
+    outln!("task      {}", task.join(", "))?;
     let s = robot.defaults();
-    println!("mode      {}", s.mode.as_str());
-    println!("sigma_hat {}", sigma_hat_text(s, &names));
-    println!("epsilon   {}", s.epsilon);
+    outln!("mode      {}", s.mode.as_str())?;
+    outln!("sigma_hat {}", sigma_hat_text(s, &names))?;
+    outln!("epsilon   {}", s.epsilon)?;
     match s.lambda {
-        LambdaRule::Fixed(l) => println!("lambda    {l} (fixed)"),
+        LambdaRule::Fixed(l) => outln!("lambda    {l} (fixed)")?,
         LambdaRule::Region { lambda_max } => {
-            println!("lambda    region law, lambda_max {lambda_max}")
+            outln!("lambda    region law, lambda_max {lambda_max}")?
         }
     }
     match s.weights {
-        WeightRule::Fixed(w) => println!("weights   {:?} (fixed)", &w[..solver.rows()]),
+        WeightRule::Fixed(w) => outln!("weights   {:?} (fixed)", &w[..solver.rows()])?,
         WeightRule::Region { w_min, variable } => {
             let varied: Vec<&str> = task
                 .iter()
@@ -162,10 +166,10 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
                 .filter(|(_, v)| *v)
                 .map(|(t, _)| t.as_str())
                 .collect();
-            println!(
+            outln!(
                 "weights   region law on [{}], w_min {w_min}",
                 varied.join(", ")
-            );
+            )?;
         }
     }
     Ok(())

@@ -26,7 +26,9 @@ pub fn run_fk(args: Args, global: &Global) -> anyhow::Result<()> {
     let (robot, q) = load(&args, global)?;
     let chain = robot.chain();
     let mut data = ChainData::new(chain);
-    output::print_pose(&chain.forward_kinematics(&q, &mut data), global.json);
+    let pose = chain.forward_kinematics(&q, &mut data);
+    finite("the tip pose", pose_values(&pose))?;
+    output::print_pose(&pose, global.json)?;
     Ok(())
 }
 
@@ -40,8 +42,25 @@ pub fn run_jacobian(args: JacobianArgs, global: &Global) -> anyhow::Result<()> {
     if args.tip_axes {
         Chain::to_tip_axes(&pose.rotation, jacobian.as_mut());
     }
-    output::print_jacobian(&pose, jacobian.as_ref(), args.tip_axes, global.json);
+    finite("the tip pose", pose_values(&pose))?;
+    let columns = (0..jacobian.ncols()).flat_map(|c| jacobian.col_as_slice(c).iter().copied());
+    finite("the Jacobian", columns)?;
+    output::print_jacobian(&pose, jacobian.as_ref(), args.tip_axes, global.json)?;
     Ok(())
+}
+
+fn pose_values(pose: &ikd_model::Pose) -> impl Iterator<Item = f64> + '_ {
+    pose.position.iter().chain(pose.rotation.iter()).copied()
+}
+
+/// Refuses a result that overflowed (finite q, but a mimic joint's multiplier · q beyond f64):
+/// a non-finite number is never printed as a result.
+fn finite(what: &'static str, mut values: impl Iterator<Item = f64>) -> anyhow::Result<()> {
+    if values.all(f64::is_finite) {
+        Ok(())
+    } else {
+        Err(SolveError::Overflow { what }.into())
+    }
 }
 
 /// The robot and a q checked against it.

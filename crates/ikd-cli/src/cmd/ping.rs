@@ -63,7 +63,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     );
     let server_median = quantile(&solve_ns, 0.5);
     if global.json {
-        println!(
+        outln!(
             "{}",
             serde_json::json!({
                 "instance": args.instance,
@@ -74,9 +74,9 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
                 "max_us": micros(max),
                 "server_median_us": micros(server_median),
             })
-        );
+        )?;
     } else {
-        println!(
+        outln!(
             "{} round trips to '{}': min {:.1} µs, median {:.1} µs, p99 {:.1} µs, max {:.1} µs (server solve median {:.1} µs)",
             args.count,
             args.instance,
@@ -85,7 +85,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
             micros(p99),
             micros(max),
             micros(server_median)
-        );
+        )?;
     }
     Ok(())
 }

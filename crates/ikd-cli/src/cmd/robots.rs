@@ -26,23 +26,23 @@ pub fn run(_args: Args, global: &Global) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        println!("{}", json!({ "robots_dir": dir, "robots": list }));
+        outln!("{}", json!({ "robots_dir": dir, "robots": list }))?;
     } else {
-        println!("robots in {}:", dir.display());
+        outln!("robots in {}:", dir.display())?;
         let width = rows
             .iter()
             .map(|r| r.name().chars().count())
             .max()
             .unwrap_or(0);
         for r in &rows {
-            println!(
+            outln!(
                 "  {:<width$} {} joints, {}-row task, {} Hz  {}",
                 r.name(),
                 r.solver().joints(),
                 r.solver().rows(),
                 r.rate_hz(),
                 r.description()
-            );
+            )?;
         }
     }
     Ok(())

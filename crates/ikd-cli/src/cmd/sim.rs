@@ -97,7 +97,7 @@ pub fn print_results(
     out: &Path,
     report: &Path,
     global: &Global,
-) {
+) -> std::io::Result<()> {
     if global.json {
         let value = serde_json::json!({
             "scenario": scenario.name,
@@ -105,24 +105,25 @@ pub fn print_results(
             "report": report,
             "cases": summaries,
         });
-        println!("{value}");
-        return;
+        outln!("{value}")?;
+        return Ok(());
     }
-    print!("{}", text_table(scenario, summaries));
+    out!("{}", text_table(scenario, summaries))?;
     let paper = paper_text_table(summaries);
     if !paper.is_empty() {
-        print!("\npaper vs ikd\n{paper}");
+        out!("\npaper vs ikd\n{paper}")?;
     }
-    println!("\nreport   {}", report.display());
-    println!(
+    outln!("\nreport   {}", report.display())?;
+    outln!(
         "figures  {}/fig*.svg, {}/<case>/*.svg",
         out.display(),
         out.display()
-    );
-    println!(
+    )?;
+    outln!(
         "data     {}/<case>/timeseries.csv, summary.json",
         out.display()
-    );
+    )?;
+    Ok(())
 }
 
 pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
@@ -158,6 +159,6 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     )
     .with_context(|| format!("scenario {}", scenario.name))?;
     let summaries: Vec<Summary> = runs.into_iter().map(|r| r.summary).collect();
-    print_results(&scenario, &summaries, &args.out, &report, global);
+    print_results(&scenario, &summaries, &args.out, &report, global)?;
     Ok(())
 }

@@ -34,7 +34,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let report = solver
         .step(&mut workspace, &input, &settings)
         .map_err(named)?;
-    output::print_step(report, &labels, global.json);
+    output::print_step(report, &labels, global.json)?;
     Ok(())
 }
 

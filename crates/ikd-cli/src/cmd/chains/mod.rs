@@ -96,11 +96,11 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         }
     }
     if global.json {
-        println!("{}", render::json(&surveys, args.tolerance));
+        outln!("{}", render::json(&surveys, args.tolerance))?;
     } else if args.markdown {
-        print!("{}", render::markdown(&label, &surveys, &args));
+        out!("{}", render::markdown(&label, &surveys, &args))?;
     } else {
-        print!("{}", render::text(&surveys, args.tolerance));
+        out!("{}", render::text(&surveys, args.tolerance))?;
     }
     let failed = surveys
         .iter()
