@@ -327,3 +327,137 @@ fn random_bytes_never_panic() {
         assert_eq!(resp.detail.last(), Some(&0), "the detail is NUL-terminated");
     }
 }
+
+/// xorshift64: deterministic variety for the request generators below.
+struct Bits(u64);
+
+impl Bits {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+    fn chance(&mut self, one_in: u64) -> bool {
+        self.below(one_in) == 0
+    }
+}
+
+/// The numbers that break arithmetic: signed zeros, subnormals, the edges of f64, NaN, the
+/// infinities, and the ordinary values around them.
+const EDGES: [f64; 22] = [
+    0.0,
+    -0.0,
+    5e-324,
+    1e-300,
+    1e-9,
+    1e-3,
+    0.05,
+    0.5,
+    1.0,
+    1.5,
+    std::f64::consts::FRAC_PI_2,
+    3.2,
+    -2.0,
+    1e10,
+    1e150,
+    1e300,
+    5e307,
+    1.7e308,
+    f64::MAX,
+    f64::MIN,
+    f64::INFINITY,
+    f64::NAN,
+];
+
+/// A valid request with some fields replaced: by an edge value, by random bits (NaN
+/// payloads, any exponent), or a near-valid count or code.
+fn mutated(bits: &mut Bits) -> StepRequest {
+    let mut r = request(&Q);
+    let mut number = |bits: &mut Bits, x: &mut f64| match bits.below(8) {
+        0 => *x = f64::from_bits(bits.next()),
+        1..=4 => *x = EDGES[bits.below(EDGES.len() as u64) as usize],
+        5 => *x = -EDGES[bits.below(EDGES.len() as u64) as usize],
+        _ => *x *= 1.0 + (bits.below(1000) as f64 - 500.0) * 1e-3,
+    };
+    for x in r.q.iter_mut().chain(&mut r.dx).chain(&mut r.weights) {
+        if bits.chance(6) {
+            number(bits, x);
+        }
+    }
+    for x in [
+        &mut r.dt,
+        &mut r.lambda,
+        &mut r.lambda_max,
+        &mut r.epsilon,
+        &mut r.w_min,
+    ] {
+        if bits.chance(3) {
+            number(bits, x);
+        }
+    }
+    r.overrides = match bits.below(8) {
+        0 => bits.next() as u32,
+        1..=3 => bits.below(64) as u32,
+        _ => 0,
+    };
+    r.weighted_mask = bits.below(64) as u32;
+    r.mode = bits.below(5) as u32;
+    r.wake = bits.below(4) as u32;
+    if bits.chance(16) {
+        r.n_joints = bits.below(20) as u32;
+    }
+    if bits.chance(16) {
+        r.n_rows = bits.below(8) as u32;
+    }
+    r.seq = bits.next();
+    r
+}
+
+/// The response's numbers that an ok status vouches for (the condition number may be +∞,
+/// its value for a rank-deficient J̃).
+fn result_numbers(resp: &StepResponse) -> impl Iterator<Item = f64> + '_ {
+    let (n, m) = (resp.n_joints as usize, resp.n_rows as usize);
+    let k = n.min(m);
+    [resp.lambda, resp.sigma_hat, resp.velocity_scale]
+        .into_iter()
+        .chain(resp.dq[..n].iter().copied())
+        .chain(resp.singular_values[..k].iter().copied())
+        .chain(resp.weights[..m].iter().copied())
+        .chain(resp.achieved_dx[..m].iter().copied())
+        .chain(resp.task_error[..m].iter().copied())
+        .chain(resp.degenerate_direction[..m].iter().copied())
+}
+
+/// Mutated requests, as a hostile or broken client sends them: none panics, every refusal
+/// has a detail, and no response with status ok carries a NaN or an infinity. Enough of them
+/// pass every check (about a tenth) that the ok path is exercised too.
+#[test]
+fn mutated_requests_never_pass_a_non_finite_number_as_ok() {
+    let mut instance = Instance::new("left", tr400());
+    let mut resp = StepResponse::zeroed();
+    let mut bits = Bits(0x9e37_79b9_7f4a_7c15);
+    let mut ok = 0;
+    let cases = 40_000;
+    for case in 0..cases {
+        let req = mutated(&mut bits);
+        instance.handle(&req, &mut resp);
+        if resp.status == status::OK {
+            ok += 1;
+            assert!(
+                result_numbers(&resp).all(f64::is_finite),
+                "case {case}: ok with a non-finite number: {req:?} -> {resp:?}"
+            );
+            assert!(!resp.condition_number.is_nan(), "case {case}");
+        } else {
+            assert_ne!(resp.detail[0], 0, "case {case}: refusal without a detail");
+        }
+    }
+    assert!(
+        ok > cases / 20,
+        "only {ok} of {cases} requests reached a step"
+    );
+}
