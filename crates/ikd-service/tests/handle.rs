@@ -377,7 +377,7 @@ const EDGES: [f64; 22] = [
 /// payloads, any exponent), or a near-valid count or code.
 fn mutated(bits: &mut Bits) -> StepRequest {
     let mut r = request(&Q);
-    let mut number = |bits: &mut Bits, x: &mut f64| match bits.below(8) {
+    let number = |bits: &mut Bits, x: &mut f64| match bits.below(8) {
         0 => *x = f64::from_bits(bits.next()),
         1..=4 => *x = EDGES[bits.below(EDGES.len() as u64) as usize],
         5 => *x = -EDGES[bits.below(EDGES.len() as u64) as usize],
