@@ -37,7 +37,22 @@ pub fn iceoryx_config(path: Option<&StdPath>) -> std::io::Result<Option<Config>>
         .map_err(|e| fail(format!("{e:?}")))
 }
 
-/// A namespace with a unique prefix and its own root directory under the system temp folder,
+/// Where private namespaces put their root directory: `/dev/shm` where it is a writable
+/// folder (tmpfs), else the system temp folder. iceoryx2 writes and fsyncs a file in the root
+/// for every service it opens and every port it creates; on a disk-backed /tmp that costs
+/// 0.4–4 ms each on a loaded 2-vCPU VM, and a 64-instance server opens hundreds.
+fn namespace_parent() -> PathBuf {
+    let shm = PathBuf::from(SHM_DIR);
+    let writable = std::fs::metadata(&shm).is_ok_and(|m| m.is_dir() && !m.permissions().readonly());
+    if writable {
+        shm
+    } else {
+        std::env::temp_dir()
+    }
+}
+
+/// A namespace with a unique prefix and its own root directory under `/dev/shm` (or the
+/// system temp folder),
 /// described by a config file there (for other processes: `--iceoryx-config`). Dropping it
 /// removes the directory and every shared-memory segment with its prefix.
 #[derive(Debug)]
@@ -51,6 +66,21 @@ pub struct Namespace {
 impl Namespace {
     /// A namespace named after `label`, this process and a counter.
     pub fn unique(label: &str) -> std::io::Result<Self> {
+        Self::create(label, true)
+    }
+
+    /// [`Namespace::unique`] whose processes skip iceoryx2's dead-node scans when they create
+    /// a node or open a service (an explicit `try_cleanup_dead_nodes`, as the server's cleanup
+    /// thread makes, still cleans). Each scan visits every node of the namespace, so with 64
+    /// instances and their clients, connecting costs most of a short run with them (a quick
+    /// 64-instance bench level: 4.4 s with scans, 2.3 s without, debug build, 2-vCPU EPYC VM,
+    /// 2026-12-18). For namespaces whose every process is started and reaped
+    /// by one owner (the benchmark), where no process is left dead for a later one to trip on.
+    pub fn unique_without_scans(label: &str) -> std::io::Result<Self> {
+        Self::create(label, false)
+    }
+
+    fn create(label: &str, scans: bool) -> std::io::Result<Self> {
         static NEXT: AtomicU32 = AtomicU32::new(0);
         let id = format!(
             "{label}{}x{}",
@@ -58,18 +88,26 @@ impl Namespace {
             NEXT.fetch_add(1, Ordering::Relaxed)
         );
         let prefix = format!("{id}_");
-        let root = std::env::temp_dir().join(&id);
+        let root = namespace_parent().join(&id);
         std::fs::create_dir_all(&root)?;
         let root_text = format!("{}/", root.display());
         let config_file = root.join("iceoryx2.toml");
         std::fs::write(
             &config_file,
-            format!("[global]\nroot-path = \"{root_text}\"\nprefix = \"{prefix}\"\n"),
+            format!(
+                "[global]\nroot-path = \"{root_text}\"\nprefix = \"{prefix}\"\n\
+                 [global.service]\ncleanup-dead-nodes-on-open = {scans}\n\
+                 [global.node]\ncleanup-dead-nodes-on-creation = {scans}\n\
+                 cleanup-dead-nodes-on-destruction = {scans}\n"
+            ),
         )?;
         let invalid = |what| std::io::Error::new(std::io::ErrorKind::InvalidInput, what);
         let mut config = Config::default();
         config.global.prefix = FileName::new(prefix.as_bytes())
             .map_err(|_| invalid("prefix is not a valid file name"))?;
+        config.global.service.cleanup_dead_nodes_on_open = scans;
+        config.global.node.cleanup_dead_nodes_on_creation = scans;
+        config.global.node.cleanup_dead_nodes_on_destruction = scans;
         config.global.set_root_path(
             &Path::new(root_text.as_bytes()).map_err(|_| invalid("root is not a valid path"))?,
         );
@@ -123,6 +161,11 @@ mod tests {
 
     #[test]
     fn the_config_file_and_the_config_agree() {
+        let without = Namespace::unique_without_scans("ikdns").unwrap();
+        let path = FilePath::new(without.config_file().to_str().unwrap().as_bytes()).unwrap();
+        let loaded = Config::from_file(&path).unwrap();
+        assert_eq!(&loaded, without.config());
+        assert!(!loaded.global.service.cleanup_dead_nodes_on_open);
         let ns = Namespace::unique("ikdns").unwrap();
         let path = FilePath::new(ns.config_file().to_str().unwrap().as_bytes()).unwrap();
         let loaded = Config::from_file(&path).unwrap();

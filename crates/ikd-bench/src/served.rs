@@ -7,7 +7,7 @@ use crate::interrupt;
 use crate::placement::Placement;
 use crate::process::Guarded;
 use anyhow::Context;
-use ikd_client::{Client, ClientOptions, Namespace};
+use ikd_client::{ClientOptions, Namespace};
 use ikd_profile::{Robot, RobotSource};
 use ikd_service::ServeConfig;
 use serde::Serialize;
@@ -92,7 +92,8 @@ impl Served {
         polling: Polling,
         placement: Placement,
     ) -> anyhow::Result<Self> {
-        let namespace = Namespace::unique("ikdbench").context("creating an iceoryx2 namespace")?;
+        let namespace = Namespace::unique_without_scans("ikdbench")
+            .context("creating an iceoryx2 namespace")?;
         let instances: Vec<String> = (0..count).map(|i| format!("r{i}")).collect();
         let file = robot_file(robot);
         let mut command = placement.server(&launcher.exe);
@@ -125,30 +126,38 @@ impl Served {
         Ok(served)
     }
 
-    /// Connects to each instance (the last one created is the last to appear) until all answer.
+    /// Waits until discovery lists every instance: the server opens the discovery service
+    /// after every instance's endpoints, so one answer naming them all means all are served
+    /// (one round trip, instead of attaching to each of up to 64 instances in turn).
     fn wait_ready(&mut self) -> anyhow::Result<()> {
         let options = ClientOptions {
             iceoryx: Some(self.namespace.config().clone()),
             ..ClientOptions::default()
         };
         let deadline = Instant::now() + SERVER_READY;
-        for name in &self.instances {
-            loop {
-                self.server.check_running()?;
-                match Client::connect(name, options.clone()) {
-                    Ok(_) => break,
-                    Err(e) if Instant::now() >= deadline => {
-                        anyhow::bail!(
-                            "{} never served '{name}': {e}; {}",
-                            self.server.name(),
-                            self.server.log_tail()
-                        )
-                    }
-                    Err(_) => interrupt::sleep(Duration::from_millis(20))?,
-                }
+        loop {
+            self.server.check_running()?;
+            let listed = ikd_client::list_instances(&options);
+            let missing = match &listed {
+                Ok(found) => self
+                    .instances
+                    .iter()
+                    .find(|name| !found.iter().any(|d| &d.name == *name))
+                    .map(|name| format!("'{name}' is not listed")),
+                Err(e) => Some(e.to_string()),
+            };
+            let Some(why) = missing else {
+                return Ok(());
+            };
+            if Instant::now() >= deadline {
+                anyhow::bail!(
+                    "{} never served all its instances: {why}; {}",
+                    self.server.name(),
+                    self.server.log_tail()
+                );
             }
+            interrupt::sleep(Duration::from_millis(20))?;
         }
-        Ok(())
     }
 
     pub fn pid(&self) -> u32 {

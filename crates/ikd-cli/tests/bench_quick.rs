@@ -1,15 +1,21 @@
-//! `ikd bench --quick --json` as CI runs it: the real binary starts its own server and client
-//! processes. Checks the shape and sanity of the results (every number positive, quantiles in
-//! order, ikd and the peer agreeing, files written), never how fast anything was: speed is
-//! measured by the suite, not asserted by a test on a shared machine. A section the machine
-//! does not allow is reported on the terminal ("SKIPPED …"); under CI the Python section may
-//! not be skipped (`tests/run-all.sh` makes its venv before `cargo test`).
+//! `ikd bench --quick --json`, one section per test (`--only`): the real binary starts its own
+//! server and client processes. Checks the shape and sanity of the results (every number
+//! positive, quantiles in order, ikd and the peer agreeing, files written), never how fast
+//! anything was: speed is measured by the suite, not asserted by a test on a shared machine.
+//! A section the machine does not allow is reported on the terminal ("SKIPPED …"); under CI
+//! the Python section may not be skipped (`tests/run-all.sh` makes its venv before `cargo
+//! test`). The sections that run processes take turns (`PROCESSES`): on two cores a busy-poll
+//! client of one would starve the servers of another.
 
 mod skip;
 
 use serde_json::Value;
 use std::path::PathBuf;
 use std::process::Command;
+use std::sync::Mutex;
+
+/// Held by the tests whose section runs servers and clients.
+static PROCESSES: Mutex<()> = Mutex::new(());
 
 fn repo() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -38,24 +44,55 @@ fn list<'a>(results: &'a Value, key: &str) -> &'a Vec<Value> {
         .unwrap_or_else(|| panic!("no list '{key}'"))
 }
 
-#[test]
-fn quick_bench_json_has_every_section_and_sane_numbers() {
-    let out = OutDir(std::env::temp_dir().join(format!("ikd-bench-quick-{}", std::process::id())));
+/// Runs `ikd bench --quick --json --only SECTION` into a fresh folder; returns its results
+/// (after checking the files every run writes) and the folder.
+fn bench(section: &str) -> (Value, OutDir) {
+    let out = OutDir(
+        std::env::temp_dir().join(format!("ikd-bench-quick-{section}-{}", std::process::id())),
+    );
     let output = Command::new(env!("CARGO_BIN_EXE_ikd"))
-        .args(["bench", "--quick", "--json", "--duration", "0.3", "--out"])
+        .args([
+            "bench",
+            "--quick",
+            "--json",
+            "--duration",
+            "0.3",
+            "--only",
+            section,
+        ])
+        .arg("--out")
         .arg(&out.0)
         .arg("--robots")
         .arg(repo().join("robots"))
         .output()
         .expect("ikd runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "ikd bench failed: {stderr}");
+    assert!(
+        output.status.success(),
+        "ikd bench --only {section} failed: {stderr}"
+    );
     let results: Value = serde_json::from_slice(&output.stdout).expect("one JSON object on stdout");
-
     let machine = &results["machine"];
     positive(machine, "cores");
     assert!(!machine["cpu_model"].as_str().unwrap().is_empty());
+    assert!(!list(&results, "targets").is_empty());
+    written(&out, &["results.json", "results.md"]);
+    (results, out)
+}
 
+fn written(out: &OutDir, files: &[&str]) {
+    for file in files {
+        let path = out.0.join(file);
+        assert!(
+            path.is_file() && std::fs::metadata(&path).unwrap().len() > 0,
+            "{file} not written"
+        );
+    }
+}
+
+#[test]
+fn inproc_section_has_every_robot_and_agrees_with_the_peer() {
+    let (results, _out) = bench("inproc");
     let step = list(&results, "step");
     let robots: Vec<&str> = step.iter().map(|s| s["robot"].as_str().unwrap()).collect();
     for robot in ["tr400", "irb2000", "arm7_continuous"] {
@@ -83,7 +120,13 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
             "{s}"
         );
     }
+}
 
+#[test]
+fn ipc_section_has_every_wait_and_ordered_quantiles() {
+    let _turn = PROCESSES.lock().unwrap_or_else(|e| e.into_inner());
+    let (results, out) = bench("ipc");
+    written(&out, &["latency.svg"]);
     let ipc = list(&results, "ipc");
     for wait in ["busy-poll", "event", "hybrid"] {
         assert!(
@@ -100,7 +143,13 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
         positive(&i["solve"], "p50_ns");
         assert_eq!(i["errors"], 0, "{i}");
     }
+}
 
+#[test]
+fn multi_section_has_every_level_and_placement() {
+    let _turn = PROCESSES.lock().unwrap_or_else(|e| e.into_inner());
+    let (results, out) = bench("multi");
+    written(&out, &["scaling.svg"]);
     let multi = list(&results, "multi");
     let mut placements: Vec<&str> = multi
         .iter()
@@ -158,7 +207,12 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
         assert_eq!(m["ticks"], "aligned", "{m}");
         assert_eq!(m["errors"], 0, "{m}");
     }
+}
 
+#[test]
+fn python_section_runs_or_says_why_not() {
+    let _turn = PROCESSES.lock().unwrap_or_else(|e| e.into_inner());
+    let (results, _out) = bench("python");
     // The Python section runs when a Python with iceoryx2 is at hand (the venv that
     // clients/python/setup-venv.sh makes), and otherwise says why not: never neither.
     let python = list(&results, "python");
@@ -175,14 +229,5 @@ fn quick_bench_json_has_every_section_and_sane_numbers() {
                 positive(&p["call"], "p50_ns");
             }
         }
-    }
-
-    assert!(!list(&results, "targets").is_empty());
-    for file in ["results.json", "results.md", "latency.svg", "scaling.svg"] {
-        let path = out.0.join(file);
-        assert!(
-            path.is_file() && std::fs::metadata(&path).unwrap().len() > 0,
-            "{file} not written"
-        );
     }
 }
