@@ -46,7 +46,10 @@ class Namespace:
     def __init__(self) -> None:
         label = f"ikdpy{os.getpid()}x{next(_ids)}"
         self.prefix = f"{label}_"
-        self.dir = Path(tempfile.mkdtemp(prefix=label))
+        # On tmpfs where there is one: iceoryx2 writes and fsyncs a file in the root for
+        # every service opened and port created, slow on a disk-backed /tmp.
+        parent = SHM_DIR if SHM_DIR.is_dir() and os.access(SHM_DIR, os.W_OK) else None
+        self.dir = Path(tempfile.mkdtemp(prefix=f"{label}-", dir=parent))
         self.config = str(self.dir / "iceoryx2.toml")
         Path(self.config).write_text(
             f'[global]\nroot-path = "{self.dir}/"\nprefix = "{self.prefix}"\n'
