@@ -16,7 +16,7 @@ use crate::client_role::{Outcome, Wait};
 use crate::placement::Placement;
 use crate::procfs::{rss_bytes, CpuWindow};
 use crate::progress;
-use crate::served::{split, ClientPlan, Launcher, Polling, Served, Ticks};
+use crate::served::{split, Answer, ClientPlan, Launcher, Polling, Served, Ticks};
 use crate::stats::Summary;
 use ikd_profile::Robot;
 use serde::Serialize;
@@ -53,6 +53,8 @@ pub const METHOD: &str = "one `ikd serve` (default polling: 50 us poll window, 5
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MultiResult {
+    /// `ikd`, or `echo`: a server answering without solving, the baseline (see `Answer`).
+    pub server: String,
     /// Where the server and the clients ran (see `placement`).
     pub placement: String,
     /// How the server polled (`ikd serve --spin-us`, `--anticipate-us`).
@@ -118,26 +120,39 @@ fn polling(placement: Placement) -> Polling {
     }
 }
 
-/// One level: `instances` served, stepped by `clients` processes ticking as `ticks` says,
-/// placed as `placement` says.
+/// One level: `instances` served (answering as `answer` says), stepped by `clients` processes
+/// ticking as `ticks` says, placed as `placement` says.
 fn level(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
-    (placement, ticks): (Placement, Ticks),
+    (placement, ticks, answer): (Placement, Ticks, Answer),
     (instances, clients): (usize, usize),
 ) -> anyhow::Result<MultiResult> {
     progress(format!(
-        "multi: {instances} instances, {clients} clients, {} Hz ({} ticks) for {:?}, then flat out for {:?}, {}",
+        "multi: {instances} instances, {clients} clients, {} Hz ({} ticks) for {:?}, then flat out for {:?}, {}{}",
         options.rate_hz,
         ticks.label(),
         options.duration,
         options.flat_out,
-        placement.label()
+        placement.label(),
+        if answer == Answer::Echo { ", echo server" } else { "" },
     ));
-    let label = format!("multi-{instances}-{}-{}", placement.label(), ticks.label());
+    let label = format!(
+        "multi-{instances}-{}-{}-{}",
+        placement.label(),
+        ticks.label(),
+        answer.label()
+    );
     let polling = polling(placement);
-    let served = Served::start(launcher, &label, robot, instances, polling, placement)?;
+    let served = Served::start_answering(
+        launcher,
+        &label,
+        robot,
+        instances,
+        (polling, placement),
+        answer,
+    )?;
     let groups = split(served.instances(), clients);
     let plan = ClientPlan {
         wait: WAIT,
@@ -170,6 +185,7 @@ fn level(
     let steps: u64 = paced.iter().map(|o| o.rtt_ns.len() as u64).sum();
     let elapsed = paced.iter().map(|o| o.elapsed_s).fold(0.0, f64::max);
     Ok(MultiResult {
+        server: answer.label().into(),
         placement: placement.label().into(),
         polling,
         instances,
@@ -196,24 +212,41 @@ fn level(
     })
 }
 
+/// The rows of a many-robot run.
+pub struct MultiRows {
+    /// Every level, staggered ticks, in each placement.
+    pub staggered: Vec<MultiResult>,
+    /// The largest level with aligned ticks, in each placement.
+    pub aligned: Vec<MultiResult>,
+    /// The largest level, staggered, against the echo server, in each placement.
+    pub echo: Vec<MultiResult>,
+}
+
 /// Every level with staggered ticks, smallest first, in each placement; then the largest
-/// level with aligned ticks in each placement.
+/// level with aligned ticks in each placement, and the largest level against the echo server
+/// in each placement.
 pub fn run(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
     placements: &[Placement],
-) -> anyhow::Result<(Vec<MultiResult>, Vec<MultiResult>)> {
+) -> anyhow::Result<MultiRows> {
     let staggered = placements
         .iter()
         .flat_map(|&p| options.levels.iter().map(move |&l| (p, l)))
-        .map(|(p, l)| level(launcher, robot, options, (p, Ticks::Staggered), l))
+        .map(|(p, l)| level(launcher, robot, options, (p, Ticks::Staggered, Answer::Solve), l))
         .collect::<anyhow::Result<_>>()?;
     let largest = options.levels.iter().max().copied();
-    let aligned = placements
-        .iter()
-        .flat_map(|&p| largest.map(|l| (p, l)))
-        .map(|(p, l)| level(launcher, robot, options, (p, Ticks::Aligned), l))
-        .collect::<anyhow::Result<_>>()?;
-    Ok((staggered, aligned))
+    let at_largest = |ticks: Ticks, answer: Answer| {
+        placements
+            .iter()
+            .flat_map(|&p| largest.map(|l| (p, l)))
+            .map(|(p, l)| level(launcher, robot, options, (p, ticks, answer), l))
+            .collect::<anyhow::Result<Vec<_>>>()
+    };
+    Ok(MultiRows {
+        staggered,
+        aligned: at_largest(Ticks::Aligned, Answer::Solve)?,
+        echo: at_largest(Ticks::Staggered, Answer::Echo)?,
+    })
 }

@@ -86,17 +86,19 @@ fn ipc_table(r: &Results) -> String {
     out
 }
 
-/// The staggered levels, then the aligned burst rows, which the note under the table explains.
+/// The staggered levels, then the aligned burst rows and the echo server's rows, which the
+/// notes under the table explain.
 fn multi_table(r: &Results) -> String {
     let mut out = String::from(
         "### Many robots, one server (round trips in µs)\n\n\
-         | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses (of ticks; skipped) | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | server | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses (of ticks; skipped) | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for m in r.multi.iter().chain(&r.multi_aligned) {
+    for m in r.multi.iter().chain(&r.multi_aligned).chain(&r.multi_echo) {
         let _ = writeln!(
             out,
-            "| {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {}; {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            "| {} | {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {}; {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
+            m.server,
             m.placement,
             m.polling.spin_us,
             m.polling.anticipate_us,
@@ -118,7 +120,7 @@ fn multi_table(r: &Results) -> String {
         );
     }
     if let Some(why) = &r.multi_realtime_skipped {
-        let _ = writeln!(out, "| rt-pinned | skipped: {why} |{}", " |".repeat(12));
+        let _ = writeln!(out, "| ikd | rt-pinned | skipped: {why} |{}", " |".repeat(12));
     }
     out.push_str("\n*server polling*: `ikd serve --spin-us` / `--anticipate-us` (µs).\n");
     if !r.multi_aligned.is_empty() {
@@ -128,6 +130,29 @@ fn multi_table(r: &Results) -> String {
              period, so each period's requests arrive in one burst that one server thread answers one \
              after the other: the last waits about N solves, beyond 100 µs at 64 by construction.\n",
         );
+    }
+    if !r.multi_echo.is_empty() {
+        out.push_str(
+            "\n*echo*: the same clients and pacing against `ikd serve --echo`, which answers every \
+             request ok without solving: the misses and tails of the machine and the transport. What \
+             ikd adds (ikd's staggered row minus echo's):",
+        );
+        for echo in &r.multi_echo {
+            let ikd = r.multi.iter().find(|m| {
+                m.placement == echo.placement && m.instances == echo.instances
+            });
+            if let Some(ikd) = ikd {
+                let _ = write!(
+                    out,
+                    " {} {:+} misses, p99 {:+.1} µs;",
+                    echo.placement,
+                    ikd.deadline_misses as i64 - echo.deadline_misses as i64,
+                    (ikd.p99_ns as f64 - echo.p99_ns as f64) / 1e3,
+                );
+            }
+        }
+        out.pop();
+        out.push_str(".\n");
     }
     out.push('\n');
     out

@@ -27,6 +27,9 @@ pub struct Results {
     pub multi: Vec<MultiResult>,
     /// The largest many-robot level again with aligned ticks (every request in one burst).
     pub multi_aligned: Vec<MultiResult>,
+    /// The largest level, staggered, against a server that answers without solving: what
+    /// the machine and the transport cost, apart from ikd.
+    pub multi_echo: Vec<MultiResult>,
     /// Why the many-robot section, selected, has no real-time (`rt-pinned`) rows.
     pub multi_realtime_skipped: Option<String>,
     /// The Python client's round trips, per wait mode.

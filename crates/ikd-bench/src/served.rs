@@ -80,6 +80,25 @@ fn unix_ns() -> u128 {
         .map_or(0, |d| d.as_nanos())
 }
 
+/// What the server does with a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Answer {
+    /// Solves it: ikd.
+    Solve,
+    /// Answers ok without solving (`ikd serve --echo`): the baseline of the transport, the
+    /// serving loop and the machine, measured with the same clients and pacing.
+    Echo,
+}
+
+impl Answer {
+    pub fn label(self) -> &'static str {
+        match self {
+            Answer::Solve => "ikd",
+            Answer::Echo => "echo",
+        }
+    }
+}
+
 impl Served {
     /// Starts `ikd serve` with `count` instances of `robot` (named r0, r1, …) that polls as
     /// `polling` says, placed (with its future clients) as `placement` says, and waits until
@@ -91,6 +110,18 @@ impl Served {
         count: usize,
         polling: Polling,
         placement: Placement,
+    ) -> anyhow::Result<Self> {
+        Self::start_answering(launcher, label, robot, count, (polling, placement), Answer::Solve)
+    }
+
+    /// [`Served::start`] with the server answering as `answer` says.
+    pub fn start_answering(
+        launcher: &Launcher,
+        label: &str,
+        robot: &Robot,
+        count: usize,
+        (polling, placement): (Polling, Placement),
+        answer: Answer,
     ) -> anyhow::Result<Self> {
         let namespace = Namespace::unique_without_scans("ikdbench")
             .context("creating an iceoryx2 namespace")?;
@@ -105,6 +136,9 @@ impl Served {
             .arg("--anticipate-us")
             .arg(polling.anticipate_us.to_string());
         command.arg("--iceoryx-config").arg(namespace.config_file());
+        if answer == Answer::Echo {
+            command.arg("--echo");
+        }
         command.arg("--robots").arg(&launcher.robots_dir);
         for name in &instances {
             command

@@ -133,7 +133,8 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             step.extend(inproc::run_robot(&robot, plan.inproc)?);
         }
     }
-    let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ipc, mut multi, mut multi_aligned, mut multi_echo) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut python, mut python_skipped) = (Vec::new(), None);
     let placements = Placement::available();
     // Real-time scheduling only for the many-robot section, whose target it is for.
@@ -159,7 +160,8 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             ipc = ipc::run(&launcher, &robot, plan.ipc, &placements)?;
         }
         if options.sections.multi {
-            (multi, multi_aligned) = multi::run(&launcher, &robot, &plan.multi, &multi_placements)?;
+            let rows = multi::run(&launcher, &robot, &plan.multi, &multi_placements)?;
+            (multi, multi_aligned, multi_echo) = (rows.staggered, rows.aligned, rows.echo);
         }
         if options.sections.python {
             let python_exe = options.python.as_deref();
@@ -192,6 +194,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         ipc,
         multi,
         multi_aligned,
+        multi_echo,
         multi_realtime_skipped,
         python,
         python_skipped,

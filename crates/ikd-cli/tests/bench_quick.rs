@@ -207,6 +207,23 @@ fn multi_section_has_every_level_and_placement() {
         assert_eq!(m["ticks"], "aligned", "{m}");
         assert_eq!(m["errors"], 0, "{m}");
     }
+    // The echo server's baseline: the largest level again, staggered, in every placement.
+    let echo = list(&results, "multi_echo");
+    let echo_placements: Vec<&str> = echo
+        .iter()
+        .map(|m| m["placement"].as_str().unwrap())
+        .collect();
+    assert_eq!(echo_placements, placements, "one echo row per placement");
+    for m in echo {
+        assert_eq!((&m["server"], &m["ticks"]), (&"echo".into(), &"staggered".into()), "{m}");
+        assert_eq!(m["instances"], 64, "{m}");
+        assert_eq!(m["errors"], 0, "{m}");
+        positive(m, "p99_ns");
+    }
+    assert!(md.contains("What ikd adds"), "no ikd-minus-echo line");
+    for m in multi {
+        assert_eq!(m["server"], "ikd", "{m}");
+    }
 }
 
 #[test]

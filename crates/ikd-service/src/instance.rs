@@ -24,6 +24,8 @@ pub struct Instance {
     stats: Stats,
     /// Since the last [`Instance::take_window`].
     window: Stats,
+    /// Answers without solving ([`Instance::echoing`]).
+    echo: bool,
 }
 
 impl Instance {
@@ -35,7 +37,17 @@ impl Instance {
             workspace,
             stats: Stats::default(),
             window: Stats::default(),
+            echo: false,
         }
+    }
+
+    /// This instance as an echo server, the benchmarks' baseline: every request is answered
+    /// with status ok, its `seq` and zero results, without being checked or solved, through
+    /// the same boards, wake-ups and serving loop as a real step. What a run against it
+    /// misses, or how slow its tails are, is the machine's and the transport's, not ikd's.
+    pub fn echoing(mut self) -> Self {
+        self.echo = true;
+        self
     }
 
     pub fn name(&self) -> &str {
@@ -89,7 +101,11 @@ impl Instance {
         resp.version = PROTOCOL_VERSION;
         resp.seq = req.seq;
         resp.instance_seq = self.stats.requests();
-        if let Err(refusal) = self.solve(req, resp) {
+        if self.echo {
+            let solver = self.robot.solver();
+            resp.n_joints = solver.joints() as u32;
+            resp.n_rows = solver.rows() as u32;
+        } else if let Err(refusal) = self.solve(req, resp) {
             resp.status = refusal.status();
             // Writing into a fixed buffer cannot fail; overlong text is cut.
             let _ = write!(FixedText::new(&mut resp.detail), "{refusal}");
@@ -131,5 +147,19 @@ mod tests {
             Some("ang y tool")
         );
         assert_eq!(info.task[5], 0);
+    }
+
+    #[test]
+    fn an_echoing_instance_answers_ok_without_solving() {
+        let mut instance = Instance::new("left", Arc::new(crate::tr400())).echoing();
+        let mut req = StepRequest::zeroed();
+        // Not even a valid request: an echo does not look.
+        req.seq = 42;
+        req.q[0] = f64::NAN;
+        let mut resp = StepResponse::zeroed();
+        instance.handle(&req, &mut resp);
+        assert_eq!((resp.status, resp.seq), (ikd_wire::codes::status::OK, 42));
+        assert_eq!(resp.dq, [0.0; ikd_wire::MAX_JOINTS]);
+        assert_eq!(instance.stats().ok(), 1);
     }
 }

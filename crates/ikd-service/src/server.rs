@@ -111,6 +111,8 @@ pub struct ServeConfig {
     /// `spin` and `anticipate` short: a real-time thread that polls nearly all the time is
     /// throttled by the kernel (see `crate::realtime`).
     pub realtime: Realtime,
+    /// Serve echoing instances ([`Instance::echoing`]): the benchmarks' baseline.
+    pub echo: bool,
 }
 
 /// The serving defaults, one source for [`ServeConfig::new`], the flags of `ikd serve` and the
@@ -135,6 +137,7 @@ impl ServeConfig {
             summary_interval: Self::DEFAULT_SUMMARY_INTERVAL,
             limits: Limits::default(),
             realtime: Realtime::default(),
+            echo: false,
         }
     }
 }
@@ -293,6 +296,11 @@ impl Server {
             by_id[names.request_id].push(steps.len());
             steps.push(StepEndpoint::open(&node, &spec.name, names, &limits)?);
             let instance = Instance::new(spec.name.clone(), Arc::clone(&spec.robot));
+            let instance = if config.echo {
+                instance.echoing()
+            } else {
+                instance
+            };
             *info = instance.info();
             slots.push(Slot {
                 instance,

@@ -47,6 +47,10 @@ pub struct Args {
     iceoryx_config: Option<PathBuf>,
     #[command(flatten)]
     realtime: RealtimeArgs,
+    /// Answer every step with status ok and zero results, without solving: the benchmark's
+    /// baseline of what the transport and the machine cost (`ikd bench`).
+    #[arg(long, hide = true)]
+    echo: bool,
 }
 
 /// Real-time scheduling of the serving thread, applied before anything is served.
@@ -149,6 +153,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     config.sweep_interval = Duration::from_millis(args.sweep_ms.max(1));
     config.limits.max_clients = args.max_clients;
     config.realtime = args.realtime.settings();
+    config.echo = args.echo;
     // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
     let never = AtomicBool::new(false);
     ikd_service::serve(config, &never)?;
