@@ -234,7 +234,15 @@ pub fn run(
     let staggered = placements
         .iter()
         .flat_map(|&p| options.levels.iter().map(move |&l| (p, l)))
-        .map(|(p, l)| level(launcher, robot, options, (p, Ticks::Staggered, Answer::Solve), l))
+        .map(|(p, l)| {
+            level(
+                launcher,
+                robot,
+                options,
+                (p, Ticks::Staggered, Answer::Solve),
+                l,
+            )
+        })
         .collect::<anyhow::Result<_>>()?;
     let largest = options.levels.iter().max().copied();
     let at_largest = |ticks: Ticks, answer: Answer| {

@@ -120,7 +120,11 @@ fn multi_table(r: &Results) -> String {
         );
     }
     if let Some(why) = &r.multi_realtime_skipped {
-        let _ = writeln!(out, "| ikd | rt-pinned | skipped: {why} |{}", " |".repeat(12));
+        let _ = writeln!(
+            out,
+            "| ikd | rt-pinned | skipped: {why} |{}",
+            " |".repeat(12)
+        );
     }
     out.push_str("\n*server polling*: `ikd serve --spin-us` / `--anticipate-us` (µs).\n");
     if !r.multi_aligned.is_empty() {
@@ -138,9 +142,10 @@ fn multi_table(r: &Results) -> String {
              ikd adds (ikd's staggered row minus echo's):",
         );
         for echo in &r.multi_echo {
-            let ikd = r.multi.iter().find(|m| {
-                m.placement == echo.placement && m.instances == echo.instances
-            });
+            let ikd = r
+                .multi
+                .iter()
+                .find(|m| m.placement == echo.placement && m.instances == echo.instances);
             if let Some(ikd) = ikd {
                 let _ = write!(
                     out,

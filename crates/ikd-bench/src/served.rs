@@ -111,7 +111,14 @@ impl Served {
         polling: Polling,
         placement: Placement,
     ) -> anyhow::Result<Self> {
-        Self::start_answering(launcher, label, robot, count, (polling, placement), Answer::Solve)
+        Self::start_answering(
+            launcher,
+            label,
+            robot,
+            count,
+            (polling, placement),
+            Answer::Solve,
+        )
     }
 
     /// [`Served::start`] with the server answering as `answer` says.

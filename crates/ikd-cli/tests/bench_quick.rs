@@ -215,7 +215,11 @@ fn multi_section_has_every_level_and_placement() {
         .collect();
     assert_eq!(echo_placements, placements, "one echo row per placement");
     for m in echo {
-        assert_eq!((&m["server"], &m["ticks"]), (&"echo".into(), &"staggered".into()), "{m}");
+        assert_eq!(
+            (&m["server"], &m["ticks"]),
+            (&"echo".into(), &"staggered".into()),
+            "{m}"
+        );
         assert_eq!(m["instances"], 64, "{m}");
         assert_eq!(m["errors"], 0, "{m}");
         positive(m, "p99_ns");

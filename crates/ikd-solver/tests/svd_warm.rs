@@ -22,7 +22,7 @@ use ikd_solver::{
     WeightRule,
 };
 use proptest::prelude::*;
-use proptest::test_runner::FileFailurePersistence;
+use proptest::test_runner::{FileFailurePersistence, TestCaseError};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -467,6 +467,13 @@ fn robots() -> Vec<Robot> {
     robots
 }
 
+fn robot_named(name: &str) -> Robot {
+    robots()
+        .into_iter()
+        .find(|r| r.name() == name)
+        .unwrap_or_else(|| panic!("no robot {name}"))
+}
+
 /// The joint and the value where a robot's wrist is singular, which trajectories are made to
 /// pass through and sometimes to stop exactly at.
 fn singular_joint(robot: &Robot) -> Option<(usize, f64)> {
@@ -673,35 +680,83 @@ fn run_trajectory(
     (warm_ws.svd_stats() + warm_svd.stats(), unexpected)
 }
 
-proptest! {
-    // The failures proptest has found are kept beside this file and re-run first. (Its default
-    // place is found from the crate's lib.rs or main.rs, which an integration test has not.)
-    #![proptest_config(ProptestConfig {
-        cases: 24,
-        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
-            "tests/svd_warm.proptest-regressions"
-        ))),
-        ..ProptestConfig::default()
-    })]
+/// Along long random trajectories of `robot`, through its singularities, with holds exactly at
+/// them and occasional jumps, the warm method gives faer's SVD and faer's δq. Except at the
+/// first step and at jumps, the warm start never needs the fallback: not through
+/// singularities, holds, crossings or region entries.
+fn trajectories_agree(
+    robot: &str,
+    seed: u64,
+    steps: usize,
+    fast: bool,
+    weighted: bool,
+) -> Result<(), TestCaseError> {
+    let robot = robot_named(robot);
+    let dt = if fast { 0.001 } else { 0.01 };
+    let (stats, unexpected) = run_trajectory(&robot, seed, steps, dt, weighted);
+    prop_assert!(stats.warm > 0);
+    prop_assert_eq!(unexpected, 0, "{}: {:?}", robot.name(), stats);
+    Ok(())
+}
 
-    /// The warm SVD's property: along long random trajectories of every robot, through its
-    /// singularities, with holds exactly at them and occasional jumps, the warm method gives
-    /// faer's SVD and faer's δq. Except at the first step and at jumps, the warm start never
-    /// needs the fallback: not through singularities, holds, crossings or region entries.
-    #[test]
-    fn robot_trajectories_warm_equals_faer(
-        seed in any::<u64>(),
-        steps in 500usize..2500,
-        fast in any::<bool>(),
-        weighted in any::<bool>(),
-    ) {
-        let dt = if fast { 0.001 } else { 0.01 };
-        for robot in robots() {
-            let (stats, unexpected) = run_trajectory(&robot, seed, steps, dt, weighted);
-            prop_assert!(stats.warm > 0);
-            prop_assert_eq!(unexpected, 0, "{}: {:?}", robot.name(), stats);
-        }
-    }
+/// The tests each robot gets, in a module named after it: the trajectory property and the
+/// fallback rates, one test per robot so that the robots run in parallel.
+macro_rules! per_robot {
+    ($($module:ident => $robot:literal),* $(,)?) => {
+        /// Every robot of `robots()`, as the modules below name them.
+        const PER_ROBOT: &[&str] = &[$($robot),*];
+
+        $(mod $module {
+            use super::*;
+
+            #[test]
+            fn fallback_rates() {
+                fallback_rates_of($robot);
+            }
+
+            proptest! {
+                // The failures proptest has found are kept beside this file and re-run first.
+                // (Its default place is found from the crate's lib.rs or main.rs, which an
+                // integration test has not.)
+                #![proptest_config(ProptestConfig {
+                    cases: 24,
+                    failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+                        "tests/svd_warm.proptest-regressions"
+                    ))),
+                    ..ProptestConfig::default()
+                })]
+
+                #[test]
+                fn trajectories_warm_equals_faer(
+                    seed in any::<u64>(),
+                    steps in 500usize..2500,
+                    fast in any::<bool>(),
+                    weighted in any::<bool>(),
+                ) {
+                    trajectories_agree($robot, seed, steps, fast, weighted)?;
+                }
+            }
+        })*
+    };
+}
+
+per_robot! {
+    tr400 => "tr400",
+    tr400_alpha => "tr400-alpha",
+    tr400_v0 => "tr400-v0",
+    irb2000 => "irb2000",
+    arm7_continuous => "arm7_continuous",
+    fixed_tool => "fixed_tool",
+}
+
+#[test]
+fn every_robot_has_its_tests() {
+    let all = robots();
+    let mut names: Vec<&str> = all.iter().map(|r| r.name()).collect();
+    names.sort();
+    let mut covered = PER_ROBOT.to_vec();
+    covered.sort();
+    assert_eq!(names, covered);
 }
 
 /// A case the property found: the TR400, weighted, at step 1136 just inside the region, where
@@ -709,7 +764,7 @@ proptest! {
 /// are the exact ones to 1e-16, checked with 50-digit arithmetic).
 #[test]
 fn weighted_steps_just_inside_the_region_agree_up_to_their_weights() {
-    let robot = robots().into_iter().find(|r| r.name() == "tr400").unwrap();
+    let robot = robot_named("tr400");
     let (stats, unexpected) = run_trajectory(&robot, 13244479403403146638, 1137, 0.001, true);
     assert!(stats.warm > 0);
     assert_eq!(unexpected, 0, "{stats:?}");
@@ -802,33 +857,31 @@ fn factors_stay_orthonormal_over_long_runs() {
 ///   (at jumps to new configurations), bounded at 0.1 %;
 /// - a warm decomposition costs few sweeps (its cost grows with them): measured 3.01–3.27 on
 ///   average, bounded at 4.
-#[test]
-fn fallback_rates() {
+fn fallback_rates_of(robot: &str) {
     const SEEDS: u64 = 4;
-    for robot in robots() {
-        for (dt, weighted) in [(0.01, false), (0.001, false), (0.01, true)] {
-            let mut total = SvdStats::default();
-            for seed in 0..SEEDS {
-                total = total + run_trajectory(&robot, 100 + seed, 2000, dt, weighted).0;
-            }
-            let decompositions = total.cold + total.warm + total.fallbacks;
-            let sweeps_per_warm = total.sweeps as f64 / total.warm as f64;
-            let fallback_rate = total.fallbacks as f64 / decompositions as f64;
-            let case = format!(
-                "{:<16} dt {dt:<5} {:<8}",
-                robot.name(),
-                if weighted { "weighted" } else { "defaults" }
-            );
-            println!(
-                "{case}: {decompositions} SVDs, {sweeps_per_warm:.2} sweeps per warm one, \
-                 {} cold starts, {} fallbacks ({:.3} %)",
-                total.cold,
-                total.fallbacks,
-                100.0 * fallback_rate
-            );
-            assert_eq!(total.cold, 2 * SEEDS, "{case}: {total:?}");
-            assert!(fallback_rate <= 1e-3, "{case}: {total:?}");
-            assert!(sweeps_per_warm <= 4.0, "{case}: {total:?}");
+    let robot = robot_named(robot);
+    for (dt, weighted) in [(0.01, false), (0.001, false), (0.01, true)] {
+        let mut total = SvdStats::default();
+        for seed in 0..SEEDS {
+            total = total + run_trajectory(&robot, 100 + seed, 2000, dt, weighted).0;
         }
+        let decompositions = total.cold + total.warm + total.fallbacks;
+        let sweeps_per_warm = total.sweeps as f64 / total.warm as f64;
+        let fallback_rate = total.fallbacks as f64 / decompositions as f64;
+        let case = format!(
+            "{:<16} dt {dt:<5} {:<8}",
+            robot.name(),
+            if weighted { "weighted" } else { "defaults" }
+        );
+        println!(
+            "{case}: {decompositions} SVDs, {sweeps_per_warm:.2} sweeps per warm one, \
+             {} cold starts, {} fallbacks ({:.3} %)",
+            total.cold,
+            total.fallbacks,
+            100.0 * fallback_rate
+        );
+        assert_eq!(total.cold, 2 * SEEDS, "{case}: {total:?}");
+        assert!(fallback_rate <= 1e-3, "{case}: {total:?}");
+        assert!(sweeps_per_warm <= 4.0, "{case}: {total:?}");
     }
 }
