@@ -1,12 +1,15 @@
 //! One attached client as the server sees it: a reader of the client's request board and the
 //! writer of its reply board (protocol version 2, `ikd_wire::Boards`).
 //!
-//! Opening the boards allocates, once per client (when it attaches). Serving it does not: a
-//! new request is noticed by comparing the board's generation counter (one atomic load), read
+//! The control thread opens the boards (this allocates and takes milliseconds, once per
+//! client, when it attaches) on a node of the `ipc_threadsafe` service type, whose ports may
+//! move between threads, and hands the [`Attached`] to the serving thread; it keeps the
+//! [`RequestBoard`] to tell when the client has gone, and drops the [`Attached`] when the
+//! serving thread hands it back. Serving a client allocates nothing and takes no lock: a new
+//! request is noticed by comparing the board's generation counter (one atomic load), read
 //! with one copy, and answered with one copy into the reply board.
 
-use crate::endpoint::ipc_error;
-use crate::endpoint::service_name;
+use crate::endpoint::{ipc_error, service_name, Control};
 use crate::ServeError;
 use iceoryx2::port::reader::{BlackboardValue, EntryHandle, Reader};
 use iceoryx2::port::writer::{EntryHandleMut, Writer};
@@ -14,17 +17,16 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::blackboard;
 use ikd_wire::{Boards, StepRequest, StepResponse, BOARD_KEY};
 
-type Board = blackboard::PortFactory<ipc::Service, u64>;
+type Board = blackboard::PortFactory<Control, u64>;
 
-/// An attached client. Fields are dropped in order: entry handles before their ports, ports
-/// before their services.
+/// An attached client, as the serving thread serves it. Fields are dropped in order: entry
+/// handles before their ports, ports before their services.
 pub struct Attached {
     reply_tag: u64,
-    request: EntryHandle<ipc::Service, u64, StepRequest>,
-    reply: EntryHandleMut<ipc::Service, u64, StepResponse>,
-    _reader: Reader<ipc::Service, u64>,
-    _writer: Writer<ipc::Service, u64>,
-    request_board: Board,
+    request: EntryHandle<Control, u64, StepRequest>,
+    reply: EntryHandleMut<Control, u64, StepResponse>,
+    _reader: Reader<Control, u64>,
+    _writer: Writer<Control, u64>,
     _reply_board: Board,
     /// The request as last read, with the generation it was read at: a board whose
     /// generation still matches holds nothing new.
@@ -37,7 +39,7 @@ pub struct Attached {
 
 /// Errors name the board by its role (`label`), not its full name: they go back to the
 /// client in a 96-byte detail, and the client knows its boards' names.
-fn open_board(node: &Node<ipc::Service>, name: &str, label: &str) -> Result<Board, ServeError> {
+fn open_board(node: &Node<Control>, name: &str, label: &str) -> Result<Board, ServeError> {
     node.service_builder(&service_name(name)?)
         .blackboard_opener::<u64>()
         .open()
@@ -52,10 +54,10 @@ impl Attached {
     /// board, the writer of its reply board. Fails if either is missing, is of another type,
     /// or already has its writer (another server's).
     pub fn open(
-        node: &Node<ipc::Service>,
+        node: &Node<Control>,
         instance: &str,
         reply_tag: u64,
-    ) -> Result<Self, ServeError> {
+    ) -> Result<(Self, RequestBoard), ServeError> {
         let names = Boards::of(instance, reply_tag);
         let request_board = open_board(node, &names.request, REQUEST)?;
         let reply_board = open_board(node, &names.reply, REPLY)?;
@@ -73,17 +75,17 @@ impl Attached {
         let reply = writer
             .entry::<StepResponse>(&BOARD_KEY)
             .map_err(|e| ipc_error("finding entry 0 (StepResponse)", REPLY, e))?;
-        Ok(Self {
+        let client = Self {
             reply_tag,
             request,
             reply,
             _reader: reader,
             _writer: writer,
-            request_board,
             _reply_board: reply_board,
             last_read: None,
             answered_seq: 0,
-        })
+        };
+        Ok((client, RequestBoard(request_board)))
     }
 
     pub fn reply_tag(&self) -> u64 {
@@ -114,10 +116,16 @@ impl Attached {
     pub fn reply(&self, response: &StepResponse) {
         self.reply.update_with_copy(*response);
     }
+}
 
+/// An attached client's request board, kept by the control thread to tell when the client has
+/// gone. (The ports of the [`Attached`] keep the service alive on their own.)
+pub struct RequestBoard(Board);
+
+impl RequestBoard {
     /// The client let go of its request board (it disconnected, or died and dead-node
-    /// cleanup removed its ports): nothing will come from it any more.
+    /// cleanup removed its ports): nothing will come from it any more. Lock-free.
     pub fn is_abandoned(&self) -> bool {
-        self.request_board.dynamic_config().number_of_writers() == 0
+        self.0.dynamic_config().number_of_writers() == 0
     }
 }

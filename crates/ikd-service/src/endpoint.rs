@@ -1,7 +1,10 @@
 //! The server side of one request-response endpoint (an instance's attach service, or
-//! discovery): the server port and the response-ready notifier that wakes clients (also for
-//! the steps of an instance's attached clients, `crate::step_endpoint`). Requests announce
-//! themselves on the one request-ready event service every endpoint shares (`crate::wakeup`).
+//! discovery): the server port and a response-ready notifier that wakes the requesters, both
+//! of the control thread (`crate::control`), hence `ipc_threadsafe` ports (wire-identical to
+//! the clients' `ipc` ones). The serving thread wakes the clients of an instance's steps with
+//! a notifier of its own on the same response-ready service (`crate::step_endpoint`).
+//! Requests announce themselves on the one request-ready event service every endpoint shares
+//! (`crate::wakeup`).
 
 use crate::{Limits, ServeError};
 use iceoryx2::port::notifier::Notifier;
@@ -9,6 +12,7 @@ use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::service::port_factory::{event, request_response};
+use iceoryx2::service::Service;
 use ikd_wire::codes::wake;
 use ikd_wire::{listener_name, AttachRequest, DiscoveryRequest, Endpoint, StepRequest};
 use std::fmt::Debug;
@@ -44,15 +48,22 @@ pub enum Owner<'a> {
     Discovery,
 }
 
+/// The service type of the control thread's ports, which are created on the thread that
+/// starts the server and used on the control thread.
+pub type Control = ipc_threadsafe::Service;
+
+/// Notifiers of an instance's response-ready service per server: the control thread's (attach
+/// answers) and the serving thread's (steps).
+pub const INSTANCE_NOTIFIERS_PER_SERVER: usize = 2;
+
 /// A served endpoint. The port factories are kept so the services live as long as the ports.
 pub struct ServedEndpoint<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySend + 'static> {
-    names: Endpoint,
     /// Carries the service name to every event logged while serving it.
     span: tracing::Span,
-    _rpc: request_response::PortFactory<ipc::Service, Req, (), Resp, ()>,
-    server: Server<ipc::Service, Req, (), Resp, ()>,
-    _response_ready: event::PortFactory<ipc::Service>,
-    notifier: Notifier<ipc::Service>,
+    _rpc: request_response::PortFactory<Control, Req, (), Resp, ()>,
+    server: Server<Control, Req, (), Resp, ()>,
+    _response_ready: event::PortFactory<Control>,
+    notifier: Notifier<Control>,
 }
 
 pub(crate) fn ipc_error(
@@ -71,18 +82,26 @@ pub(crate) fn service_name(name: &str) -> Result<ServiceName, ServeError> {
     ServiceName::new(name).map_err(|e| ipc_error("naming", name, format!("{e:?}")))
 }
 
-/// An endpoint's response-ready service: one listener per client port, a notifier per server
-/// (plus one, so a restarted server is not refused while a dead one is still registered).
-fn open_response_ready(
-    node: &Node<ipc::Service>,
+/// How many client ports (and response-ready listeners) an endpoint's services allow, and how
+/// many notifiers its response-ready service allows.
+#[derive(Debug, Clone, Copy)]
+pub struct Ports {
+    pub clients: usize,
+    pub notifiers: usize,
+}
+
+/// An endpoint's response-ready service: one listener per client port, `ports.notifiers`
+/// notifiers. Opened by the control thread's node and by the serving thread's, alike.
+pub fn open_response_ready<S: Service>(
+    node: &Node<S>,
     name: &str,
     limits: &Limits,
-    max_servers: usize,
-) -> Result<event::PortFactory<ipc::Service>, ServeError> {
+    ports: Ports,
+) -> Result<event::PortFactory<S>, ServeError> {
     node.service_builder(&service_name(name)?)
         .event()
-        .max_notifiers(max_servers + 1)
-        .max_listeners(limits.max_clients)
+        .max_notifiers(ports.notifiers)
+        .max_listeners(ports.clients)
         .max_nodes(limits.max_nodes)
         .open_or_create()
         .map_err(|e| ipc_error("opening the event service", name, e))
@@ -96,18 +115,19 @@ where
     /// Opens (or creates) the endpoint's services and its ports. `max_servers` is 1 for an
     /// attach endpoint (one owner per instance) and larger for discovery (every server answers).
     pub fn open(
-        node: &Node<ipc::Service>,
-        names: Endpoint,
+        node: &Node<Control>,
+        names: &Endpoint,
         owner: Owner<'_>,
         limits: &Limits,
         max_servers: usize,
+        ports: Ports,
         max_active_requests: usize,
     ) -> Result<Self, ServeError> {
         let rpc = node
             .service_builder(&service_name(&names.rpc)?)
             .request_response::<Req, Resp>()
             .max_servers(max_servers)
-            .max_clients(limits.max_clients)
+            .max_clients(ports.clients)
             .max_nodes(limits.max_nodes)
             .max_active_requests_per_client(max_active_requests)
             .max_response_buffer_size(1)
@@ -126,23 +146,18 @@ where
                 }
                 (e, _) => ipc_error("creating the server port", &names.rpc, e),
             })?;
-        let response_ready = open_response_ready(node, &names.response_ready, limits, max_servers)?;
+        let response_ready = open_response_ready(node, &names.response_ready, limits, ports)?;
         let notifier = response_ready
             .notifier_builder()
             .create()
             .map_err(|e| ipc_error("creating the notifier", &names.response_ready, e))?;
         Ok(Self {
             span: tracing::info_span!("endpoint", service = %names.rpc),
-            names,
             _rpc: rpc,
             server,
             _response_ready: response_ready,
             notifier,
         })
-    }
-
-    pub fn names(&self) -> &Endpoint {
-        &self.names
     }
 
     /// Answers every request waiting at the server port with `answer`, writing the response
@@ -180,33 +195,33 @@ where
                 // The client went away (timed out, or was killed) before its answer.
                 tracing::debug!(error = ?e, "sending a response failed");
             }
-            self.wake(active.payload().wake());
+            wake_client(&self.notifier, active.payload().wake());
             answered += 1;
         }
     }
+}
 
-    /// Wakes the client of a request answered as it asked: its own listener, every listener,
-    /// or none.
-    pub fn wake(&self, (mode, tag): (u32, u64)) {
-        let result = match mode {
-            wake::TAGGED => {
-                let name = listener_name(tag);
-                let mut result = Ok(());
-                self.notifier.for_each_listener(|listener, details| {
-                    if details.listener_name.as_str().as_bytes() == name {
-                        result = listener.notify();
-                        CallbackProgression::Stop
-                    } else {
-                        CallbackProgression::Continue
-                    }
-                });
-                result
-            }
-            wake::BROADCAST => self.notifier.notify().map(|_| ()),
-            _ => Ok(()),
-        };
-        if let Err(e) = result {
-            tracing::debug!(error = ?e, "waking a client failed");
+/// Wakes the client of a request answered as it asked: its own listener, every listener, or
+/// none.
+pub fn wake_client<S: Service>(notifier: &Notifier<S>, (mode, tag): (u32, u64)) {
+    let result = match mode {
+        wake::TAGGED => {
+            let name = listener_name(tag);
+            let mut result = Ok(());
+            notifier.for_each_listener(|listener, details| {
+                if details.listener_name.as_str().as_bytes() == name {
+                    result = listener.notify();
+                    CallbackProgression::Stop
+                } else {
+                    CallbackProgression::Continue
+                }
+            });
+            result
         }
+        wake::BROADCAST => notifier.notify().map(|_| ()),
+        _ => Ok(()),
+    };
+    if let Err(e) = result {
+        tracing::debug!(error = ?e, "waking a client failed");
     }
 }

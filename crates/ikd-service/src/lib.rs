@@ -10,6 +10,7 @@
 mod attached;
 mod cadence;
 mod check;
+mod control;
 mod endpoint;
 mod error;
 mod fixed_text;

@@ -123,6 +123,63 @@ fn check_priority(priority: u8) -> Result<(), RealtimeError> {
     Ok(())
 }
 
+/// The scheduling of a thread before [`Realtime::apply`] changed it: the normal scheduler and
+/// the CPUs it could run on. A thread started by the serving thread inherits its SCHED_FIFO
+/// priority and CPU; the control thread goes back to this.
+#[derive(Clone, Copy)]
+pub struct Scheduling {
+    cpus: Option<libc::cpu_set_t>,
+    normal: bool,
+}
+
+impl Scheduling {
+    /// The calling thread's CPUs now, to be restored where `realtime` changes them.
+    pub fn before(realtime: &Realtime) -> Option<Self> {
+        if realtime.priority.is_none() && realtime.cpu.is_none() {
+            return None;
+        }
+        let cpus = realtime.cpu.and_then(|_| {
+            // SAFETY: cpu_set_t is plain bits; zeroed is the empty set.
+            let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+            let size = std::mem::size_of::<libc::cpu_set_t>();
+            // SAFETY: a valid set of `size` bytes; pid 0 is the calling thread.
+            let rc = unsafe { libc::sched_getaffinity(0, size, &mut set) };
+            (rc == 0).then_some(set)
+        });
+        Some(Self {
+            cpus,
+            normal: realtime.priority.is_some(),
+        })
+    }
+
+    /// Puts the calling thread back on the normal scheduler and its former CPUs (a refusal
+    /// is logged).
+    pub fn restore(&self) {
+        if self.normal {
+            let param = libc::sched_param { sched_priority: 0 };
+            // SAFETY: a valid sched_param; pid 0 is the calling thread on Linux.
+            let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+            if rc < 0 {
+                tracing::warn!(
+                    error = %io::Error::last_os_error(),
+                    "the control thread keeps the serving thread's real-time priority"
+                );
+            }
+        }
+        if let Some(set) = &self.cpus {
+            let size = std::mem::size_of::<libc::cpu_set_t>();
+            // SAFETY: a valid set of `size` bytes; pid 0 is the calling thread.
+            let rc = unsafe { libc::sched_setaffinity(0, size, set) };
+            if rc < 0 {
+                tracing::warn!(
+                    error = %io::Error::last_os_error(),
+                    "the control thread stays on the serving thread's cpu"
+                );
+            }
+        }
+    }
+}
+
 /// Restricts the calling thread to `cpu`, which must be one the process may use.
 fn pin(cpu: usize) -> Result<(), RealtimeError> {
     // SAFETY: cpu_set_t is plain bits; zeroed is the empty set.

@@ -1,25 +1,31 @@
-//! The serving loop: every instance's endpoint plus discovery on one thread (dead-node cleanup
-//! on a second, `crate::housekeeping`).
+//! The serving loop: every instance's steps on one thread (the data plane), attaching clients
+//! and discovery on a second (the control plane, `crate::control`), dead-node cleanup on a
+//! third (`crate::housekeeping`). The serving thread polls boards, steps and answers, and
+//! takes the clients the control thread hands over (and hands back those it lets go of) at
+//! every pass; it opens and closes no port while serving.
 //!
 //! Clients announce each request (a step on their request board, or an attach or discovery
 //! request) on the one shared request-ready event service with their endpoint's request id
 //! (`crate::wakeup`): the loop drains that single listener and polls only the endpoints the
-//! drained ids name, so a request costs the same however many instances are served. Idle
+//! drained ids name, so a request costs the same however many instances are served. A drained
+//! id that names discovery, or an instance of which no new step was found, wakes the control
+//! thread (the request is an attach or discovery request, or an old one). Idle
 //! waiting is hybrid: after an endpoint's last request the loop keeps polling it for `spin` (a
 //! request arriving then is answered without a wake-up's latency), then sleeps on the listener.
 //! Endpoints whose requests come periodically are anticipated instead (`crate::cadence`): the
 //! loop sleeps until just before the next one is due and polls for it. While polling it checks
 //! the endpoints it expects requests from directly (shared memory, no system call) and drains
 //! the listener only every `DRAIN_EVERY`, for the others. A sweep of every endpoint every
-//! `sweep_interval` answers a request whose notification never came. Housekeeping (letting go
-//! of dead clients, the latency summary, the signal check under load) runs on its own clock,
-//! never per request.
+//! `sweep_interval` answers a step whose notification never came (the control thread sweeps
+//! its endpoints alike). Housekeeping (the latency summary, the signal check under load) runs
+//! on its own clock, never per request.
 
 use crate::cadence::{Cadence, Watch};
-use crate::endpoint::{Owner, ServedEndpoint};
+use crate::control::{self, AttachEndpoint, ControlPlane, Handover, ServingLink};
+use crate::endpoint::{self as ep, Control, Owner, ServedEndpoint};
 use crate::housekeeping;
 use crate::instance::Instance;
-use crate::realtime::Realtime;
+use crate::realtime::{Realtime, Scheduling};
 use crate::stats::Stats;
 use crate::step_endpoint::StepEndpoint;
 use crate::wakeup::{precise_timers, Ready, RequestReady, Woken};
@@ -28,7 +34,7 @@ use iceoryx2::config::Config;
 use iceoryx2::prelude::*;
 use ikd_profile::Robot;
 use ikd_wire::codes::status;
-use ikd_wire::{DiscoveryRequest, DiscoveryResponse, Endpoint, PROTOCOL_VERSION};
+use ikd_wire::{DiscoveryResponse, Endpoint, PROTOCOL_VERSION};
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -55,8 +61,8 @@ const DISCOVERY_CLIENTS: usize = 64;
 /// The QoS limits the server creates its services with. Clients must stay within them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
-    /// Clients attached to one instance at once, and client ports of its attach service (and
-    /// of a discovery endpoint).
+    /// Clients attached to one instance at once. Its attach service allows some more client
+    /// ports (and its response-ready service as many listeners), see [`Limits::client_ports`].
     pub max_clients: usize,
     /// Processes (iceoryx2 nodes) that may open one service.
     pub max_nodes: usize,
@@ -67,6 +73,21 @@ pub struct Limits {
     /// each, were most of a server's memory). A departed client cannot take a response, so
     /// overflowing this only drops requests nobody waits for.
     pub expired_connections: usize,
+}
+
+impl Limits {
+    /// Client ports of an instance's attach service, and listeners of its response-ready
+    /// service: `max_clients` and a quarter more (at least 4), so that a client beyond
+    /// `max_clients` can still create its ports and be told too_many_clients by the attach,
+    /// and a newcomer is not refused its ports while a departed client's are not yet cleaned
+    /// up. (Each client port costs the server's port about 3.6 kB.)
+    pub fn client_ports(&self) -> usize {
+        self.max_clients
+            .saturating_add((self.max_clients / 4).max(Self::MIN_SPARE_CLIENT_PORTS))
+    }
+
+    /// The fewest client ports an attach service has beyond `max_clients`.
+    pub const MIN_SPARE_CLIENT_PORTS: usize = 4;
 }
 
 impl Default for Limits {
@@ -146,13 +167,14 @@ pub struct InstanceReport {
     pub stats: Stats,
 }
 
-/// The IPC side of a server.
+/// The IPC side of the serving thread.
 struct Ports {
     /// One per instance, in the same order.
     steps: Vec<StepEndpoint>,
-    discovery: ServedEndpoint<DiscoveryRequest, DiscoveryResponse>,
     /// The step endpoints (indices into `steps`) of each request id.
     by_id: Vec<Vec<usize>>,
+    /// Clients from and back to the control thread.
+    link: ServingLink,
 }
 
 /// One served instance as the loop sees it: its solver state and the timing of its requests.
@@ -187,15 +209,14 @@ struct Watched {
 
 /// A started server: services created, ports open, not yet serving.
 pub struct Server {
-    /// The node every service and port of the server belongs to: kept while serving.
-    _node: Node<ipc::Service>,
-    /// Opens the boards of attaching clients (see [`Server::start`]).
-    boards_node: Node<ipc::Service>,
     ports: Ports,
     request_ready: RequestReady,
+    /// The node of the serving thread's services and ports: kept while serving.
+    _node: Node<ipc::Service>,
+    /// The control thread's ports and nodes, moved to it by [`Server::run`].
+    control: Option<ControlPlane>,
     /// One per instance, in the order of `ports.steps`.
     slots: Vec<Slot>,
-    directory: Box<DiscoveryResponse>,
     windows: Windows,
     /// The namespace, for the cleanup thread's node.
     iceoryx: Config,
@@ -243,6 +264,7 @@ impl Server {
     /// the OS refuses fails here, before any service exists.
     pub fn start(config: ServeConfig) -> Result<Self, ServeError> {
         let endpoints = check_names(&config.instances)?;
+        let scheduling = Scheduling::before(&config.realtime);
         config.realtime.apply()?;
         if config.realtime.is_set() {
             tracing::info!(realtime = ?config.realtime, "real-time settings applied");
@@ -261,16 +283,23 @@ impl Server {
             .config(&iceoryx)
             .create::<ipc::Service>()
             .map_err(|e| node_error("creating the node", e))?;
+        // The control thread's ports are created here and used there: `ipc_threadsafe`,
+        // whose ports may move between threads (wire-identical to `ipc`).
+        let control_node = NodeBuilder::new()
+            .name(&"ikd-serve-control".try_into().expect("a valid node name"))
+            .config(&iceoryx)
+            .create::<Control>()
+            .map_err(|e| node_error("creating the control node", e))?;
         // Clients' boards are opened on a node of their own that skips iceoryx2's dead-node
         // scan on every open: the boards are fresh (their client just created them), dead
         // nodes are cleaned up by the cleanup thread, and the scan was 40 % of the time an
-        // attach holds up the serving loop (about 2.8 -> 1.7 ms in release on a 2-vCPU AMD EPYC VM, 2026-12-16).
+        // attach took (about 2.8 -> 1.7 ms in release on a 2-vCPU AMD EPYC VM, 2026-12-16).
         let mut boards_config = iceoryx.clone();
         boards_config.global.service.cleanup_dead_nodes_on_open = false;
         let boards_node = NodeBuilder::new()
             .name(&"ikd-serve-boards".try_into().expect("a valid node name"))
             .config(&boards_config)
-            .create::<ipc::Service>()
+            .create::<Control>()
             .map_err(|e| node_error("creating the boards node", e))?;
         // Services are created in the order a client uses them backwards: request-ready
         // (every client notifies it), then the instances' endpoints, then discovery, so
@@ -282,8 +311,16 @@ impl Server {
         directory.server_pid = std::process::id();
         directory.n_instances = config.instances.len() as u32;
         let mut steps = Vec::with_capacity(config.instances.len());
+        let mut attach = Vec::with_capacity(config.instances.len());
         let mut by_id = vec![Vec::new(); ikd_wire::MAX_REQUEST_ID + 1];
         let mut slots = Vec::with_capacity(config.instances.len());
+        // One server per attach service; a notifier per server and thread on its
+        // response-ready service (plus a server's worth, so that a restarted server is not
+        // refused while a dead one is still registered).
+        let instance_ports = ep::Ports {
+            clients: limits.client_ports(),
+            notifiers: 2 * ep::INSTANCE_NOTIFIERS_PER_SERVER,
+        };
         for ((spec, names), info) in config
             .instances
             .iter()
@@ -291,7 +328,23 @@ impl Server {
             .zip(&mut directory.instances)
         {
             by_id[names.request_id].push(steps.len());
-            steps.push(StepEndpoint::open(&node, &spec.name, names, &limits)?);
+            let served = ServedEndpoint::open(
+                &control_node,
+                &names,
+                Owner::Instance(&spec.name),
+                &limits,
+                1,
+                instance_ports,
+                1,
+            )?;
+            attach.push(AttachEndpoint::new(&spec.name, served, limits.max_clients));
+            steps.push(StepEndpoint::open(
+                &node,
+                &spec.name,
+                names,
+                &limits,
+                instance_ports,
+            )?);
             let instance = Instance::new(spec.name.clone(), Arc::clone(&spec.robot));
             *info = instance.info();
             slots.push(Slot {
@@ -306,11 +359,15 @@ impl Server {
             ..Limits::default()
         };
         let discovery = ServedEndpoint::open(
-            &node,
-            Endpoint::discovery(),
+            &control_node,
+            &Endpoint::discovery(),
             Owner::Discovery,
             &discovery_limits,
             discovery_limits.max_discovery_servers,
+            ep::Ports {
+                clients: DISCOVERY_CLIENTS,
+                notifiers: discovery_limits.max_discovery_servers + 1,
+            },
             1,
         )?;
         // Installs iceoryx2's capture now (if no port did yet): from here on SIGINT/SIGTERM
@@ -324,17 +381,27 @@ impl Server {
                 "serving"
             );
         }
+        let (control_link, serving_link) = control::link();
         Ok(Self {
-            _node: node,
-            boards_node,
             ports: Ports {
                 steps,
-                discovery,
                 by_id,
+                link: serving_link,
             },
             request_ready,
+            _node: node,
+            control: Some(ControlPlane {
+                attach,
+                discovery,
+                directory,
+                link: control_link,
+                boards_node,
+                _node: control_node,
+                sweep_interval: config.sweep_interval,
+                cleanup_interval: config.cleanup_interval,
+                scheduling,
+            }),
             slots,
-            directory,
             windows: Windows {
                 spin: config.spin,
                 lead: config.anticipate,
@@ -349,19 +416,32 @@ impl Server {
     }
 
     /// Serves until `shutdown` is set or SIGINT/SIGTERM arrives, then returns each instance's
-    /// totals. Nothing a client sends ends this loop. Dead-node cleanup runs meanwhile on a
-    /// thread of its own (`crate::housekeeping`).
+    /// totals. Nothing a client sends ends this loop. The control plane (`crate::control`) and
+    /// dead-node cleanup (`crate::housekeeping`) run meanwhile on threads of their own.
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
         if std::thread::current().id() != self.started_on {
             self.realtime.apply()?;
         }
-        let cleanup_done = AtomicBool::new(false);
+        let Some(control) = self.control.take() else {
+            return Err(node_error(
+                "starting the control thread",
+                "the server ran before",
+            ));
+        };
+        let (cleanup_done, control_done) = (AtomicBool::new(false), AtomicBool::new(false));
         let (iceoryx, interval, done) =
             (self.iceoryx.clone(), self.cleanup_interval, &cleanup_done);
         std::thread::scope(|scope| {
+            let control_done = &control_done;
+            let control = std::thread::Builder::new()
+                .name("ikd-control".into())
+                // Small: with --lock-memory (mlockall) a thread's whole stack is resident.
+                .stack_size(1024 * 1024)
+                .spawn_scoped(scope, move || control.run(control_done))
+                .map_err(|e| node_error("starting the control thread", e))?;
+            self.ports.link.set_control(control.thread().clone());
             let cleanup = std::thread::Builder::new()
                 .name("ikd-cleanup".into())
-                // Small: with --lock-memory (mlockall) a thread's whole stack is resident.
                 .stack_size(512 * 1024)
                 .spawn_scoped(scope, move || {
                     housekeeping::clean_dead_nodes(&iceoryx, interval, done)
@@ -370,7 +450,12 @@ impl Server {
                 tracing::warn!(error = %e, "no cleanup thread: dead clients are not cleaned up");
             }
             let served = self.serve(shutdown);
+            control_done.store(true, Ordering::Relaxed);
             cleanup_done.store(true, Ordering::Relaxed);
+            control.thread().unpark();
+            if control.join().is_err() {
+                tracing::warn!("the control thread panicked");
+            }
             if let Ok(thread) = cleanup {
                 match thread.join() {
                     Ok(Ok(())) => {}
@@ -389,7 +474,6 @@ impl Server {
         let mut next_drain = start;
         let mut next_tick = start + TICK;
         let mut next_sweep = start + self.sweep_interval;
-        let mut next_cleanup = start + self.cleanup_interval;
         let mut next_summary = start + self.summary_interval;
         // How late timed sleeps end here (smoothed): a sleep until an anticipation window
         // opens ends this much earlier, so the loop is polling when the window opens.
@@ -426,6 +510,9 @@ impl Server {
                     Woken::Interrupted | Woken::Events => {}
                 }
             }
+            // Clients the control thread attached or lets go of, before any board is polled:
+            // an attach is answered ok only once its client is in the queue.
+            self.ports.take_handovers();
             let ready = self.request_ready.ready();
             let now = Instant::now();
             let seen = Seen {
@@ -434,27 +521,15 @@ impl Server {
                     now.checked_sub(oversleep).unwrap_or(now).max(slept)
                 }),
             };
-            self.ports.answer_ready(
-                ready,
-                &mut self.slots,
-                &self.boards_node,
-                &self.directory,
-                seen,
-                self.windows,
-            );
+            self.ports
+                .answer_ready(ready, &mut self.slots, seen, self.windows);
             if now >= next_sweep {
                 next_sweep = now + self.sweep_interval;
                 let seen = Seen {
                     found: now,
                     arrived: now,
                 };
-                let swept = self.ports.answer_all(
-                    &mut self.slots,
-                    &self.boards_node,
-                    &self.directory,
-                    seen,
-                    self.windows,
-                );
+                let swept = self.ports.answer_all(&mut self.slots, seen, self.windows);
                 if swept > 0 {
                     tracing::debug!(swept, "answered requests no notification announced");
                 }
@@ -463,11 +538,6 @@ impl Server {
                 next_tick = now + TICK;
                 if termination_requested() {
                     break;
-                }
-                if now >= next_cleanup {
-                    // The cleanup thread removed dead clients' ports; let go of them.
-                    next_cleanup = now + self.cleanup_interval;
-                    self.ports.release_abandoned();
                 }
                 if now >= next_summary {
                     next_summary = now + self.summary_interval;
@@ -527,61 +597,70 @@ impl Ports {
         watched
     }
 
-    /// Answers every waiting request of the endpoints `ready` names (and clears it); returns
-    /// how many. Allocation-free for steps and discovery: it runs for every batch of requests
-    /// (attaching a client allocates, once per connection).
+    /// Answers every waiting step of the endpoints `ready` names (and clears it); returns
+    /// how many. Wakes the control thread if an id names discovery, or endpoints none of
+    /// which had a new step since their id was last drained: what was announced is an attach
+    /// or discovery request (or an old step). Allocation-free: it runs for every batch of
+    /// requests.
     fn answer_ready(
         &mut self,
         ready: &mut Ready,
         slots: &mut [Slot],
-        node: &Node<ipc::Service>,
-        directory: &DiscoveryResponse,
         seen: Seen,
         windows: Windows,
     ) -> usize {
         let mut answered = 0;
+        let mut nudge = false;
         ready.take(|id| {
             if id == ikd_wire::DISCOVERY_REQUEST_ID {
-                answered += answer_discovery(&self.discovery, directory);
+                nudge = true;
             }
+            let mut stepped = false;
             for &i in &self.by_id[id] {
-                answered += self.steps[i].answer_attach(node);
                 answered += answer_steps(&mut self.steps[i], &mut slots[i], seen, windows);
+                stepped |= self.steps[i].take_stepped();
             }
+            nudge |= !stepped && !self.by_id[id].is_empty();
         });
+        if nudge {
+            self.link.nudge();
+        }
         answered
     }
 
-    /// Answers every waiting request of every endpoint; returns how many.
-    fn answer_all(
-        &mut self,
-        slots: &mut [Slot],
-        node: &Node<ipc::Service>,
-        directory: &DiscoveryResponse,
-        seen: Seen,
-        windows: Windows,
-    ) -> usize {
+    /// Answers every waiting step of every endpoint; returns how many.
+    fn answer_all(&mut self, slots: &mut [Slot], seen: Seen, windows: Windows) -> usize {
         let mut answered = 0;
         for (endpoint, slot) in self.steps.iter_mut().zip(slots) {
-            answered += endpoint.answer_attach(node);
             answered += answer_steps(endpoint, slot, seen, windows);
         }
-        answered + answer_discovery(&self.discovery, directory)
+        answered
     }
 
-    /// Lets go of every instance's departed clients.
-    fn release_abandoned(&mut self) {
-        for endpoint in &mut self.steps {
-            endpoint.release_abandoned();
+    /// Takes the clients the control thread handed over, and hands back those it lets go
+    /// of. Allocation-free; an empty queue costs two atomic loads.
+    fn take_handovers(&mut self) {
+        let mut handed_back = false;
+        while let Some(handover) = self.link.next() {
+            match handover {
+                Handover::Attach { endpoint, client } => self.steps[endpoint].add(client),
+                Handover::Release {
+                    endpoint,
+                    reply_tag,
+                } => {
+                    let client = self.steps[endpoint].remove(reply_tag);
+                    debug_assert!(client.is_some(), "released a client never handed over");
+                    if let Some(client) = client {
+                        self.link.give_back(client);
+                        handed_back = true;
+                    }
+                }
+            }
+        }
+        if handed_back {
+            self.link.nudge();
         }
     }
-}
-
-fn answer_discovery(
-    discovery: &ServedEndpoint<DiscoveryRequest, DiscoveryResponse>,
-    directory: &DiscoveryResponse,
-) -> usize {
-    discovery.answer_pending(|req, resp| discovery_answer(directory, req, resp))
 }
 
 /// Answers the new steps of one instance's attached clients and records their timing (their
@@ -626,23 +705,6 @@ fn log_summaries(slots: &mut [Slot]) {
             "solve latency"
         );
     }
-}
-
-/// The discovery answer: this server's directory, or BAD_VERSION with no entries.
-fn discovery_answer(
-    directory: &DiscoveryResponse,
-    req: &DiscoveryRequest,
-    resp: &mut DiscoveryResponse,
-) {
-    if req.version == PROTOCOL_VERSION {
-        *resp = *directory;
-    } else {
-        *resp = DiscoveryResponse::zeroed();
-        resp.version = PROTOCOL_VERSION;
-        resp.status = status::BAD_VERSION;
-        resp.server_pid = directory.server_pid;
-    }
-    resp.seq = req.seq;
 }
 
 /// Starts a server and serves until `shutdown` is set or SIGINT/SIGTERM arrives.

@@ -528,6 +528,37 @@ fn attached_clients_are_limited_and_a_departed_one_makes_room() {
     assert!(first.step(&step_request(&Q, &DX).unwrap()).is_ok());
 }
 
+/// A client beyond `max_clients` that waits on events (it holds its attach port and a
+/// response-ready listener while attached, as every client of the library does) still gets
+/// to ask, and is told too_many_clients: the attach and response-ready services leave room
+/// for the ports of more clients than may attach.
+#[test]
+fn a_client_beyond_max_clients_is_told_too_many_clients() {
+    let ns = namespace();
+    let mut c = config(&ns, &["left"]);
+    c.limits.max_clients = 2;
+    let _server = Running::start(c);
+    for wait in [WaitStrategy::Event, WaitStrategy::default()] {
+        let opts = options(&ns, wait);
+        let mut attached: Vec<Client> = (0..2)
+            .map(|_| Client::connect("left", opts.clone()).unwrap())
+            .collect();
+        for client in &mut attached {
+            assert!(client.step(&step_request(&Q, &DX).unwrap()).is_ok());
+        }
+        let err = Client::connect("left", opts.clone())
+            .and_then(|mut c| c.step(&step_request(&Q, &DX).unwrap()).map(|_| ()))
+            .unwrap_err();
+        assert!(
+            matches!(&err, ClientError::Unusable { why, .. } if why.contains("too_many_clients")),
+            "{err}"
+        );
+        for client in &mut attached {
+            assert!(client.step(&step_request(&Q, &DX).unwrap()).is_ok());
+        }
+    }
+}
+
 /// A controller's steady rate makes the server anticipate its requests; pauses, bursts and
 /// irregular gaps must all still be answered (a request outside its expected window is found
 /// as any other).

@@ -6,15 +6,19 @@
 //! allocation there is a call into the allocator, and a possible latency spike, on every step
 //! of every robot.
 //!
-//! Discovery still goes over iceoryx2 request-response, which allocates twice per request in
-//! 0.10 (see `ICEORYX2_ALLOCATIONS_PER_REQUEST`): the second test holds the server to exactly
-//! that while it answers discovery between steps. (Steps left request-response for blackboards
-//! in protocol version 2 for this reason.)
+//! The server's control thread (attaching clients, discovery) is counted too, apart: it must
+//! not allocate while steps are served either. Discovery still goes over iceoryx2
+//! request-response, which allocates twice per request in 0.10 (see
+//! `ICEORYX2_ALLOCATIONS_PER_REQUEST`): the second test holds the control thread to exactly
+//! that, and the serving thread to none, while discovery is answered between steps. (Steps
+//! left request-response for blackboards in protocol version 2 for this reason.)
 //!
 //! A real `Server` runs on its own thread in a private namespace and real `Client`s step it
 //! from the test thread; the global allocator counts only the allocations of a thread that
-//! flagged itself (the server's, and the test thread's around each client step). This file is
-//! its own test binary, so the allocator sees nothing else.
+//! flagged itself (the server's, and the test thread's around each client step) and of the
+//! server's control thread (known by its name, `ikd-control`). This file is its own test
+//! binary, so the allocator sees nothing else; its tests run one at a time, so that only one
+//! control thread runs.
 
 use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::notifier::Notifier;
@@ -30,7 +34,7 @@ use std::backtrace::Backtrace;
 use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::path::Path as StdPath;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -121,11 +125,52 @@ thread_local! {
     static THREAD_COUNTER: Cell<Option<&'static Counter>> = const { Cell::new(None) };
     /// Set while this thread captures a backtrace, whose own allocations are not the loop's.
     static CAPTURING: Cell<bool> = const { Cell::new(false) };
+    /// Whether this thread is a server's control thread: unknown (0), yes (1), no (2).
+    static IS_CONTROL: Cell<u8> = const { Cell::new(0) };
+}
+
+/// The name the server gives its control thread.
+const CONTROL_THREAD: &[u8] = b"ikd-control";
+
+/// Where the allocations of the control thread go (null: nowhere).
+static CONTROL_COUNTER: AtomicPtr<Counter> = AtomicPtr::new(std::ptr::null_mut());
+
+/// One test at a time: the control thread is known by its name, which every server's shares.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Whether the calling thread is named `ikd-control` (asked of the kernel once per thread:
+/// `std::thread::current` may allocate).
+fn on_control_thread() -> bool {
+    IS_CONTROL
+        .try_with(|known| {
+            if known.get() == 0 {
+                let mut name = [0u8; 16];
+                // SAFETY: PR_GET_NAME writes at most 16 bytes, NUL-terminated, into `name`.
+                let rc = unsafe { libc::prctl(libc::PR_GET_NAME, name.as_mut_ptr(), 0, 0, 0) };
+                let len = name.iter().position(|&b| b == 0).unwrap_or(name.len());
+                known.set(if rc == 0 && &name[..len] == CONTROL_THREAD {
+                    1
+                } else {
+                    2
+                });
+            }
+            known.get() == 1
+        })
+        .unwrap_or(false)
 }
 
 impl ServerThreadCounting {
     fn note(&self) {
-        let counter = THREAD_COUNTER.try_with(Cell::get).ok().flatten();
+        let counter = THREAD_COUNTER
+            .try_with(Cell::get)
+            .ok()
+            .flatten()
+            .or_else(|| {
+                // SAFETY: CONTROL_COUNTER holds null or a `&'static Counter`.
+                on_control_thread()
+                    .then(|| unsafe { CONTROL_COUNTER.load(Ordering::SeqCst).as_ref() })
+                    .flatten()
+            });
         let capturing = CAPTURING.try_with(Cell::get).unwrap_or(true);
         if let (Some(counter), false) = (counter, capturing) {
             counter.note();
@@ -396,15 +441,18 @@ fn server_config(ns: &Namespace) -> ServeConfig {
 struct Window {
     /// By the server thread.
     server: u64,
+    /// By the server's control thread.
+    control: u64,
     /// By the test thread inside the OK steps of the clients.
     client: u64,
     /// OK steps (each counted on the client side).
     ok_steps: u64,
 }
 
-/// The two counters of a test: the server thread's and the test thread's.
+/// The counters of a test: the server thread's, its control thread's and the test thread's.
 struct Counters {
     server: &'static Counter,
+    control: &'static Counter,
     client: &'static Counter,
 }
 
@@ -413,6 +461,11 @@ struct Counters {
 /// discovery requests through a persistent port spread among them; checks the server's own
 /// totals against what was sent.
 fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    CONTROL_COUNTER.store(
+        std::ptr::from_ref(counters.control).cast_mut(),
+        Ordering::SeqCst,
+    );
     let ns = Namespace::unique(label).unwrap();
     let config = server_config(&ns);
     let shutdown = AtomicBool::new(false);
@@ -439,8 +492,10 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
 
         let ok_before = clients.ok;
         let server_before = counters.server.count();
+        let control_before = counters.control.count();
         let client_before = counters.client.count();
         counters.server.window_open.store(true, Ordering::SeqCst);
+        counters.control.window_open.store(true, Ordering::SeqCst);
         counters.client.window_open.store(true, Ordering::SeqCst);
         clients.counted = Some(counters.client);
         for i in 0..MEASURED_STEPS {
@@ -451,9 +506,11 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
         }
         clients.counted = None;
         counters.server.window_open.store(false, Ordering::SeqCst);
+        counters.control.window_open.store(false, Ordering::SeqCst);
         counters.client.window_open.store(false, Ordering::SeqCst);
         let window = Window {
             server: counters.server.count() - server_before,
+            control: counters.control.count() - control_before,
             client: counters.client.count() - client_before,
             ok_steps: clients.ok - ok_before,
         };
@@ -472,9 +529,11 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
 #[test]
 fn a_step_allocates_nothing_in_the_server_or_the_client() {
     static SERVER: Counter = Counter::new();
+    static CONTROL: Counter = Counter::new();
     static CLIENT: Counter = Counter::new();
     let counters = Counters {
         server: &SERVER,
+        control: &CONTROL,
         client: &CLIENT,
     };
     let window = measure("ikdalloc", counters, 0);
@@ -484,6 +543,13 @@ fn a_step_allocates_nothing_in_the_server_or_the_client() {
         "the server thread allocated {} times while answering {MEASURED_STEPS} steps; {}",
         window.server,
         SERVER.report()
+    );
+    assert_eq!(
+        window.control,
+        0,
+        "the control thread allocated {} times while {MEASURED_STEPS} steps were answered; {}",
+        window.control,
+        CONTROL.report()
     );
     assert!(window.ok_steps > MEASURED_STEPS as u64 / 2);
     assert_eq!(
@@ -501,24 +567,35 @@ fn a_step_allocates_nothing_in_the_server_or_the_client() {
 /// eclipse-iceoryx/iceoryx2#101). Discovery is served that way.
 const ICEORYX2_ALLOCATIONS_PER_REQUEST: u64 = 2;
 
-/// Discovery between steps costs the server exactly iceoryx2's two allocations per request,
-/// never more (an ikd-side allocation in answering it, or in the drain or the sweep) and never
-/// fewer (then iceoryx2 stopped allocating: discovery can be held to zero too).
+/// Discovery between steps costs the serving thread nothing (the control thread answers it),
+/// and the control thread exactly iceoryx2's two allocations per request, never more (an
+/// ikd-side allocation in answering it, or in its sweep) and never fewer (then iceoryx2
+/// stopped allocating: discovery can be held to zero too).
 #[test]
 fn discovery_costs_the_server_only_iceoryx2s_allocations() {
     static SERVER: Counter = Counter::new();
+    static CONTROL: Counter = Counter::new();
     static CLIENT: Counter = Counter::new();
     let counters = Counters {
         server: &SERVER,
+        control: &CONTROL,
         client: &CLIENT,
     };
     let window = measure("ikdallocd", counters, DISCOVERIES);
     assert_eq!(
         window.server,
-        ICEORYX2_ALLOCATIONS_PER_REQUEST * DISCOVERIES as u64,
-        "the server thread allocated {} times while answering {MEASURED_STEPS} steps and \
-         {DISCOVERIES} discovery requests; {}",
+        0,
+        "the server thread allocated {} times while answering {MEASURED_STEPS} steps, with \
+         {DISCOVERIES} discovery requests answered meanwhile; {}",
         window.server,
         SERVER.report()
+    );
+    assert_eq!(
+        window.control,
+        ICEORYX2_ALLOCATIONS_PER_REQUEST * DISCOVERIES as u64,
+        "the control thread allocated {} times while answering {DISCOVERIES} discovery \
+         requests; {}",
+        window.control,
+        CONTROL.report()
     );
 }

@@ -1,0 +1,246 @@
+//! Attaching a client happens on the server's control thread, never on the serving thread:
+//! while one client steps without pause, others attach and detach over and over, and the
+//! steady client's steps go on being answered while each newcomer's boards are opened.
+//!
+//! The server logs `client attached` with `open_us` (how long opening the boards took) on the
+//! thread that opened them; a `tracing` subscriber of this test binary (its own, so nothing
+//! else sees it) records each such event with its thread and time.
+
+use ikd_client::{step_request, Client, ClientOptions, Namespace, WaitStrategy};
+use ikd_profile::Robot;
+use ikd_service::{InstanceSpec, ServeConfig, ServeError, Server};
+use std::path::Path as StdPath;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use tracing::field::{Field, Visit};
+use tracing::{span, Event, Level, Metadata, Subscriber};
+
+/// The serving thread's name in this test.
+const SERVING_THREAD: &str = "test-serving";
+const ATTACH_CYCLES: usize = 25;
+
+/// A `client attached` event: on which thread, when, and how long its boards took to open.
+#[derive(Debug, Clone)]
+struct AttachLog {
+    thread: String,
+    at: Instant,
+    open: Duration,
+}
+
+static ATTACHES: Mutex<Vec<AttachLog>> = Mutex::new(Vec::new());
+
+/// Records the `client attached` events; ignores everything else.
+struct Recorder;
+
+#[derive(Default)]
+struct Fields {
+    message: String,
+    open_us: Option<u64>,
+}
+
+impl Visit for Fields {
+    fn record_debug(&mut self, field: &Field, value: &dyn std::fmt::Debug) {
+        if field.name() == "message" {
+            self.message = format!("{value:?}");
+        }
+    }
+
+    fn record_u64(&mut self, field: &Field, value: u64) {
+        if field.name() == "open_us" {
+            self.open_us = Some(value);
+        }
+    }
+}
+
+impl Subscriber for Recorder {
+    fn enabled(&self, metadata: &Metadata<'_>) -> bool {
+        *metadata.level() <= Level::INFO
+    }
+
+    fn max_level_hint(&self) -> Option<tracing::level_filters::LevelFilter> {
+        Some(tracing::level_filters::LevelFilter::INFO)
+    }
+
+    fn new_span(&self, _: &span::Attributes<'_>) -> span::Id {
+        span::Id::from_u64(1)
+    }
+
+    fn record(&self, _: &span::Id, _: &span::Record<'_>) {}
+
+    fn record_follows_from(&self, _: &span::Id, _: &span::Id) {}
+
+    fn event(&self, event: &Event<'_>) {
+        let mut fields = Fields::default();
+        event.record(&mut fields);
+        if let ("client attached", Some(open_us)) = (fields.message.as_str(), fields.open_us) {
+            let thread = std::thread::current();
+            ATTACHES.lock().unwrap().push(AttachLog {
+                thread: thread.name().unwrap_or("?").to_string(),
+                at: Instant::now(),
+                open: Duration::from_micros(open_us),
+            });
+        }
+    }
+
+    fn enter(&self, _: &span::Id) {}
+
+    fn exit(&self, _: &span::Id) {}
+}
+
+fn tr400() -> Arc<Robot> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/tr400/profile.toml"
+    );
+    Arc::new(Robot::from_profile(StdPath::new(path)).unwrap())
+}
+
+struct Running {
+    shutdown: Arc<AtomicBool>,
+    thread: Option<JoinHandle<Result<Vec<ikd_service::InstanceReport>, ServeError>>>,
+}
+
+impl Running {
+    fn start(config: ServeConfig) -> Self {
+        let shutdown = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&shutdown);
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name(SERVING_THREAD.into())
+            .spawn(move || {
+                let server = Server::start(config);
+                let _ = ready_tx.send(server.as_ref().err().map(|e| e.to_string()));
+                server?.run(&flag)
+            })
+            .unwrap();
+        let started = ready_rx
+            .recv_timeout(Duration::from_secs(20))
+            .expect("server start");
+        assert_eq!(started, None, "server failed to start");
+        Self {
+            shutdown,
+            thread: Some(thread),
+        }
+    }
+
+    fn stop(mut self) -> Vec<ikd_service::InstanceReport> {
+        self.shutdown.store(true, Ordering::Relaxed);
+        self.thread.take().unwrap().join().unwrap().unwrap()
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.shutdown.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+const Q: [f64; 5] = [0.0, -0.1, 0.1, -0.1, std::f64::consts::FRAC_PI_2 - 0.4];
+const DX: [f64; 5] = [0.0, 0.0, 0.0, 0.0007, 0.0017];
+
+/// One step of the steady client: when it was sent and when its answer came.
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    sent: Instant,
+    answered: Instant,
+}
+
+/// Every board opening of an attach runs on the control thread, none on the serving thread;
+/// and the steady client's steps are answered while boards are opened: in the attaches' open
+/// windows (each `open_us` long, ending at its `client attached` event) at least as many of
+/// its steps were answered as there were windows (before the control plane had a thread of
+/// its own, an open stalled the serving thread and no step was answered in any window).
+#[test]
+fn attaching_clients_never_hold_up_the_steps_of_a_served_one() {
+    tracing::subscriber::set_global_default(Recorder).unwrap();
+    let ns = Namespace::unique("ikdctl").unwrap();
+    let mut config = ServeConfig::new(vec![InstanceSpec {
+        name: "left".into(),
+        robot: tr400(),
+    }]);
+    config.iceoryx = Some(ns.config().clone());
+    // Departed clients are let go of within 50 ms, so the cycles never reach max_clients.
+    config.cleanup_interval = Duration::from_millis(50);
+    let server = Running::start(config);
+    let options = |wait| ClientOptions {
+        timeout: Duration::from_secs(5),
+        wait,
+        iceoryx: Some(ns.config().clone()),
+    };
+    let stop = AtomicBool::new(false);
+    let (connected_tx, connected_rx) = std::sync::mpsc::channel();
+    let steps = std::thread::scope(|scope| {
+        let stepping = scope.spawn(|| {
+            let mut steady = Client::connect("left", options(WaitStrategy::Spin)).unwrap();
+            connected_tx.send(()).unwrap();
+            let req = step_request(&Q, &DX).unwrap();
+            let mut steps = Vec::with_capacity(1 << 20);
+            while !stop.load(Ordering::Relaxed) {
+                let sent = Instant::now();
+                steady.step(&req).unwrap();
+                steps.push(Step {
+                    sent,
+                    answered: Instant::now(),
+                });
+            }
+            steps
+        });
+        connected_rx.recv().unwrap();
+        for i in 0..ATTACH_CYCLES {
+            let wait = [WaitStrategy::Event, WaitStrategy::default()][i % 2];
+            let mut client = Client::connect("left", options(wait)).unwrap();
+            client.step(&step_request(&Q, &DX).unwrap()).unwrap();
+            drop(client);
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        stop.store(true, Ordering::Relaxed);
+        stepping.join().unwrap()
+    });
+    let reports = server.stop();
+    assert_eq!(
+        reports[0].stats.ok(),
+        steps.len() as u64 + ATTACH_CYCLES as u64
+    );
+
+    let attaches = ATTACHES.lock().unwrap().clone();
+    // The steady client's attach happened before its steps: it is the first event.
+    assert_eq!(attaches.len(), ATTACH_CYCLES + 1, "{attaches:?}");
+    for attach in &attaches {
+        assert_eq!(attach.thread, "ikd-control", "boards opened on {attach:?}");
+        assert_ne!(attach.thread, SERVING_THREAD);
+    }
+    let windows: Vec<(Instant, Instant)> = attaches[1..]
+        .iter()
+        .map(|a| (a.at - a.open, a.at))
+        .collect();
+    let answered_while_opening = steps
+        .iter()
+        .filter(|s| {
+            windows
+                .iter()
+                .any(|&(from, to)| s.answered > from && s.answered < to)
+        })
+        .count();
+    let opens: Vec<u128> = attaches[1..].iter().map(|a| a.open.as_micros()).collect();
+    let max_rtt = steps
+        .iter()
+        .map(|s| s.answered - s.sent)
+        .max()
+        .unwrap_or_default();
+    eprintln!(
+        "{} steady steps, {answered_while_opening} answered while boards were opened; \
+         open_us of the attaches: {opens:?}; the steady client's longest round trip: {max_rtt:?}",
+        steps.len()
+    );
+    assert!(
+        answered_while_opening >= windows.len(),
+        "only {answered_while_opening} steady steps answered during {} board openings \
+         (open_us {opens:?})",
+        windows.len()
+    );
+}
