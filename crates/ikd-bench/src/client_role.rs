@@ -106,8 +106,9 @@ fn unix_ns() -> u128 {
 const ATTACH_ATTEMPTS: usize = 5;
 
 /// Connects to `name`, trying again when the attach is not answered in time: the server opens
-/// each client's boards on its serving thread, and with 64 instances on a loaded 2-core
-/// machine one attach can wait longer than a client's patience. Other errors end at once.
+/// the clients' boards one after another on its control thread, and with 64 instances on a
+/// loaded 2-core machine one attach can wait longer than a client's patience. Other errors end
+/// at once.
 fn connect_patiently(name: &str, options: &ClientOptions) -> anyhow::Result<Client> {
     let mut attempt = 1;
     loop {

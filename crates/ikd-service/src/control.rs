@@ -57,10 +57,14 @@ const TICK: Duration = Duration::from_millis(100);
 const FULL_RETRY: Duration = Duration::from_micros(100);
 
 /// What the control thread hands to the serving thread. `endpoint` indexes the instances in
-/// the order they are served.
+/// the order they are served. A client travels boxed (allocated and freed on the control
+/// thread): it is 1.8 kB.
 pub enum Handover {
     /// Serve this client from now on.
-    Attach { endpoint: usize, client: Attached },
+    Attach {
+        endpoint: usize,
+        client: Box<Attached>,
+    },
     /// Stop serving the client with this reply tag, and hand it back.
     Release { endpoint: usize, reply_tag: u64 },
 }
@@ -68,7 +72,7 @@ pub enum Handover {
 /// The serving thread's end of the two queues.
 pub struct ServingLink {
     handovers: Receiver<Handover>,
-    returns: SyncSender<Attached>,
+    returns: SyncSender<Box<Attached>>,
     /// Set once the control thread runs.
     control: Option<Thread>,
 }
@@ -76,7 +80,7 @@ pub struct ServingLink {
 /// The control thread's end of the two queues.
 pub struct ControlLink {
     handovers: SyncSender<Handover>,
-    returns: Receiver<Attached>,
+    returns: Receiver<Box<Attached>>,
     /// Releases handed over whose client has not come back yet (at most [`RETURNS`]).
     outstanding: usize,
 }
@@ -114,7 +118,7 @@ impl ServingLink {
     /// Hands a released client back to the control thread, to be dropped there. There is
     /// always room (the control thread has at most [`RETURNS`] releases outstanding); were
     /// there none, or the control thread gone, the client would be dropped here.
-    pub fn give_back(&self, client: Attached) {
+    pub fn give_back(&self, client: Box<Attached>) {
         if let Err(e) = self.returns.try_send(client) {
             debug_assert!(matches!(e, TrySendError::Disconnected(_)));
         }
@@ -328,7 +332,7 @@ impl Clients<'_> {
         let open_us = opening.elapsed().as_micros() as u64;
         let handover = Handover::Attach {
             endpoint: self.endpoint,
-            client,
+            client: Box::new(client),
         };
         if link.hand_over(handover, done).is_err() {
             return Err((status::NO_BOARDS, "the server is shutting down".into()));

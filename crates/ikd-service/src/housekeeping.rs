@@ -5,8 +5,8 @@
 //! the serving thread that froze every instance once per cleanup period: at 64 instances ×
 //! 1 kHz it caused about 95 % of the deadline misses (3,335 of 192,000 ticks in a pinned run
 //! against 113 without it). Here it runs only when no serving work wants the CPU, and the
-//! serving thread merely lets go of the clients the cleanup found dead
-//! (`StepEndpoint::release_abandoned`, a few atomic loads per client).
+//! control thread merely lets go of the clients the cleanup found dead (`crate::control`, an
+//! atomic load per client).
 
 use crate::endpoint::ipc_error;
 use crate::ServeError;

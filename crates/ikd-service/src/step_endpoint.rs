@@ -17,7 +17,10 @@ pub struct StepEndpoint {
     _response_ready: event::PortFactory<ipc::Service>,
     notifier: Notifier<ipc::Service>,
     /// At most `max_clients` (the control thread hands over no more); allocated up front.
-    clients: Vec<Attached>,
+    /// Boxed as they travel: the control thread allocates and frees each client, this thread
+    /// only moves pointers.
+    #[allow(clippy::vec_box)]
+    clients: Vec<Box<Attached>>,
     /// Whether a step was answered since [`StepEndpoint::take_stepped`] last asked.
     stepped: bool,
     /// Where each answer is computed before it is copied to its reply board.
@@ -57,14 +60,14 @@ impl StepEndpoint {
 
     /// Starts serving a client the control thread attached. Allocation-free: the control
     /// thread keeps the clients of an instance within `max_clients`, the capacity.
-    pub fn add(&mut self, client: Attached) {
+    pub fn add(&mut self, client: Box<Attached>) {
         debug_assert!(self.clients.len() < self.clients.capacity());
         self.clients.push(client);
     }
 
     /// Stops serving the client with `reply_tag` and returns it (to be dropped on the control
     /// thread). Allocation-free; the other clients keep their order.
-    pub fn remove(&mut self, reply_tag: u64) -> Option<Attached> {
+    pub fn remove(&mut self, reply_tag: u64) -> Option<Box<Attached>> {
         let i = self
             .clients
             .iter()

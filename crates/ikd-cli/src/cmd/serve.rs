@@ -37,8 +37,8 @@ pub struct Args {
     /// answers a request whose wake-up was lost, or a client that never notifies).
     #[arg(long, default_value_t = ServeConfig::DEFAULT_SWEEP_INTERVAL.as_millis() as u64)]
     sweep_ms: u64,
-    /// Clients each instance serves at once (attached clients, and client ports of its attach
-    /// service).
+    /// Clients each instance serves at once (its attach service allows a quarter more client
+    /// ports, at least 4, so that one more client is told too_many_clients).
     #[arg(long, default_value_t = Limits::default().max_clients)]
     max_clients: usize,
     /// iceoryx2 config file (its root path and prefix select the namespace clients must use;
