@@ -152,9 +152,11 @@ struct Step {
 
 /// Every board opening of an attach runs on the control thread, none on the serving thread;
 /// and the steady client's steps are answered while boards are opened: in the attaches' open
-/// windows (each `open_us` long, ending at its `client attached` event) at least as many of
-/// its steps were answered as there were windows (before the control plane had a thread of
-/// its own, an open stalled the serving thread and no step was answered in any window).
+/// windows (each `open_us` long, ending at its `client attached` event) at least four times
+/// as many of its steps were answered as there were windows. With the boards opened on the
+/// serving thread, 15–16 steps were answered in 25 windows (answers written just before an
+/// open and read by the client inside it); with the control thread, 6,000–18,000 (release,
+/// 2-vCPU VM under a parallel build, opens of 2–250 ms on a disk-backed namespace).
 #[test]
 fn attaching_clients_never_hold_up_the_steps_of_a_served_one() {
     tracing::subscriber::set_global_default(Recorder).unwrap();
@@ -210,10 +212,6 @@ fn attaching_clients_never_hold_up_the_steps_of_a_served_one() {
     let attaches = ATTACHES.lock().unwrap().clone();
     // The steady client's attach happened before its steps: it is the first event.
     assert_eq!(attaches.len(), ATTACH_CYCLES + 1, "{attaches:?}");
-    for attach in &attaches {
-        assert_eq!(attach.thread, "ikd-control", "boards opened on {attach:?}");
-        assert_ne!(attach.thread, SERVING_THREAD);
-    }
     let windows: Vec<(Instant, Instant)> = attaches[1..]
         .iter()
         .map(|a| (a.at - a.open, a.at))
@@ -237,8 +235,12 @@ fn attaching_clients_never_hold_up_the_steps_of_a_served_one() {
          open_us of the attaches: {opens:?}; the steady client's longest round trip: {max_rtt:?}",
         steps.len()
     );
+    for attach in &attaches {
+        assert_eq!(attach.thread, "ikd-control", "boards opened on {attach:?}");
+        assert_ne!(attach.thread, SERVING_THREAD);
+    }
     assert!(
-        answered_while_opening >= windows.len(),
+        answered_while_opening >= 4 * windows.len(),
         "only {answered_while_opening} steady steps answered during {} board openings \
          (open_us {opens:?})",
         windows.len()
