@@ -6,6 +6,7 @@
 //! Speed is only ever measured here, never asserted: the tests check the shape and sanity of
 //! the results, and the reader compares against the targets.
 
+pub mod churn;
 pub mod client_role;
 pub mod inproc;
 mod interrupt;

@@ -12,6 +12,7 @@
 //! Every level runs in each placement, the real-time one (`rt-pinned`, SCHED_FIFO server and
 //! clients) included when the OS allows it, with that placement's server polling.
 
+use crate::churn::{Churn, ChurnCount};
 use crate::client_role::{Outcome, Wait};
 use crate::placement::Placement;
 use crate::procfs::{rss_bytes, CpuWindow};
@@ -32,6 +33,9 @@ pub struct Options {
     pub flat_out: Duration,
     pub warmup_steps: usize,
     pub start_in: Duration,
+    /// Whether the extra rows (aligned ticks, echo server, attach churn) run in every
+    /// placement, or only in the first (a quick run).
+    pub extras_in_every_placement: bool,
 }
 
 /// The client's waiting in these runs: the client library's default.
@@ -55,6 +59,9 @@ pub const METHOD: &str = "one `ikd serve` (default polling: 50 us poll window, 5
 pub struct MultiResult {
     /// `ikd`, or `echo`: a server answering without solving, the baseline (see `Answer`).
     pub server: String,
+    /// With attach churn: a further client attached, stepped once and detached every 100 ms
+    /// on the last instance (a second client of it) during the run (`None`: no churn).
+    pub attach_churn: Option<ChurnCount>,
     /// Where the server and the clients ran (see `placement`).
     pub placement: String,
     /// How the server polled (`ikd serve --spin-us`, `--anticipate-us`).
@@ -120,13 +127,36 @@ fn polling(placement: Placement) -> Polling {
     }
 }
 
-/// One level: `instances` served (answering as `answer` says), stepped by `clients` processes
-/// ticking as `ticks` says, placed as `placement` says.
+/// A variant of a level: who answers, and whether a client churns beside the measured ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Variant {
+    answer: Answer,
+    churn: bool,
+}
+
+impl Variant {
+    const IKD: Self = Self {
+        answer: Answer::Solve,
+        churn: false,
+    };
+
+    fn label(self) -> &'static str {
+        match (self.answer, self.churn) {
+            (Answer::Echo, _) => "echo",
+            (Answer::Solve, true) => "churn",
+            (Answer::Solve, false) => "ikd",
+        }
+    }
+}
+
+/// One level: `instances` served (answering as `variant` says; a churning client, if any,
+/// is a second client of the last instance), stepped by `clients` processes ticking as
+/// `ticks` says, placed as `placement` says.
 fn level(
     launcher: &Launcher,
     robot: &Robot,
     options: &Options,
-    (placement, ticks, answer): (Placement, Ticks, Answer),
+    (placement, ticks, variant): (Placement, Ticks, Variant),
     (instances, clients): (usize, usize),
 ) -> anyhow::Result<MultiResult> {
     progress(format!(
@@ -136,13 +166,17 @@ fn level(
         options.duration,
         options.flat_out,
         placement.label(),
-        if answer == Answer::Echo { ", echo server" } else { "" },
+        match variant.label() {
+            "echo" => ", echo server",
+            "churn" => ", with attach churn",
+            _ => "",
+        },
     ));
     let label = format!(
         "multi-{instances}-{}-{}-{}",
         placement.label(),
         ticks.label(),
-        answer.label()
+        variant.label()
     );
     let polling = polling(placement);
     let served = Served::start_answering(
@@ -151,9 +185,16 @@ fn level(
         robot,
         instances,
         (polling, placement),
-        answer,
+        variant.answer,
     )?;
     let groups = split(served.instances(), clients);
+    let churn = variant.churn.then(|| {
+        Churn::start(
+            served.instances()[instances - 1].clone(),
+            served.client_options(),
+            mid_range_request(robot),
+        )
+    });
     let plan = ClientPlan {
         wait: WAIT,
         rate_hz: Some(options.rate_hz),
@@ -177,6 +218,7 @@ fn level(
         ..plan
     };
     let flat = served.run_clients(&groups, &flat_plan, || Ok(()))?;
+    let attach_churn = churn.map(Churn::stop);
     let rtt = pooled_rtt(&paced);
     let mut solve: Vec<u64> = paced
         .iter()
@@ -185,7 +227,8 @@ fn level(
     let steps: u64 = paced.iter().map(|o| o.rtt_ns.len() as u64).sum();
     let elapsed = paced.iter().map(|o| o.elapsed_s).fold(0.0, f64::max);
     Ok(MultiResult {
-        server: answer.label().into(),
+        server: variant.answer.label().into(),
+        attach_churn,
         placement: placement.label().into(),
         polling,
         instances,
@@ -212,6 +255,22 @@ fn level(
     })
 }
 
+/// A valid step for the churning client: the middle of every joint's range, no motion.
+fn mid_range_request(robot: &Robot) -> ikd_client::wire::StepRequest {
+    let solver = robot.solver();
+    let q: Vec<f64> = solver
+        .limits()
+        .joints()
+        .iter()
+        .map(|j| {
+            j.position
+                .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper))
+        })
+        .collect();
+    ikd_client::step_request(&q, &vec![0.0; solver.rows()])
+        .expect("a robot's own joint and task counts fit a request")
+}
+
 /// The rows of a many-robot run.
 pub struct MultiRows {
     /// Every level, staggered ticks, in each placement.
@@ -220,11 +279,13 @@ pub struct MultiRows {
     pub aligned: Vec<MultiResult>,
     /// The largest level, staggered, against the echo server, in each placement.
     pub echo: Vec<MultiResult>,
+    /// The largest level, staggered, with attach churn beside it, in each placement.
+    pub churn: Vec<MultiResult>,
 }
 
 /// Every level with staggered ticks, smallest first, in each placement; then the largest
-/// level with aligned ticks in each placement, and the largest level against the echo server
-/// in each placement.
+/// level with aligned ticks, against the echo server, and with attach churn, in each placement
+/// (or only the first, see [`Options::extras_in_every_placement`]).
 pub fn run(
     launcher: &Launcher,
     robot: &Robot,
@@ -239,22 +300,36 @@ pub fn run(
                 launcher,
                 robot,
                 options,
-                (p, Ticks::Staggered, Answer::Solve),
+                (p, Ticks::Staggered, Variant::IKD),
                 l,
             )
         })
         .collect::<anyhow::Result<_>>()?;
     let largest = options.levels.iter().max().copied();
-    let at_largest = |ticks: Ticks, answer: Answer| {
+    let extra_placements = if options.extras_in_every_placement {
         placements
+    } else {
+        &placements[..placements.len().min(1)]
+    };
+    let at_largest = |ticks: Ticks, variant: Variant| {
+        extra_placements
             .iter()
             .flat_map(|&p| largest.map(|l| (p, l)))
-            .map(|(p, l)| level(launcher, robot, options, (p, ticks, answer), l))
+            .map(|(p, l)| level(launcher, robot, options, (p, ticks, variant), l))
             .collect::<anyhow::Result<Vec<_>>>()
+    };
+    let echo = Variant {
+        answer: Answer::Echo,
+        churn: false,
+    };
+    let churn = Variant {
+        answer: Answer::Solve,
+        churn: true,
     };
     Ok(MultiRows {
         staggered,
-        aligned: at_largest(Ticks::Aligned, Answer::Solve)?,
-        echo: at_largest(Ticks::Staggered, Answer::Echo)?,
+        aligned: at_largest(Ticks::Aligned, Variant::IKD)?,
+        echo: at_largest(Ticks::Staggered, echo)?,
+        churn: at_largest(Ticks::Staggered, churn)?,
     })
 }

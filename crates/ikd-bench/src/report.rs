@@ -1,6 +1,7 @@
 //! The files of a run besides the plots: the JSON of everything measured, and the markdown
 //! tables (printed by `ikd bench`, and written next to the JSON).
 
+use crate::multi::MultiResult;
 use crate::results::Results;
 use anyhow::Context;
 use std::fmt::Write;
@@ -94,11 +95,16 @@ fn multi_table(r: &Results) -> String {
          | server | placement | server polling | instances | clients | ticks | rate | achieved | deadline misses (of ticks; skipped) | p50 | p99 | p99.9 | server CPU | server RSS (peak) | flat out |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for m in r.multi.iter().chain(&r.multi_aligned).chain(&r.multi_echo) {
+    let rows = r.multi.iter().chain(&r.multi_aligned);
+    for m in rows.chain(&r.multi_echo).chain(&r.multi_churn) {
+        let server = match &m.attach_churn {
+            Some(churn) => format!("{} + attach churn ({} cycles)", m.server, churn.cycles),
+            None => m.server.clone(),
+        };
         let _ = writeln!(
             out,
             "| {} | {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {}; {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",
-            m.server,
+            server,
             m.placement,
             m.polling.spin_us,
             m.polling.anticipate_us,
@@ -141,25 +147,41 @@ fn multi_table(r: &Results) -> String {
              request ok without solving: the misses and tails of the machine and the transport. What \
              ikd adds (ikd's staggered row minus echo's):",
         );
-        for echo in &r.multi_echo {
-            let ikd = r
-                .multi
-                .iter()
-                .find(|m| m.placement == echo.placement && m.instances == echo.instances);
-            if let Some(ikd) = ikd {
-                let _ = write!(
-                    out,
-                    " {} {:+} misses, p99 {:+.1} µs;",
-                    echo.placement,
-                    ikd.deadline_misses as i64 - echo.deadline_misses as i64,
-                    (ikd.p99_ns as f64 - echo.p99_ns as f64) / 1e3,
-                );
-            }
-        }
-        out.pop();
-        out.push_str(".\n");
+        out.push_str(&differences(&r.multi, &r.multi_echo));
+    }
+    if !r.multi_churn.is_empty() {
+        out.push_str(
+            "\n*attach churn*: the same run while one more client connects, steps once and \
+             disconnects every 100 ms, as a second client of the last instance (attaching and \
+             releasing are the control thread's work). What churn adds (the churn row minus ikd's staggered \
+             row):",
+        );
+        out.push_str(&differences(&r.multi_churn, &r.multi));
     }
     out.push('\n');
+    out
+}
+
+/// " placement ±misses, p99 ±µs;" for each row of `rows` that has a row of the same placement
+/// and size in `bases` (the base subtracted), ending in a full stop.
+fn differences(rows: &[MultiResult], bases: &[MultiResult]) -> String {
+    let mut out = String::new();
+    for row in rows {
+        let base = bases
+            .iter()
+            .find(|b| b.placement == row.placement && b.instances == row.instances);
+        if let Some(base) = base {
+            let _ = write!(
+                out,
+                " {} {:+} misses, p99 {:+.1} µs;",
+                row.placement,
+                row.deadline_misses as i64 - base.deadline_misses as i64,
+                (row.p99_ns as f64 - base.p99_ns as f64) / 1e3,
+            );
+        }
+    }
+    out.pop();
+    out.push_str(".\n");
     out
 }
 

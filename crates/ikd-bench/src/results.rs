@@ -30,6 +30,9 @@ pub struct Results {
     /// The largest level, staggered, against a server that answers without solving: what
     /// the machine and the transport cost, apart from ikd.
     pub multi_echo: Vec<MultiResult>,
+    /// The largest level, staggered, while one more client attaches and detaches every 100 ms
+    /// (on the last instance): the data plane's exposure to the control plane.
+    pub multi_churn: Vec<MultiResult>,
     /// Why the many-robot section, selected, has no real-time (`rt-pinned`) rows.
     pub multi_realtime_skipped: Option<String>,
     /// The Python client's round trips, per wait mode.

@@ -171,10 +171,7 @@ impl Served {
     /// after every instance's endpoints, so one answer naming them all means all are served
     /// (one round trip, instead of attaching to each of up to 64 instances in turn).
     fn wait_ready(&mut self) -> anyhow::Result<()> {
-        let options = ClientOptions {
-            iceoryx: Some(self.namespace.config().clone()),
-            ..ClientOptions::default()
-        };
+        let options = self.client_options();
         let deadline = Instant::now() + SERVER_READY;
         loop {
             self.server.check_running()?;
@@ -207,6 +204,14 @@ impl Served {
 
     pub fn instances(&self) -> &[String] {
         &self.instances
+    }
+
+    /// Options for a client of this server (its namespace).
+    pub fn client_options(&self) -> ClientOptions {
+        ClientOptions {
+            iceoryx: Some(self.namespace.config().clone()),
+            ..ClientOptions::default()
+        }
     }
 
     /// The iceoryx2 config file of the server's namespace, which clients must use.

@@ -100,6 +100,7 @@ impl Plan {
                 flat_out: duration.map_or(secs(flat), |d| d / 2),
                 warmup_steps: 50,
                 start_in: secs(start_in),
+                extras_in_every_placement: !quick,
             },
             python: python::Options {
                 steps: if quick { 2_000 } else { 10_000 },
@@ -133,8 +134,8 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             step.extend(inproc::run_robot(&robot, plan.inproc)?);
         }
     }
-    let (mut ipc, mut multi, mut multi_aligned, mut multi_echo) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut multi_echo, mut multi_churn) = (Vec::new(), Vec::new());
     let (mut python, mut python_skipped) = (Vec::new(), None);
     let placements = Placement::available();
     // Real-time scheduling only for the many-robot section, whose target it is for.
@@ -161,7 +162,8 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         }
         if options.sections.multi {
             let rows = multi::run(&launcher, &robot, &plan.multi, &multi_placements)?;
-            (multi, multi_aligned, multi_echo) = (rows.staggered, rows.aligned, rows.echo);
+            (multi, multi_aligned) = (rows.staggered, rows.aligned);
+            (multi_echo, multi_churn) = (rows.echo, rows.churn);
         }
         if options.sections.python {
             let python_exe = options.python.as_deref();
@@ -195,6 +197,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         multi,
         multi_aligned,
         multi_echo,
+        multi_churn,
         multi_realtime_skipped,
         python,
         python_skipped,

@@ -199,21 +199,19 @@ fn multi_section_has_every_level_and_placement() {
         .iter()
         .map(|m| m["placement"].as_str().unwrap())
         .collect();
-    assert_eq!(
-        aligned_placements, placements,
-        "one aligned row per placement"
-    );
+    // A quick run has the extra rows in the first placement only.
+    assert_eq!(aligned_placements, ["shared"], "one aligned row, shared");
     for m in aligned {
         assert_eq!(m["ticks"], "aligned", "{m}");
         assert_eq!(m["errors"], 0, "{m}");
     }
-    // The echo server's baseline: the largest level again, staggered, in every placement.
+    // The echo server's baseline: the largest level again, staggered.
     let echo = list(&results, "multi_echo");
     let echo_placements: Vec<&str> = echo
         .iter()
         .map(|m| m["placement"].as_str().unwrap())
         .collect();
-    assert_eq!(echo_placements, placements, "one echo row per placement");
+    assert_eq!(echo_placements, ["shared"], "one echo row, shared");
     for m in echo {
         assert_eq!(
             (&m["server"], &m["ticks"]),
@@ -225,8 +223,29 @@ fn multi_section_has_every_level_and_placement() {
         positive(m, "p99_ns");
     }
     assert!(md.contains("What ikd adds"), "no ikd-minus-echo line");
+    // Attach churn beside the largest level: the churning client attached and stepped, and
+    // the measured clients kept being served.
+    let churn = list(&results, "multi_churn");
+    let churn_placements: Vec<&str> = churn
+        .iter()
+        .map(|m| m["placement"].as_str().unwrap())
+        .collect();
+    assert_eq!(churn_placements, ["shared"], "one churn row, shared");
+    for m in churn {
+        assert_eq!(
+            (&m["server"], &m["instances"]),
+            (&"ikd".into(), &64.into()),
+            "{m}"
+        );
+        let cycles = m["attach_churn"]["cycles"].as_u64().unwrap();
+        assert!(cycles > 0, "{m}");
+        assert_eq!(m["attach_churn"]["failures"], 0, "{m}");
+        assert_eq!(m["errors"], 0, "{m}");
+    }
+    assert!(md.contains("What churn adds"), "no churn line");
     for m in multi {
         assert_eq!(m["server"], "ikd", "{m}");
+        assert!(m["attach_churn"].is_null(), "{m}");
     }
 }
 
