@@ -94,6 +94,10 @@ pub struct Outcome {
     pub skipped: u64,
     /// Wall time of the timed run (s).
     pub elapsed_s: f64,
+    /// Instances this client could not connect to (after [`ATTACH_ATTEMPTS`] attempts each):
+    /// not stepped, and reported rather than ending the run.
+    #[serde(default)]
+    pub unreachable: Vec<String>,
 }
 
 fn unix_ns() -> u128 {
@@ -123,9 +127,11 @@ fn connect_patiently(name: &str, options: &ClientOptions) -> anyhow::Result<Clie
     }
 }
 
-/// One instance: its connection and its path, each step a prepared request.
+/// One instance: its connection, its tick's offset in the period and its path, each step a
+/// prepared request.
 struct Stepped {
     client: Client,
+    phase_ns: u64,
     requests: Vec<StepRequest>,
     next: usize,
 }
@@ -161,21 +167,23 @@ pub fn run(job: &Job) -> anyhow::Result<Outcome> {
         wait: job.wait.strategy(),
         iceoryx: ikd_client::iceoryx_config(Some(&job.iceoryx_config))?,
     };
-    let mut stepped = job
-        .instances
-        .iter()
-        .enumerate()
-        .map(|(i, name)| {
-            let client = connect_patiently(name, &options)?;
-            // Instances start at different points of the path, as independent robots would.
-            let next = i * PATH_STEPS / job.instances.len().max(1);
-            Ok(Stepped {
+    let mut stepped = Vec::with_capacity(job.instances.len());
+    let mut unreachable = Vec::new();
+    for (i, (name, &phase_ns)) in job.instances.iter().zip(&job.phases_ns).enumerate() {
+        match connect_patiently(name, &options) {
+            Ok(client) => stepped.push(Stepped {
                 client,
+                phase_ns,
                 requests: requests.clone(),
-                next,
-            })
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+                // Instances start at different points of the path, as independent robots would.
+                next: i * PATH_STEPS / job.instances.len().max(1),
+            }),
+            Err(e) => {
+                progress(format!("client: {name} not measured: {e:#}"));
+                unreachable.push(name.clone());
+            }
+        }
+    }
     for s in &mut stepped {
         for _ in 0..job.warmup_steps {
             s.step().context("warm-up step")?;
@@ -193,10 +201,12 @@ pub fn run(job: &Job) -> anyhow::Result<Outcome> {
     let start = Instant::now()
         .checked_sub(late)
         .unwrap_or_else(Instant::now);
-    Ok(match job.rate_hz {
+    let mut outcome = match job.rate_hz {
         Some(hz) => paced(job, &mut stepped, start, Duration::from_secs_f64(1.0 / hz)),
         None => back_to_back(job, &mut stepped),
-    })
+    };
+    outcome.unreachable = unreachable;
+    Ok(outcome)
 }
 
 /// Ends timed sleeps on time: Linux lets a sleep end up to the thread's timer slack late
@@ -326,11 +336,11 @@ fn paced(job: &Job, stepped: &mut [Stepped], start: Instant, period: Duration) -
     let spin_below = spin_below();
     let mut out = outcome_for(periods as usize * stepped.len());
     'run: for k in 0..periods {
-        for (s, &phase) in stepped.iter_mut().zip(&job.phases_ns) {
+        for s in stepped.iter_mut() {
             if out.rtt_ns.len() >= max_steps {
                 break 'run;
             }
-            let tick = start + period * k + Duration::from_nanos(phase);
+            let tick = start + period * k + Duration::from_nanos(s.phase_ns);
             let end = tick + period;
             if Instant::now() >= end {
                 out.deadline_misses += 1;
@@ -362,4 +372,35 @@ pub fn main(job_json: &str) -> anyhow::Result<()> {
     }
     let text = serde_json::to_string(&outcome)?;
     std::fs::write(&job.output, text).with_context(|| format!("writing {}", job.output.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An instance no server serves is reported as not measured, and the client still
+    /// steps the others (here: none) instead of ending the run with an error.
+    #[test]
+    fn an_unreachable_instance_is_reported_not_fatal() {
+        let namespace = ikd_client::Namespace::unique_without_scans("ikdrole").unwrap();
+        let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+        let job = Job {
+            iceoryx_config: namespace.config_file().to_path_buf(),
+            robots_dir: repo.join("robots"),
+            robot: "tr400".into(),
+            instances: vec!["nobody".into()],
+            phases_ns: vec![0],
+            wait: Wait::Spin,
+            rate_hz: Some(1_000.0),
+            warmup_steps: 1,
+            start_unix_ns: unix_ns(),
+            duration_ms: 5,
+            max_steps: None,
+            timeout_ms: 100,
+            output: namespace.dir().join("outcome.json"),
+        };
+        let outcome = run(&job).unwrap();
+        assert_eq!(outcome.unreachable, ["nobody"]);
+        assert!(outcome.rtt_ns.is_empty() && outcome.errors == 0);
+    }
 }

@@ -84,6 +84,9 @@ pub struct MultiResult {
     /// Completed steps of the paced run.
     pub steps: u64,
     pub errors: u64,
+    /// Instances a client could not connect to (after its attempts): not measured, and left
+    /// out of `scheduled`, the misses and the quantiles.
+    pub unreachable: Vec<String>,
     /// Round trip percentiles over every step of every instance.
     pub p50_ns: u64,
     pub p99_ns: u64,
@@ -106,6 +109,12 @@ fn pooled_rtt(outcomes: &[Outcome]) -> Summary {
         .flat_map(|o| o.rtt_ns.iter().copied())
         .collect();
     Summary::of(&mut rtt)
+}
+
+/// Of `instances`, those the clients reached (at least one, for a rate per instance).
+fn measured(instances: usize, outcomes: &[Outcome]) -> usize {
+    let unreachable: usize = outcomes.iter().map(|o| o.unreachable.len()).sum();
+    instances.saturating_sub(unreachable).max(1)
 }
 
 /// Steps per second of all clients together (each over its own timed run).
@@ -236,12 +245,16 @@ fn level(
         rate_hz: options.rate_hz,
         ticks: ticks.label().into(),
         duration_s: elapsed,
-        achieved_hz: steps_per_s(&paced) / instances as f64,
+        achieved_hz: steps_per_s(&paced) / measured(instances, &paced) as f64,
         deadline_misses: paced.iter().map(|o| o.deadline_misses).sum(),
         skipped: paced.iter().map(|o| o.skipped).sum(),
         scheduled: steps + paced.iter().map(|o| o.errors + o.skipped).sum::<u64>(),
         steps,
         errors: paced.iter().chain(&flat).map(|o| o.errors).sum(),
+        unreachable: paced
+            .iter()
+            .flat_map(|o| o.unreachable.iter().cloned())
+            .collect(),
         p50_ns: rtt.p50_ns,
         p99_ns: rtt.p99_ns,
         p999_ns: rtt.p999_ns,

@@ -97,10 +97,13 @@ fn multi_table(r: &Results) -> String {
     );
     let rows = r.multi.iter().chain(&r.multi_aligned);
     for m in rows.chain(&r.multi_echo).chain(&r.multi_churn) {
-        let server = match &m.attach_churn {
+        let mut server = match &m.attach_churn {
             Some(churn) => format!("{} + attach churn ({} cycles)", m.server, churn.cycles),
             None => m.server.clone(),
         };
+        if !m.unreachable.is_empty() {
+            let _ = write!(server, "; not measured: {}", m.unreachable.join(", "));
+        }
         let _ = writeln!(
             out,
             "| {} | {} | {} / {} µs | {} | {} | {} | {} Hz | {:.1} Hz | {} of {}; {} | {} | **{}** | {} | {:.0}% | {:.1} MB ({:.1}) | {:.0} steps/s |",

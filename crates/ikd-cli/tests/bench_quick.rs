@@ -188,6 +188,7 @@ fn multi_section_has_every_level_and_placement() {
         positive(m, "flat_out_steps_per_s");
         assert!(m["deadline_misses"].is_u64(), "{m}");
         assert_eq!(m["errors"], 0, "{m}");
+        assert_eq!(m["unreachable"], serde_json::json!([]), "{m}");
         // Misses are counted against every scheduled tick, completed or skipped.
         let (scheduled, steps) = (m["scheduled"].as_u64(), m["steps"].as_u64());
         assert!(scheduled >= steps && steps > Some(0), "{m}");
