@@ -86,6 +86,12 @@ fn refused(args: &[&str], needle: &str) {
     assert!(line.contains(needle), "{args:?}: {line:?} lacks {needle:?}");
 }
 
+/// `ikd fk FILE` on a chain `a` → `b` at q = 0: for files that must be refused before that
+/// chain is looked for.
+fn fk_at(file: &str) -> [&str; 8] {
+    ["fk", file, "--base", "a", "--tip", "b", "--q", "0"]
+}
+
 fn with_robots<'a>(args: &[&'a str], robots: &'a str) -> Vec<&'a str> {
     [args, &["--robots", robots]].concat()
 }
@@ -211,30 +217,12 @@ fn errors_are_one_line_with_control_characters_escaped() {
 
     // ESC [31m (red) and BEL in a file name.
     refused(
-        &[
-            "fk",
-            "/nowhere/\u{1b}[31mred\u{7}.urdf",
-            "--base",
-            "a",
-            "--tip",
-            "b",
-            "--q",
-            "0",
-        ],
+        &fk_at("/nowhere/\u{1b}[31mred\u{7}.urdf"),
         "\\u{1b}[31mred\\u{7}",
     );
     // A path that is not there is said to be missing, not taken for a profile name.
     refused(
-        &[
-            "fk",
-            "/nowhere/arm.urdf",
-            "--base",
-            "a",
-            "--tip",
-            "b",
-            "--q",
-            "0",
-        ],
+        &fk_at("/nowhere/arm.urdf"),
         "cannot read URDF file /nowhere/arm.urdf: No such file",
     );
 }
@@ -331,35 +319,11 @@ fn deep_long_and_large_documents_end_with_an_answer() {
     let large = dir.join("large.urdf");
     let file = std::fs::File::create(&large).unwrap();
     file.set_len(64 * 1024 * 1024 + 1).unwrap();
-    refused(
-        &[
-            "fk",
-            large.to_str().unwrap(),
-            "--base",
-            "a",
-            "--tip",
-            "b",
-            "--q",
-            "0",
-        ],
-        "is larger than",
-    );
+    refused(&fk_at(large.to_str().unwrap()), "is larger than");
     assert_no_file(Path::new("/dev/zero"));
 }
 
 /// `/dev/zero` (endless) is refused as not a file, before a byte is read.
 fn assert_no_file(device: &Path) {
-    refused(
-        &[
-            "fk",
-            device.to_str().unwrap(),
-            "--base",
-            "a",
-            "--tip",
-            "b",
-            "--q",
-            "0",
-        ],
-        "is not a regular file",
-    );
+    refused(&fk_at(device.to_str().unwrap()), "is not a regular file");
 }

@@ -6,19 +6,18 @@
 //! thread that opened them; a `tracing` subscriber of this test binary (its own, so nothing
 //! else sees it) records each such event with its thread and time.
 
+mod support;
+
 use ikd_client::{step_request, Client, ClientOptions, Namespace, WaitStrategy};
-use ikd_profile::Robot;
-use ikd_service::{InstanceSpec, ServeConfig, ServeError, Server};
-use std::path::Path as StdPath;
+use ikd_service::{InstanceSpec, ServeConfig};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use support::{tr400, Running, SERVING_THREAD};
 use tracing::field::{Field, Visit};
 use tracing::{span, Event, Level, Metadata, Subscriber};
 
 /// The serving thread's name in this test.
-const SERVING_THREAD: &str = "test-serving";
 const ATTACH_CYCLES: usize = 25;
 
 /// A `client attached` event: on which thread, when, and how long its boards took to open.
@@ -87,57 +86,6 @@ impl Subscriber for Recorder {
     fn enter(&self, _: &span::Id) {}
 
     fn exit(&self, _: &span::Id) {}
-}
-
-fn tr400() -> Arc<Robot> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../robots/tr400/profile.toml"
-    );
-    Arc::new(Robot::from_profile(StdPath::new(path)).unwrap())
-}
-
-struct Running {
-    shutdown: Arc<AtomicBool>,
-    thread: Option<JoinHandle<Result<Vec<ikd_service::InstanceReport>, ServeError>>>,
-}
-
-impl Running {
-    fn start(config: ServeConfig) -> Self {
-        let shutdown = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&shutdown);
-        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-        let thread = std::thread::Builder::new()
-            .name(SERVING_THREAD.into())
-            .spawn(move || {
-                let server = Server::start(config);
-                let _ = ready_tx.send(server.as_ref().err().map(|e| e.to_string()));
-                server?.run(&flag)
-            })
-            .unwrap();
-        let started = ready_rx
-            .recv_timeout(Duration::from_secs(20))
-            .expect("server start");
-        assert_eq!(started, None, "server failed to start");
-        Self {
-            shutdown,
-            thread: Some(thread),
-        }
-    }
-
-    fn stop(mut self) -> Vec<ikd_service::InstanceReport> {
-        self.shutdown.store(true, Ordering::Relaxed);
-        self.thread.take().unwrap().join().unwrap().unwrap()
-    }
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        self.shutdown.store(true, Ordering::Relaxed);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
 }
 
 const Q: [f64; 5] = [0.0, -0.1, 0.1, -0.1, std::f64::consts::FRAC_PI_2 - 0.4];

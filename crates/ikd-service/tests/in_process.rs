@@ -1,67 +1,19 @@
 //! The server loop and the Rust client in one process (server on its own thread), each test
 //! in its own iceoryx2 namespace.
 
+mod support;
+
 use ikd_client::{step_request, Client, ClientError, ClientOptions, Namespace, WaitStrategy};
-use ikd_profile::Robot;
-use ikd_service::{serve, InstanceSpec, ServeConfig, ServeError, Server};
+use ikd_service::{serve, InstanceSpec, ServeConfig, ServeError};
 use ikd_solver::{Overrides, StepInput};
 use ikd_wire::codes::status;
-use std::path::Path as StdPath;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+use support::{tr400, Running};
 
 fn namespace() -> Namespace {
     Namespace::unique("ikdsvc").unwrap()
-}
-
-fn tr400() -> Arc<Robot> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../robots/tr400/profile.toml"
-    );
-    Arc::new(Robot::from_profile(StdPath::new(path)).unwrap())
-}
-
-struct Running {
-    shutdown: Arc<AtomicBool>,
-    thread: Option<JoinHandle<Result<Vec<ikd_service::InstanceReport>, ServeError>>>,
-}
-
-impl Running {
-    fn start(config: ServeConfig) -> Self {
-        let shutdown = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&shutdown);
-        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-        let thread = std::thread::spawn(move || {
-            let server = Server::start(config);
-            let _ = ready_tx.send(server.as_ref().err().map(|e| e.to_string()));
-            server?.run(&flag)
-        });
-        let started = ready_rx
-            .recv_timeout(Duration::from_secs(20))
-            .expect("server start");
-        assert_eq!(started, None, "server failed to start");
-        Self {
-            shutdown,
-            thread: Some(thread),
-        }
-    }
-
-    fn stop(mut self) -> Vec<ikd_service::InstanceReport> {
-        self.shutdown.store(true, Ordering::Relaxed);
-        self.thread.take().unwrap().join().unwrap().unwrap()
-    }
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        self.shutdown.store(true, Ordering::Relaxed);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
 }
 
 fn config(ns: &Namespace, names: &[&str]) -> ServeConfig {
