@@ -1,7 +1,7 @@
 """No shared-memory slot, board, port or node outlives its use.
 
 The server's QoS limits are small (``docs/protocol.md``: 1 request in flight per attach or
-discovery client, 16 client ports per attach service, 16 attached clients per instance, 96
+discovery client, 16 client ports per attach service, 12 attached clients per instance, 96
 nodes per service) and exceeding one is an error, not a wait. So a client leaking one
 pending response per request, or one port, board or node per client, fails within a few
 calls; these tests run far more calls than the limits, and first show that the limits are

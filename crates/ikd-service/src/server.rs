@@ -93,7 +93,11 @@ impl Limits {
 impl Default for Limits {
     fn default() -> Self {
         Self {
-            max_clients: 16,
+            // With the spare ports, 16 client ports per attach service. Each port costs the
+            // server about 8 kB per instance: an idle 64-instance server uses 26.8 MB at 20
+            // ports (max_clients 16), 24.8 MB at 16 and 23.1 MB at 12 (release, 2-vCPU EPYC
+            // VM, 2026-12-18).
+            max_clients: 12,
             max_nodes: 96,
             max_discovery_servers: 16,
             expired_connections: 4,
