@@ -37,7 +37,12 @@ impl Churn {
         let stop = Arc::new(AtomicBool::new(false));
         let stopping = Arc::clone(&stop);
         let thread = std::thread::spawn(move || {
-            lowest_priority();
+            // Nice 19: the churning client's own work (creating its node, boards and ports, a
+            // millisecond or more of CPU per connection) runs only when the measured clients
+            // and the server leave a CPU idle, so that the rows measure what attaching costs
+            // the server, not the CPU the newcomer takes on a 2-core machine. Lowering
+            // one's own priority is never refused on Linux.
+            let _ = ikd_service::set_thread_nice(19);
             let mut count = ChurnCount::default();
             let mut next = Instant::now();
             while !stopping.load(Ordering::Relaxed) {
@@ -57,18 +62,5 @@ impl Churn {
     pub fn stop(self) -> ChurnCount {
         self.stop.store(true, Ordering::Relaxed);
         self.thread.join().unwrap_or_default()
-    }
-}
-
-/// Lowers the calling thread to nice 19: the churning client's own work (creating its node,
-/// boards and ports, a millisecond or more of CPU per connection) then runs only when the
-/// measured clients and the server leave a CPU idle, so that the rows measure what attaching
-/// costs the server, not the CPU the newcomer takes on a 2-core machine.
-fn lowest_priority() {
-    // SAFETY: gettid takes no arguments; setpriority with PRIO_PROCESS and a thread id changes
-    // only that thread's nice value (Linux), and a refusal leaves it as it was.
-    unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        libc::setpriority(libc::PRIO_PROCESS, tid, 19);
     }
 }

@@ -156,6 +156,15 @@ impl Variant {
             (Answer::Solve, false) => "ikd",
         }
     }
+
+    /// How the progress line names the variant (nothing for the plain run).
+    fn describe(self) -> &'static str {
+        match (self.answer, self.churn) {
+            (Answer::Echo, _) => ", echo server",
+            (Answer::Solve, true) => ", with attach churn",
+            (Answer::Solve, false) => "",
+        }
+    }
 }
 
 /// One level: `instances` served (answering as `variant` says; a churning client, if any,
@@ -175,11 +184,7 @@ fn level(
         options.duration,
         options.flat_out,
         placement.label(),
-        match variant.label() {
-            "echo" => ", echo server",
-            "churn" => ", with attach churn",
-            _ => "",
-        },
+        variant.describe(),
     ));
     let label = format!(
         "multi-{instances}-{}-{}-{}",

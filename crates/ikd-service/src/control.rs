@@ -468,20 +468,11 @@ fn discovery_answer(
 /// whose cores are all busy the control plane's work (opening and closing a newcomer's boards
 /// and ports, a millisecond or more of CPU per attach) takes CPU only that the data plane
 /// leaves. Attaching is then slower under full load, never the steps.
-const CONTROL_NICE: libc::c_int = 10;
+const CONTROL_NICE: i32 = 10;
 
 /// Lowers the calling thread to [`CONTROL_NICE`] (a refusal is logged).
 fn yield_to_the_data_plane() {
-    // SAFETY: gettid takes no arguments; setpriority with PRIO_PROCESS and a thread id changes
-    // only that thread's nice value on Linux.
-    let rc = unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        libc::setpriority(libc::PRIO_PROCESS, tid, CONTROL_NICE)
-    };
-    if rc < 0 {
-        tracing::warn!(
-            error = %std::io::Error::last_os_error(),
-            "the control thread keeps the serving thread's nice value"
-        );
+    if let Err(error) = crate::realtime::set_thread_nice(CONTROL_NICE) {
+        tracing::warn!(%error, "the control thread keeps the serving thread's nice value");
     }
 }

@@ -25,7 +25,7 @@ mod wakeup;
 pub use check::Refusal;
 pub use error::ServeError;
 pub use instance::Instance;
-pub use realtime::{Realtime, RealtimeError, Setting};
+pub use realtime::{set_thread_nice, Realtime, RealtimeError, Setting};
 pub use server::{serve, InstanceReport, InstanceSpec, Limits, ServeConfig, Server};
 pub use stats::{Histogram, Stats};
 

@@ -180,6 +180,22 @@ impl Scheduling {
     }
 }
 
+/// Sets the calling thread's nice value (Linux: per thread), e.g. to let a busy CPU go to
+/// other threads first.
+pub fn set_thread_nice(nice: i32) -> io::Result<()> {
+    // SAFETY: gettid takes no arguments; setpriority with PRIO_PROCESS and a thread id changes
+    // only that thread's nice value on Linux, and a refusal leaves it as it was.
+    let rc = unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS, tid, nice)
+    };
+    if rc < 0 {
+        Err(io::Error::last_os_error())
+    } else {
+        Ok(())
+    }
+}
+
 /// Restricts the calling thread to `cpu`, which must be one the process may use.
 fn pin(cpu: usize) -> Result<(), RealtimeError> {
     // SAFETY: cpu_set_t is plain bits; zeroed is the empty set.
