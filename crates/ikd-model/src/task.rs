@@ -152,8 +152,8 @@ impl Task {
     }
 
     /// Fills the m×n task Jacobian from the 6×n base-axes geometric Jacobian and the tip
-    /// rotation (base ← tip). A tool-frame row is the tool axis dotted with the block. Column
-    /// by column, as both matrices are stored: each geometric column is read once.
+    /// rotation (base ← tip): each column is [`Task::project_twist`] of a geometric column.
+    /// Column by column, as both matrices are stored: each geometric column is read once.
     pub fn task_jacobian(
         &self,
         geometric: faer::MatRef<'_, f64>,
@@ -170,14 +170,32 @@ impl Task {
                 .zip(source.iter())
                 .for_each(|(t, g)| *t = *g);
             for (entry, c) in out.as_mut().col_mut(j).iter_mut().zip(&self.components) {
-                let block = &twist[c.block()..c.block() + 3];
-                *entry = match c.frame {
-                    Frame::Base => block[c.axis_index()],
-                    Frame::Tool => {
-                        let axis = tip_rotation.column(c.axis_index());
-                        axis[0] * block[0] + axis[1] * block[1] + axis[2] * block[2]
-                    }
-                };
+                *entry = c.of_twist(&twist, tip_rotation);
+            }
+        }
+    }
+
+    /// The task's components of a base-axes twist `[vx vy vz wx wy wz]` at a tip rotation
+    /// (base ← tip), into `out[..m]`: the rows the task Jacobian maps joint motion to, so that
+    /// a pose error projected this way is the δx a step removes.
+    pub fn project_twist(&self, twist: &[f64; 6], tip_rotation: &Matrix3<f64>, out: &mut [f64]) {
+        for (value, c) in out.iter_mut().zip(&self.components) {
+            *value = c.of_twist(twist, tip_rotation);
+        }
+    }
+}
+
+impl Component {
+    /// This component of a base-axes twist: a base row reads it, a tool row is the tool axis
+    /// dotted with the linear or angular block.
+    #[inline]
+    fn of_twist(self, twist: &[f64; 6], tip_rotation: &Matrix3<f64>) -> f64 {
+        let block = &twist[self.block()..self.block() + 3];
+        match self.frame {
+            Frame::Base => block[self.axis_index()],
+            Frame::Tool => {
+                let axis = tip_rotation.column(self.axis_index());
+                axis[0] * block[0] + axis[1] * block[1] + axis[2] * block[2]
             }
         }
     }

@@ -13,6 +13,7 @@
 mod error;
 mod jacobi;
 mod limits;
+pub mod pose;
 pub mod region;
 mod report;
 mod settings;
@@ -21,6 +22,7 @@ mod svd;
 
 pub use error::SolveError;
 pub use limits::{JointLimit, JointLimits};
+pub use pose::{PoseOptions, PoseReport, PoseRequest, PoseStop, PoseWorkspace};
 pub use region::Policy;
 pub use report::StepReport;
 pub use settings::{LambdaRule, Mode, Overrides, SigmaHat, StepSettings, WeightRule};

@@ -32,11 +32,11 @@ pub struct StepInput<'a> {
 pub struct Workspace {
     chain_data: ChainData,
     geometric: Mat<f64>,
-    task_jacobian: Mat<f64>,
+    pub(crate) task_jacobian: Mat<f64>,
     weighted: Mat<f64>,
     svds: Decompositions,
     weighted_dx: [f64; MAX_TASK_ROWS],
-    report: StepReport,
+    pub(crate) report: StepReport,
 }
 
 /// A step's two decompositions.

@@ -1,0 +1,550 @@
+//! Pose IK: joint positions within limits that bring the tip to a target pose, by iterating
+//! the weighted DLS step (the same stages as [`Solver::step`]) on the pose error.
+//!
+//! One attempt, from the seed or from a random q:
+//! 1. evaluate FK and J at q; the error twist `[p* − p; θa]` (base axes) projected on the
+//!    task's components is the step's δx, and its linear and angular norms are the position
+//!    and rotation errors: below the tolerance, the attempt has converged;
+//! 2. if the error grew since the last accepted q, go back and take half the last δq
+//!    (at most [`MAX_HALVINGS`] times in a row): the step-size control;
+//! 3. otherwise accept q and step: the SVD of W₀J, σ̂, the singular-region λ and W, δq in
+//!    SVD form, as in a served step; so iterations cross singular configurations damped
+//!    instead of taking the pseudo-inverse's huge steps;
+//! 4. joints at a bound that δq pushes further out are taken out of J (their columns
+//!    zeroed) and δq is solved again, so that the other joints make up for them: clipping
+//!    alone would leave the arm pressed against the limit (KDL NR_JL's failure);
+//! 5. δq is scaled uniformly to at most [`MAX_JOINT_STEP`] per joint, then clipped into the
+//!    ranges; continuous joints are wrapped into (−π, π].
+//!
+//! An attempt that has not halved its error in [`STALL_WINDOW`] iterations, or has run
+//! `max_iterations`, is abandoned for a restart at uniform random joint positions, until
+//! the time budget or `max_restarts` is spent. The random sequence is seeded from the request
+//! (target and seed), so the same request gives the same answer; only a search the budget cuts
+//! short depends on the machine's speed.
+
+mod random;
+
+use crate::{JointLimits, SolveError, Solver, StepInput, StepSettings, Workspace, MAX_JOINTS};
+use ikd_model::{Motion, Pose, MAX_TASK_ROWS, ROTATION_TOLERANCE};
+use random::SplitMix64;
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+
+/// Most halvings of one step before a worse q is accepted anyway (1/8 of the step).
+pub const MAX_HALVINGS: u32 = 3;
+/// Largest change of one joint in one iteration (rad or m), or half its range if smaller.
+pub const MAX_JOINT_STEP: f64 = 0.5;
+/// Iterations an attempt has to halve its error in before it is abandoned.
+pub const STALL_WINDOW: u32 = 10;
+
+/// What a pose solve may spend and must reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseOptions {
+    /// Largest position error (m) and rotation error (rad) of a converged solution.
+    pub tolerance: f64,
+    /// The solve's time budget, checked before every iteration: a solve returns within it
+    /// and one iteration (microseconds).
+    pub timeout: Duration,
+    /// Most restarts at random joint positions after the seed's attempt.
+    pub max_restarts: u32,
+    /// Most iterations of one attempt.
+    pub max_iterations: u32,
+}
+
+impl PoseOptions {
+    /// TRAC-IK's defaults (tolerance 1e-5, 5 ms), restarts until the budget is spent.
+    pub const DEFAULT: Self = Self {
+        tolerance: 1e-5,
+        timeout: Duration::from_millis(5),
+        max_restarts: u32::MAX,
+        max_iterations: 100,
+    };
+}
+
+impl Default for PoseOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// What a pose solve asks: the target and where to start.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseRequest<'a> {
+    /// The tip pose wanted, in the base frame. Its rotation must be orthonormal within
+    /// [`ROTATION_TOLERANCE`]; it is orthonormalised before use.
+    pub target: &'a Pose,
+    /// Joint positions to start from, within the ranges; `None` for the middle of each range
+    /// (0 for a continuous joint).
+    pub seed: Option<&'a [f64]>,
+    pub options: PoseOptions,
+}
+
+/// Why a pose solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PoseStop {
+    /// The error is within the tolerance.
+    Converged,
+    /// The time budget was spent.
+    TimedOut,
+    /// Every allowed restart was tried.
+    OutOfRestarts,
+}
+
+impl PoseStop {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PoseStop::Converged => "converged",
+            PoseStop::TimedOut => "timed_out",
+            PoseStop::OutOfRestarts => "out_of_restarts",
+        }
+    }
+}
+
+/// The result of a pose solve. On failure, q is the best one found (least error), still
+/// within the ranges.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseReport {
+    pub joints: usize,
+    /// The solution (first `joints` entries).
+    pub q: [f64; MAX_JOINTS],
+    pub stop: PoseStop,
+    /// |p* − p| over the task's linear components (m).
+    pub position_error: f64,
+    /// The rotation error over the task's angular components (rad); for a task with all
+    /// three, the angle between the two rotations.
+    pub rotation_error: f64,
+    /// Iterations (evaluations of FK and J) over all attempts.
+    pub iterations: u32,
+    /// Attempts after the seed's.
+    pub restarts: u32,
+    pub elapsed: Duration,
+}
+
+impl PoseReport {
+    pub fn converged(&self) -> bool {
+        self.stop == PoseStop::Converged
+    }
+    /// The joint positions (n).
+    pub fn q(&self) -> &[f64] {
+        &self.q[..self.joints]
+    }
+}
+
+/// Scratch of pose solves for one solver: a step [`Workspace`] and the iteration's vectors.
+/// Create it once with [`Solver::pose_workspace`]; a solve then allocates nothing.
+#[derive(Debug)]
+pub struct PoseWorkspace {
+    step: Workspace,
+    /// The q being evaluated.
+    current: [f64; MAX_JOINTS],
+    /// The last accepted q, which `dq` starts from.
+    accepted: [f64; MAX_JOINTS],
+    dq: [f64; MAX_JOINTS],
+    /// The pose error in the task's components (δx of the next step).
+    error: [f64; MAX_TASK_ROWS],
+    /// Continuous joints whose q may be wrapped by 2π without moving the tip (bit j).
+    wrappable: u32,
+    /// The norm of `error` (m and rad together).
+    error_norm: f64,
+    report: PoseReport,
+    best_norm: f64,
+}
+
+impl PoseWorkspace {
+    /// The step workspace of the last iteration (its Jacobian and SVD).
+    pub fn step_workspace(&self) -> &Workspace {
+        &self.step
+    }
+}
+
+/// How one attempt ended.
+enum Attempt {
+    Converged,
+    TimedOut,
+    Abandoned,
+}
+
+impl Solver {
+    pub fn pose_workspace(&self) -> PoseWorkspace {
+        let n = self.joints();
+        let mut wrappable = 0u32;
+        for (j, limit) in self.limits().joints().iter().enumerate() {
+            // A mimic joint with a non-integer multiplier would move under a 2π wrap.
+            let integral = self
+                .chain()
+                .joints()
+                .iter()
+                .filter(|joint| joint.variable == j)
+                .all(|joint| joint.multiplier.fract() == 0.0);
+            if limit.position.is_none() && integral {
+                wrappable |= 1 << j;
+            }
+        }
+        PoseWorkspace {
+            step: self.workspace(),
+            current: [0.0; MAX_JOINTS],
+            accepted: [0.0; MAX_JOINTS],
+            dq: [0.0; MAX_JOINTS],
+            error: [0.0; MAX_TASK_ROWS],
+            wrappable,
+            error_norm: 0.0,
+            report: PoseReport {
+                joints: n,
+                q: [0.0; MAX_JOINTS],
+                stop: PoseStop::OutOfRestarts,
+                position_error: f64::INFINITY,
+                rotation_error: f64::INFINITY,
+                iterations: 0,
+                restarts: 0,
+                elapsed: Duration::ZERO,
+            },
+            best_norm: f64::INFINITY,
+        }
+    }
+
+    /// Checks a pose request: the target is finite and its rotation a rotation, the seed has
+    /// n finite entries within the ranges, the options and settings are in their domains.
+    pub fn check_pose(
+        &self,
+        request: &PoseRequest<'_>,
+        settings: &StepSettings,
+    ) -> Result<(), SolveError> {
+        let target = request.target;
+        crate::settings::all_finite("position", target.position.as_slice())?;
+        crate::settings::all_finite("rotation", target.rotation.as_slice())?;
+        let defect = target.rotation_defect();
+        if defect > ROTATION_TOLERANCE {
+            return Err(SolveError::InvalidSetting {
+                setting: "rotation",
+                index: None,
+                value: defect,
+                rule: "a rotation matrix (max |RᵀR − I| ≤ 1e-6, det +1)",
+            });
+        }
+        if let Some(seed) = request.seed {
+            if seed.len() != self.joints() {
+                return Err(SolveError::WrongJointCount {
+                    expected: self.joints(),
+                    got: seed.len(),
+                });
+            }
+            crate::settings::all_finite("seed", seed)?;
+        }
+        let options = &request.options;
+        crate::settings::domain(
+            options.tolerance > 0.0 && options.tolerance.is_finite(),
+            "tolerance",
+            None,
+            options.tolerance,
+            "> 0 and finite",
+        )?;
+        crate::settings::domain(
+            !options.timeout.is_zero(),
+            "timeout",
+            None,
+            options.timeout.as_secs_f64(),
+            "> 0",
+        )?;
+        crate::settings::domain(
+            options.max_iterations > 0,
+            "max_iterations",
+            None,
+            f64::from(options.max_iterations),
+            ">= 1",
+        )?;
+        settings.validate(self.rows(), self.joints())?;
+        if let Some(seed) = request.seed {
+            self.limits().check_position(seed)?;
+        }
+        Ok(())
+    }
+
+    /// Solves for joint positions that bring the tip to `request.target` within the
+    /// tolerance (see the [module](self) for the method), the steps' λ and W chosen by
+    /// `settings` as in [`Solver::step`]. Allocates nothing. A request [`Solver::check_pose`]
+    /// refuses is an error; a target not reached in the budget is a report whose `stop` says
+    /// why, with the best q found.
+    pub fn solve_pose<'w>(
+        &self,
+        ws: &'w mut PoseWorkspace,
+        request: &PoseRequest<'_>,
+        settings: &StepSettings,
+    ) -> Result<&'w PoseReport, SolveError> {
+        let started = Instant::now();
+        self.check_pose(request, settings)?;
+        let options = request.options;
+        let deadline = started.checked_add(options.timeout);
+        let target = request.target.orthonormalized();
+        let n = self.joints();
+        match request.seed {
+            Some(seed) => ws.current[..n].copy_from_slice(seed),
+            None => self.middle_of_ranges(&mut ws.current[..n]),
+        }
+        let mut random = SplitMix64::from_words(request_words(&target, request.seed));
+        ws.report.iterations = 0;
+        ws.report.restarts = 0;
+        ws.report.position_error = f64::INFINITY;
+        ws.report.rotation_error = f64::INFINITY;
+        ws.best_norm = f64::INFINITY;
+        ws.report.q[..n].copy_from_slice(&ws.current[..n]);
+        ws.report.stop = loop {
+            match self.attempt(ws, &target, settings, &options, deadline)? {
+                Attempt::Converged => break PoseStop::Converged,
+                Attempt::TimedOut => break PoseStop::TimedOut,
+                Attempt::Abandoned if ws.report.restarts == options.max_restarts => {
+                    break PoseStop::OutOfRestarts
+                }
+                Attempt::Abandoned => {
+                    ws.report.restarts += 1;
+                    self.random_q(&mut random, &mut ws.current[..n]);
+                }
+            }
+        };
+        ws.report.elapsed = started.elapsed();
+        Ok(&ws.report)
+    }
+
+    /// One attempt from `ws.current`; keeps the best q in the report.
+    fn attempt(
+        &self,
+        ws: &mut PoseWorkspace,
+        target: &Pose,
+        settings: &StepSettings,
+        options: &PoseOptions,
+        deadline: Option<Instant>,
+    ) -> Result<Attempt, SolveError> {
+        let n = self.joints();
+        let mut last_norm = f64::INFINITY;
+        let mut halvings = 0;
+        let mut fraction = 1.0;
+        let mut window = (0, f64::INFINITY);
+        for iteration in 0..options.max_iterations {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return Ok(Attempt::TimedOut);
+            }
+            let (position, rotation) = self.pose_error(ws, target);
+            ws.report.iterations += 1;
+            let norm = position.hypot(rotation);
+            if norm < ws.best_norm {
+                ws.best_norm = norm;
+                ws.report.q[..n].copy_from_slice(&ws.current[..n]);
+                ws.report.position_error = position;
+                ws.report.rotation_error = rotation;
+            }
+            if position <= options.tolerance && rotation <= options.tolerance {
+                return Ok(Attempt::Converged);
+            }
+            if norm >= last_norm && halvings < MAX_HALVINGS {
+                halvings += 1;
+                fraction *= 0.5;
+                self.advance(ws, fraction);
+                continue;
+            }
+            halvings = 0;
+            if iteration >= window.0 + STALL_WINDOW {
+                if norm > 0.5 * window.1 {
+                    return Ok(Attempt::Abandoned);
+                }
+                window = (iteration, norm);
+            } else if window.1 == f64::INFINITY {
+                window = (iteration, norm);
+            }
+            last_norm = norm;
+            ws.error_norm = norm;
+            ws.accepted[..n].copy_from_slice(&ws.current[..n]);
+            self.pose_step(ws, settings)?;
+            fraction = 1.0;
+            self.advance(ws, fraction);
+        }
+        Ok(Attempt::Abandoned)
+    }
+
+    /// Evaluates FK and J at `ws.current` and writes the pose error in the task's components
+    /// to `ws.error`; returns the position and rotation errors.
+    fn pose_error(&self, ws: &mut PoseWorkspace, target: &Pose) -> (f64, f64) {
+        let (m, n) = (self.rows(), self.joints());
+        let input = StepInput {
+            q: &ws.current[..n],
+            dx: &ws.error[..m],
+            dt: 1.0,
+        };
+        self.evaluate(&mut ws.step, &input);
+        let pose = ws.step.chain_data().tip_pose();
+        let twist = pose.error_to(target);
+        self.task()
+            .project_twist(&twist, &pose.rotation, &mut ws.error[..m]);
+        let (mut position, mut rotation) = (0.0f64, 0.0f64);
+        for (e, c) in ws.error[..m].iter().zip(self.task().components()) {
+            match c.motion {
+                Motion::Linear => position += e * e,
+                Motion::Angular => rotation += e * e,
+            }
+        }
+        (position.sqrt(), rotation.sqrt())
+    }
+
+    /// δq from `ws.accepted` for δx = `ws.error` (J already evaluated there), into `ws.dq`:
+    /// the weighted DLS step, joints pushing against a bound taken out, size-limited and
+    /// clipped into range.
+    fn pose_step(&self, ws: &mut PoseWorkspace, settings: &StepSettings) -> Result<(), SolveError> {
+        let n = self.joints();
+        self.solve_for_error(ws, settings)?;
+        let locked =
+            pushing_out_of_range(self.limits(), &ws.accepted[..n], &ws.step.report.dq[..n]);
+        if locked != 0 {
+            for j in (0..n).filter(|j| locked & (1 << j) != 0) {
+                ws.step.task_jacobian.col_as_slice_mut(j).fill(0.0);
+            }
+            self.solve_for_error(ws, settings)?;
+            for j in (0..n).filter(|j| locked & (1 << j) != 0) {
+                ws.step.report.dq[j] = 0.0;
+            }
+        }
+        let dq = &mut ws.dq[..n];
+        dq.copy_from_slice(&ws.step.report.dq[..n]);
+        let mut scale = 1.0f64;
+        for (d, limit) in dq.iter().zip(self.limits().joints()) {
+            let largest = match limit.position {
+                Some((lower, upper)) => MAX_JOINT_STEP.min(0.5 * (upper - lower)),
+                None => MAX_JOINT_STEP,
+            };
+            if d.abs() * scale > largest {
+                scale = largest / d.abs();
+            }
+        }
+        dq.iter_mut().for_each(|d| *d *= scale);
+        self.limits().clip_to_range(&ws.accepted[..n], dq);
+        Ok(())
+    }
+
+    /// The step stages decompose → policy → decompose_reweighted → solve on the Jacobian in
+    /// `ws.step`, for δx = `ws.error` at `ws.accepted`.
+    fn solve_for_error(
+        &self,
+        ws: &mut PoseWorkspace,
+        settings: &StepSettings,
+    ) -> Result<(), SolveError> {
+        let (m, n) = (self.rows(), self.joints());
+        let input = StepInput {
+            q: &ws.accepted[..n],
+            dx: &ws.error[..m],
+            dt: 1.0,
+        };
+        self.decompose(&mut ws.step, settings)?;
+        let mut policy = self.policy(&ws.step, &input, settings);
+        policy.lambda *= (ws.error_norm / settings.epsilon).min(1.0);
+        self.decompose_reweighted(&mut ws.step, &policy)?;
+        self.solve(&mut ws.step, &input, &policy, settings);
+        Ok(())
+    }
+
+    /// `ws.current = ws.accepted + fraction · ws.dq`, continuous joints wrapped.
+    fn advance(&self, ws: &mut PoseWorkspace, fraction: f64) {
+        let n = self.joints();
+        for (j, ((q, a), d)) in ws.current[..n]
+            .iter_mut()
+            .zip(&ws.accepted[..n])
+            .zip(&ws.dq[..n])
+            .enumerate()
+        {
+            *q = a + fraction * d;
+            if ws.wrappable & (1 << j) != 0 {
+                *q = wrap(*q);
+            }
+        }
+    }
+
+    /// The middle of each joint's range; 0 for a continuous joint.
+    fn middle_of_ranges(&self, q: &mut [f64]) {
+        for (q, limit) in q.iter_mut().zip(self.limits().joints()) {
+            *q = limit
+                .position
+                .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
+        }
+    }
+
+    /// Uniform random joint positions within the ranges; (−π, π] for a continuous joint.
+    fn random_q(&self, random: &mut SplitMix64, q: &mut [f64]) {
+        for (q, limit) in q.iter_mut().zip(self.limits().joints()) {
+            let (lower, upper) = limit.position.unwrap_or((-PI, PI));
+            *q = (lower + random.unit() * (upper - lower)).clamp(lower, upper);
+        }
+    }
+}
+
+/// Joints at a bound (within round-off) whose δq points further out (bit j).
+fn pushing_out_of_range(limits: &JointLimits, q: &[f64], dq: &[f64]) -> u32 {
+    let mut mask = 0;
+    for (j, ((&q, &d), limit)) in q.iter().zip(dq).zip(limits.joints()).enumerate() {
+        if let Some((lower, upper)) = limit.position {
+            let slack = 1e-12 * (upper - lower).abs().max(1.0);
+            if (q <= lower + slack && d < 0.0) || (q >= upper - slack && d > 0.0) {
+                mask |= 1 << j;
+            }
+        }
+    }
+    mask
+}
+
+/// An angle in (−π, π].
+fn wrap(angle: f64) -> f64 {
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
+    let wrapped = angle.rem_euclid(2.0 * PI);
+    if wrapped > PI {
+        wrapped - 2.0 * PI
+    } else {
+        wrapped
+    }
+}
+
+/// The request's numbers as bits, which seed the restarts' random sequence.
+fn request_words<'a>(target: &'a Pose, seed: Option<&'a [f64]>) -> impl Iterator<Item = u64> + 'a {
+    target
+        .position
+        .iter()
+        .chain(target.rotation.iter())
+        .chain(seed.unwrap_or(&[]))
+        .map(|x| x.to_bits())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_lands_in_the_half_open_interval() {
+        assert_eq!(wrap(PI), PI);
+        assert!((wrap(-PI) - PI).abs() < 1e-15);
+        assert!((wrap(3.0 * PI + 0.5) - (-PI + 0.5)).abs() < 1e-12);
+        assert!((wrap(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
+        assert_eq!(wrap(0.25), 0.25);
+    }
+
+    #[test]
+    fn the_random_sequence_depends_on_every_word() {
+        let a: Vec<u64> = (0..4)
+            .map({
+                let mut r = SplitMix64::from_words([1, 2]);
+                move |_| r.next()
+            })
+            .collect();
+        let b: Vec<u64> = (0..4)
+            .map({
+                let mut r = SplitMix64::from_words([1, 3]);
+                move |_| r.next()
+            })
+            .collect();
+        let c: Vec<u64> = (0..4)
+            .map({
+                let mut r = SplitMix64::from_words([1, 2]);
+                move |_| r.next()
+            })
+            .collect();
+        assert_ne!(a, b);
+        assert_eq!(a, c);
+        let mut r = SplitMix64::from_words([7]);
+        assert!((0..1000).map(|_| r.unit()).all(|u| (0.0..1.0).contains(&u)));
+    }
+}
