@@ -83,6 +83,14 @@ enum Command {
     Fk(cmd::fk::Args),
     /// The 6×n geometric Jacobian at q (and the tip pose).
     Jacobian(cmd::fk::JacobianArgs),
+    /// Pose IK: joint positions within limits that bring the tip to a target pose.
+    ///
+    /// Iterates the robot's weighted DLS step on the pose error (the task's components only,
+    /// for a task of fewer than 6), restarting from random joint positions until the time
+    /// budget is spent. The restarts' random sequence is seeded from the request, so the same
+    /// request gives the same answer; only a search the budget cuts short depends on the
+    /// machine's speed.
+    Ik(cmd::ik::Args),
     /// Every chain of URDF files from each root to each leaf: loaded and checked, or refused
     /// with the reason.
     Chains(cmd::chains::Args),
@@ -136,6 +144,7 @@ fn main() -> ExitCode {
         Command::Describe(a) => cmd::describe::run(a, &cli.global),
         Command::Fk(a) => cmd::fk::run_fk(a, &cli.global),
         Command::Jacobian(a) => cmd::fk::run_jacobian(a, &cli.global),
+        Command::Ik(a) => cmd::ik::run(a, &cli.global),
         Command::Chains(a) => cmd::chains::run(a, &cli.global),
         Command::Solve(a) => cmd::solve::run(a, &cli.global),
         Command::Serve(a) => cmd::serve::run(a, &cli.global),

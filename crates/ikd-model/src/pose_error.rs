@@ -5,9 +5,10 @@ use crate::Pose;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// Largest deviation from orthonormality, max |RᵀR − I|, of a rotation given as input.
-/// Nine printed digits (what `ikd fk` prints, and more than most tools) stay far below it;
-/// a matrix that breaks it is not a rotation, and is refused rather than guessed at.
-pub const ROTATION_TOLERANCE: f64 = 1e-6;
+/// A rotation printed with six decimals (`ikd fk`'s text; its JSON has every digit) stays
+/// below it (3e-6 at most); a matrix beyond it is not a rotation, and is refused rather than
+/// guessed at.
+pub const ROTATION_TOLERANCE: f64 = 1e-5;
 
 impl Pose {
     /// A pose from a position and a row-major rotation matrix (base ← tip), the form of

@@ -50,7 +50,9 @@ pub fn solve_status(e: &SolveError) -> u32 {
         SolveError::WrongJointCount { .. } => status::WRONG_JOINT_COUNT,
         SolveError::WrongTaskSize { .. } => status::WRONG_TASK_SIZE,
         SolveError::NonFinite { .. } | SolveError::Overflow { .. } => status::NON_FINITE,
-        SolveError::InvalidSetting { .. } | SolveError::Conflict { .. } => status::INVALID_SETTING,
+        SolveError::InvalidSetting { .. }
+        | SolveError::Conflict { .. }
+        | SolveError::NotARotation { .. } => status::INVALID_SETTING,
         SolveError::OutOfRange { .. } => status::OUT_OF_RANGE,
         SolveError::UnknownMode(_)
         | SolveError::TooManyJoints(_)
@@ -250,6 +252,10 @@ mod tests {
                 status::OUT_OF_RANGE,
             ),
             (SolveError::Overflow { what: "dq" }, status::NON_FINITE),
+            (
+                SolveError::NotARotation { defect: 0.5 },
+                status::INVALID_SETTING,
+            ),
             (SolveError::SvdFailed, status::INTERNAL),
             (SolveError::TooManyJoints(17), status::INTERNAL),
         ];

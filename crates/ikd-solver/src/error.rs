@@ -53,6 +53,9 @@ pub enum SolveError {
     /// multiplier) exceed what f64 arithmetic through the step can hold, so that the report's
     /// `what` came out NaN or infinite. Nothing non-finite is ever reported as a result.
     Overflow { what: &'static str },
+    /// A pose's rotation is not a rotation matrix: max |RᵀR − I| is `defect` (+∞ for a
+    /// determinant that is not positive), above [`ikd_model::ROTATION_TOLERANCE`].
+    NotARotation { defect: f64 },
     /// The SVD did not converge.
     SvdFailed,
 }
@@ -130,6 +133,15 @@ impl fmt::Display for SolveError {
                 f,
                 "{what} is not finite although every input is: the arithmetic overflows f64 (too large a dx, weight or mimic multiplier)"
             ),
+            SolveError::NotARotation { defect } if defect.is_finite() => write!(
+                f,
+                "the rotation is not a rotation matrix: max |RᵀR − I| is {} (at most {})",
+                Num(*defect),
+                Num(ikd_model::ROTATION_TOLERANCE)
+            ),
+            SolveError::NotARotation { .. } => {
+                f.write_str("the rotation is not a rotation matrix: its determinant is not +1")
+            }
             SolveError::SvdFailed => f.write_str("the SVD did not converge"),
         }
     }

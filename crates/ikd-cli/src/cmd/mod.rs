@@ -6,6 +6,7 @@ pub mod chains;
 pub mod demo;
 pub mod describe;
 pub mod fk;
+pub mod ik;
 pub mod ping;
 pub mod robots;
 pub mod serve;

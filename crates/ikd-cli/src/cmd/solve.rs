@@ -39,7 +39,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
 }
 
 /// `e`, naming the joint (the solver gives only its index) when it is about one.
-fn joint_named(e: SolveError, solver: &Solver) -> anyhow::Error {
+pub(crate) fn joint_named(e: SolveError, solver: &Solver) -> anyhow::Error {
     match e {
         SolveError::OutOfRange { joint, .. } => {
             let name = &solver.chain().variables()[joint].name;

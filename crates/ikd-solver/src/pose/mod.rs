@@ -214,12 +214,7 @@ impl Solver {
         crate::settings::all_finite("rotation", target.rotation.as_slice())?;
         let defect = target.rotation_defect();
         if defect > ROTATION_TOLERANCE {
-            return Err(SolveError::InvalidSetting {
-                setting: "rotation",
-                index: None,
-                value: defect,
-                rule: "a rotation matrix (max |RᵀR − I| ≤ 1e-6, det +1)",
-            });
+            return Err(SolveError::NotARotation { defect });
         }
         if let Some(seed) = request.seed {
             if seed.len() != self.joints() {
