@@ -102,8 +102,9 @@ pub fn check_at(chain: &Chain, q: &[f64]) -> Discrepancy {
     }
 }
 
-/// The tip pose as the plain product of each joint's origin and motion.
-fn reference_pose(chain: &Chain, q: &[f64]) -> Isometry3<f64> {
+/// The tip pose as the plain product of each joint's origin and motion: forward kinematics
+/// that shares no code with [`Chain::forward_kinematics`], as an independent reference.
+pub fn reference_pose(chain: &Chain, q: &[f64]) -> Isometry3<f64> {
     let mut frame = Isometry3::identity();
     for joint in chain.joints() {
         let position = joint.multiplier * q[joint.variable] + joint.offset;

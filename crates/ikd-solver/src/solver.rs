@@ -88,6 +88,13 @@ impl Workspace {
         self.svds.base.set_method(method);
         self.svds.reweighted.set_method(method);
     }
+    /// Forgets the previous steps' decompositions: the next step starts cold (faer), so that
+    /// what follows depends on its own inputs alone (pose IK's determinism).
+    pub fn start_cold(&mut self) {
+        self.svds.base.start_cold();
+        self.svds.reweighted.start_cold();
+        self.svds.reweighted_recent = false;
+    }
     /// How the steps' decompositions went (both W₀J and W(σ̂)J), e.g. how often the warm
     /// start fell back to faer.
     pub fn svd_stats(&self) -> SvdStats {

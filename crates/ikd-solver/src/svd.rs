@@ -119,6 +119,12 @@ impl Svd {
     /// Switches method; the next warm decomposition starts cold.
     pub fn set_method(&mut self, method: SvdMethod) {
         self.method = method;
+        self.start_cold();
+    }
+
+    /// Forgets the previous decomposition: the next one starts cold, so that its result
+    /// depends on its matrix alone.
+    pub fn start_cold(&mut self) {
         self.warm_ready = false;
         self.factors_valid = false;
     }

@@ -87,3 +87,55 @@ fn ten_thousand_allocate_nothing(what: &str, run: StepFn) {
         }
     }
 }
+
+/// Pose solves allocate nothing after set-up either: every robot, targets reached and
+/// targets out of reach (which spend their restarts).
+#[test]
+fn pose_solves_allocate_nothing() {
+    use ikd_model::ChainData;
+    use ikd_solver::{PoseOptions, PoseRequest};
+    for robot in all_robots() {
+        let solver = robot.solver();
+        let mut ws = solver.pose_workspace();
+        let mut data = ChainData::new(solver.chain());
+        let mut rng = rng(9);
+        let mut targets: Vec<_> = (0..50)
+            .map(|_| {
+                solver
+                    .chain()
+                    .forward_kinematics(&random_q(solver, &mut rng), &mut data)
+            })
+            .collect();
+        let mut far = targets[0];
+        far.position.x += 100.0;
+        targets.push(far);
+        let options = PoseOptions {
+            max_restarts: 5,
+            ..PoseOptions::DEFAULT
+        };
+        let settings = *robot.defaults();
+        let before = ALLOCATED.with(Cell::get);
+        let mut converged = 0;
+        for target in &targets {
+            let request = PoseRequest {
+                target,
+                seed: None,
+                options,
+            };
+            converged += usize::from(
+                solver
+                    .solve_pose(&mut ws, &request, &settings)
+                    .unwrap()
+                    .converged(),
+            );
+        }
+        let allocated = ALLOCATED.with(Cell::get) - before;
+        assert_eq!(
+            allocated,
+            0,
+            "{}: 51 pose solves allocated {allocated} bytes",
+            robot.name()
+        );
+        assert!(converged > 0);
+    }
+}

@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 /// Most halvings of one step before a worse q is accepted anyway (1/8 of the step).
 pub const MAX_HALVINGS: u32 = 3;
 /// Largest change of one joint in one iteration (rad or m), or half its range if smaller.
-pub const MAX_JOINT_STEP: f64 = 0.5;
+pub const MAX_JOINT_STEP: f64 = 1.0;
 /// Iterations an attempt has to halve its error in before it is abandoned.
 pub const STALL_WINDOW: u32 = 10;
 
@@ -276,6 +276,9 @@ impl Solver {
             None => self.middle_of_ranges(&mut ws.current[..n]),
         }
         let mut random = SplitMix64::from_words(request_words(&target, request.seed));
+        // The warm SVD starts from the last decomposition: a solve must not depend on the
+        // solves before it.
+        ws.step.start_cold();
         ws.report.iterations = 0;
         ws.report.restarts = 0;
         ws.report.position_error = f64::INFINITY;
