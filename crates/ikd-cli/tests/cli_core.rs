@@ -419,3 +419,179 @@ fn chains_refuses_bad_arguments_with_one_line_and_surveys_broken_files() {
     );
     assert_eq!(file("fixed_tool.urdf")["chains"][0]["ok"], true);
 }
+
+/// `ikd fk --json`'s pose fed back to `ikd ik`: the answer's keys, a q whose pose is the
+/// target, and for the TR400's 5-component task the note that the rest is free.
+#[test]
+fn ik_reaches_the_pose_fk_printed() {
+    for (robot, q) in [("irb2000", "0.3,-0.4,0.5,0.2,-0.6,0.1"), ("tr400", TR400_Q)] {
+        let pose = json(&["fk", robot, "--q", q]);
+        let flat = |v: &Value| -> Vec<String> {
+            let mut out = Vec::new();
+            for x in v.as_array().unwrap() {
+                match x.as_array() {
+                    Some(row) => out.extend(row.iter().map(|x| x.to_string())),
+                    None => out.push(x.to_string()),
+                }
+            }
+            out
+        };
+        let (position, rotation) = (flat(&pose["position"]), flat(&pose["rotation"]));
+        let target = [
+            "ik",
+            robot,
+            "--position",
+            &position.join(","),
+            "--rotation",
+            &rotation.join(","),
+        ];
+        let answer = json(&target);
+        for key in [
+            "converged",
+            "stop",
+            "q",
+            "position_error",
+            "rotation_error",
+            "iterations",
+            "restarts",
+            "solve_ns",
+            "components",
+        ] {
+            assert!(answer.get(key).is_some(), "{robot}: no {key:?} in {answer}");
+        }
+        assert_eq!(answer["converged"], true, "{answer}");
+        assert!(answer["position_error"].as_f64().unwrap() <= 1e-5);
+        assert!(answer["rotation_error"].as_f64().unwrap() <= 1e-5);
+        let q: Vec<String> = floats(&answer["q"]).iter().map(f64::to_string).collect();
+        let reached = json(&["fk", robot, "--q", &q.join(",")]);
+        let offset = floats(&reached["position"])
+            .iter()
+            .zip(floats(&pose["position"]))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(offset <= 1e-5, "{robot}: {reached} vs {pose}");
+        let text = String::from_utf8(ikd(&target).stdout).unwrap();
+        assert!(text.contains("converged       yes"), "{text}");
+        assert_eq!(
+            text.contains("5 of 6 components solved for"),
+            robot == "tr400",
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn ik_refuses_bad_targets_with_one_line_and_says_when_it_found_nothing() {
+    fn ik<'a>(position: &'a str, rotation: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+        let mut args = vec![
+            "ik",
+            "irb2000",
+            "--position",
+            position,
+            "--rotation",
+            rotation,
+        ];
+        args.extend_from_slice(extra);
+        args
+    }
+    let identity = "1,0,0,0,1,0,0,0,1";
+    fails_with(
+        &ik("1,0,1", "1,0,0,0,1,0,0,0,2", &[]),
+        "not a rotation matrix",
+    );
+    fails_with(&ik("1,0,1", "-1,0,0,0,1,0,0,0,1", &[]), "determinant");
+    fails_with(&ik("1,0,nan", identity, &[]), "position is not finite");
+    fails_with(&ik("1,0", identity, &[]), "--position has 2 numbers");
+    fails_with(&ik("1,0,1", "1,0,0", &[]), "--rotation has 3 numbers");
+    fails_with(
+        &ik("1,0,1", identity, &["--seed", "0,0"]),
+        "the seed has 2 entries",
+    );
+    fails_with(
+        &ik("1,0,1", identity, &["--seed", "0,0,9,0,0,0"]),
+        "joint_3",
+    );
+    fails_with(
+        &ik("1,0,1", identity, &["--tolerance", "-1"]),
+        "tolerance must be > 0",
+    );
+    fails_with(
+        &ik("1,0,1", identity, &["--timeout-ms", "0"]),
+        "--timeout-ms must be in",
+    );
+    fails_with(&["ik", "irb2000", "--position", "1,0,1"], "--rotation");
+    // Out of reach: the best q is printed, and the exit status says it is no solution.
+    let out = ikd(&ik("10,0,1", identity, &["--timeout-ms", "20", "--json"]));
+    assert_eq!(out.status.code(), Some(1));
+    let answer: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (answer["converged"].as_bool(), answer["stop"].as_str()),
+        (Some(false), Some("timed_out"))
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("no solution within 1e-5") || stderr.contains("no solution within 0.00001"),
+        "{stderr}"
+    );
+}
+
+/// `--targets`: one line out per target in order, ids echoed; a line that is not a target
+/// gets an `error` and the run goes on, with an error status at the end.
+#[test]
+fn ik_targets_answer_every_line() {
+    use std::io::Write;
+    let pose = json(&["fk", "irb2000", "--q", "0.1,0.2,0.3,0.4,0.5,0.6"]);
+    let good = format!(
+        "{{\"id\": \"a\", \"position\": {}, \"rotation\": {}}}",
+        pose["position"], pose["rotation"]
+    );
+    let input = format!(
+        "{good}\n\n{{\"id\": 2, \"position\": [1, 2]}}\nnot json\n{}\n",
+        good.replace("\"a\"", "[3]")
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ikd"))
+        .args(["ik", "irb2000", "--targets", "-", "--robots"])
+        .arg(repo().join("robots"))
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let lines: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    assert_eq!(
+        (&lines[0]["id"], &lines[0]["converged"]),
+        (&Value::from("a"), &Value::from(true))
+    );
+    assert_eq!(lines[1]["id"], 2);
+    assert!(lines[1]["error"]
+        .as_str()
+        .unwrap()
+        .starts_with("line 3: \"position\" has 2 numbers"));
+    assert!(lines[2]["error"]
+        .as_str()
+        .unwrap()
+        .starts_with("line 4: not JSON"));
+    assert_eq!(
+        (&lines[3]["id"], &lines[3]["converged"]),
+        (&serde_json::json!([3]), &Value::from(true))
+    );
+    assert_eq!(
+        lines[0]["q"], lines[3]["q"],
+        "the same target, the same answer"
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("2 of 4 targets refused"), "{stderr}");
+}

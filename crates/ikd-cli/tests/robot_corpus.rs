@@ -251,3 +251,119 @@ fn the_committed_corpus_table_is_what_ikd_chains_prints() {
          ikd chains \"$(bash tests/corpus/example-robot-data.sh)\" --markdown > docs/robots-corpus.md"
     );
 }
+
+/// `ikd ik --targets -` on the arms: targets made by `ikd fk` at joint positions spread over
+/// each joint's range (from `ikd describe`) are all reached, and `ikd fk` of each returned q
+/// is within the tolerance of its target.
+#[test]
+fn the_arms_reach_poses_made_by_ikd_fk() {
+    for (file, base, tip, _) in ARMS {
+        let urdf = corpus().join(file);
+        let chain = [urdf.to_str().unwrap(), "--base", base, "--tip", tip];
+        let run = |args: &[&str], input: Option<&str>| {
+            let out = ikd_with_input(&[&args[..1], &chain[..], &args[1..]].concat(), input);
+            assert!(
+                out.status.success(),
+                "{file} {args:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            String::from_utf8(out.stdout).unwrap()
+        };
+        let described: Value = serde_json::from_str(&run(&["describe", "--json"], None)).unwrap();
+        let ranges: Vec<(f64, f64)> = described["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| {
+                let bound = |key: &str, default: f64| j[key].as_f64().unwrap_or(default);
+                (bound("lower", -3.0), bound("upper", 3.0))
+            })
+            .collect();
+        let mut lines = String::new();
+        let mut targets = Vec::new();
+        for k in 0..8 {
+            let q: Vec<String> = ranges
+                .iter()
+                .enumerate()
+                .map(|(j, (lo, hi))| {
+                    let u = ((3 * k + 5 * j + 1) % 11) as f64 / 10.0;
+                    (lo + u * (hi - lo)).to_string()
+                })
+                .collect();
+            let pose: Value =
+                serde_json::from_str(&run(&["fk", "--json", "--q", &q.join(",")], None)).unwrap();
+            lines.push_str(&format!(
+                "{{\"id\": {k}, \"position\": {}, \"rotation\": {}}}\n",
+                pose["position"], pose["rotation"]
+            ));
+            targets.push(pose);
+        }
+        // A budget no debug build on a busy machine runs into: answers, not speed, are tested.
+        let solved = run(
+            &["ik", "--targets", "-", "--timeout-ms", "5000"],
+            Some(&lines),
+        );
+        let results: Vec<Value> = solved
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(results.len(), targets.len(), "{file}");
+        for (k, (result, target)) in results.iter().zip(&targets).enumerate() {
+            assert_eq!(result["id"], k, "{file}");
+            assert_eq!(result["converged"], true, "{file} target {k}: {result}");
+            let q: Vec<String> = result["q"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.to_string())
+                .collect();
+            let reached: Value =
+                serde_json::from_str(&run(&["fk", "--json", "--q", &q.join(",")], None)).unwrap();
+            let distance = |key: &str| {
+                let flat = |v: &Value| -> Vec<f64> {
+                    let mut out = Vec::new();
+                    let mut stack = vec![v.clone()];
+                    while let Some(v) = stack.pop() {
+                        match v {
+                            Value::Array(items) => stack.extend(items.into_iter().rev()),
+                            v => out.push(v.as_f64().unwrap()),
+                        }
+                    }
+                    out
+                };
+                let (a, b) = (flat(&reached[key]), flat(&target[key]));
+                a.iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+            };
+            // 1e-5 m on the position; a rotation 1e-5 rad away moves no entry by more.
+            assert!(
+                distance("position") <= 1e-5,
+                "{file} target {k}: {reached} vs {target}"
+            );
+            assert!(
+                distance("rotation") <= 1e-5,
+                "{file} target {k}: {reached} vs {target}"
+            );
+        }
+    }
+}
+
+/// Runs ikd to completion with `input` on its stdin (none: stdin closed).
+fn ikd_with_input(args: &[&str], input: Option<&str>) -> Output {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ikd"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    if let Some(input) = input {
+        stdin.write_all(input.as_bytes()).unwrap();
+    }
+    drop(stdin);
+    child.wait_with_output().unwrap()
+}

@@ -137,7 +137,7 @@ impl Solve<'_> {
         }
         if !report.converged() {
             bail!(
-                "no solution within {} ({}); the best q found is printed",
+                "no solution within {:e} ({}); the best q found is printed",
                 self.options.tolerance,
                 report.stop.as_str().replace('_', " ")
             );
