@@ -135,8 +135,7 @@ impl fmt::Display for SolveError {
             ),
             SolveError::NotARotation { defect } if defect.is_finite() => write!(
                 f,
-                "the rotation is not a rotation matrix: max |RᵀR − I| is {} (at most {})",
-                Num(*defect),
+                "the rotation is not a rotation matrix: max |RᵀR − I| is {defect:.1e} (at most {})",
                 Num(ikd_model::ROTATION_TOLERANCE)
             ),
             SolveError::NotARotation { .. } => {
