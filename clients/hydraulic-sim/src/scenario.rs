@@ -570,6 +570,7 @@ impl Checker<'_> {
             w_min: s.w_min,
             weights,
             weighted,
+            ..Overrides::default()
         })
     }
 

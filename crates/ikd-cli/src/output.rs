@@ -74,6 +74,9 @@ pub fn print_jacobian(
 pub fn step_json(report: &StepReport) -> Value {
     json!({
         "dq": report.dq(),
+        "dq_task": report.dq_task(),
+        "dq_null": report.dq_null(),
+        "joint_weights": report.joint_weights(),
         "singular_values": report.singular_values(),
         "lambda": report.lambda,
         "weights": report.weights(),
@@ -97,6 +100,13 @@ pub fn print_step(report: &StepReport, task: &[String], json: bool) -> std::io::
         return Ok(());
     }
     outln!("dq                    {}", fmt_vec(report.dq()))?;
+    if report.dq_null().iter().any(|&x| x != 0.0) {
+        outln!("  task part           {}", fmt_vec(report.dq_task()))?;
+        outln!("  null-space part     {}", fmt_vec(report.dq_null()))?;
+    }
+    if report.joint_weights().iter().any(|&w| w != 1.0) {
+        outln!("joint weights         {}", fmt_vec(report.joint_weights()))?;
+    }
     outln!(
         "singular values       {}",
         fmt_vec(report.singular_values())

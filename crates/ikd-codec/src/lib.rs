@@ -93,6 +93,9 @@ pub fn decode_overrides(req: &StepRequest, mode: Option<Mode>, rows: usize) -> O
         w_min: value(bit::W_MIN, req.w_min),
         weights: has(bit::WEIGHTS).then_some(weights),
         weighted: has(bit::WEIGHTED).then_some(weighted),
+        joint_weights: None,
+        limit_avoidance: None,
+        posture: None,
     }
 }
 
@@ -130,6 +133,9 @@ pub fn report_from_response(resp: &StepResponse) -> StepReport {
         joints: (resp.n_joints as usize).min(MAX_JOINTS),
         rows: (resp.n_rows as usize).min(MAX_TASK_ROWS),
         dq: resp.dq,
+        dq_task: resp.dq,
+        dq_null: [0.0; MAX_JOINTS],
+        joint_weights: [1.0; MAX_JOINTS],
         singular_values: resp.singular_values,
         lambda: resp.lambda,
         weights: resp.weights,

@@ -23,6 +23,7 @@ fn default_settings() -> StepSettings {
         epsilon: 0.05,
         sigma_hat: SigmaHat::Exact,
         rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
+        redundancy: ikd_solver::Redundancy::NONE,
     }
 }
 

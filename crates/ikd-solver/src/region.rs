@@ -101,6 +101,7 @@ mod tests {
             epsilon: 0.2,
             sigma_hat: SigmaHat::AbsCosJoint(4),
             rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
+            redundancy: crate::Redundancy::NONE,
         }
     }
 

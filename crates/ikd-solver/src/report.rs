@@ -11,6 +11,12 @@ pub struct StepReport {
     pub rows: usize,
     /// The joint increment, after velocity scaling and position clipping.
     pub dq: [f64; MAX_JOINTS],
+    /// Its task part and its null-space part (0 without objectives), after velocity scaling
+    /// and before clipping: dq = dq_task + dq_null unless `clipped`.
+    pub dq_task: [f64; MAX_JOINTS],
+    pub dq_null: [f64; MAX_JOINTS],
+    /// The joint weights used (1 without any).
+    pub joint_weights: [f64; MAX_JOINTS],
     /// Singular values of the (weighted) task Jacobian J̃ = W J, largest first; min(m, n) of them.
     pub singular_values: [f64; MAX_TASK_ROWS],
     /// The damping λ used.
@@ -44,6 +50,9 @@ impl StepReport {
             joints,
             rows,
             dq: [0.0; MAX_JOINTS],
+            dq_task: [0.0; MAX_JOINTS],
+            dq_null: [0.0; MAX_JOINTS],
+            joint_weights: [1.0; MAX_JOINTS],
             singular_values: [0.0; MAX_TASK_ROWS],
             lambda: 0.0,
             weights: [1.0; MAX_TASK_ROWS],
@@ -66,6 +75,15 @@ impl StepReport {
     }
     pub fn dq(&self) -> &[f64] {
         &self.dq[..self.joints]
+    }
+    pub fn dq_task(&self) -> &[f64] {
+        &self.dq_task[..self.joints]
+    }
+    pub fn dq_null(&self) -> &[f64] {
+        &self.dq_null[..self.joints]
+    }
+    pub fn joint_weights(&self) -> &[f64] {
+        &self.joint_weights[..self.joints]
     }
     pub fn singular_values(&self) -> &[f64] {
         &self.singular_values[..self.rank_bound()]
@@ -93,8 +111,10 @@ impl StepReport {
             ("sigma_hat", self.sigma_hat),
             ("velocity_scale", self.velocity_scale),
         ];
-        let arrays: [(&'static str, &[f64]); 6] = [
+        let arrays: [(&'static str, &[f64]); 8] = [
             ("dq", self.dq()),
+            ("dq_task", self.dq_task()),
+            ("dq_null", self.dq_null()),
             ("singular_values", self.singular_values()),
             ("weights", self.weights()),
             ("achieved_dx", self.achieved_dx()),

@@ -1,4 +1,4 @@
-use crate::{SolveError, MAX_JOINTS, MAX_TASK_ROWS};
+use crate::{Posture, Redundancy, SolveError, MAX_JOINTS, MAX_TASK_ROWS};
 
 /// Which solution a step computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,6 +87,8 @@ pub struct StepSettings {
     pub sigma_hat: SigmaHat,
     /// Relative threshold below which pinv treats a singular value as zero.
     pub rank_tolerance: f64,
+    /// Joint weights and null-space objectives ([`Redundancy::NONE`]: the plain step).
+    pub redundancy: Redundancy,
 }
 
 impl StepSettings {
@@ -113,9 +115,10 @@ impl StepSettings {
             LambdaRule::Region { lambda_max } => finite("lambda_max", None, lambda_max)?,
         }
         match self.weights {
-            WeightRule::Fixed(w) => all_finite("weights", &w[..task_rows.min(MAX_TASK_ROWS)]),
-            WeightRule::Region { w_min, .. } => finite("w_min", None, w_min),
+            WeightRule::Fixed(w) => all_finite("weights", &w[..task_rows.min(MAX_TASK_ROWS)])?,
+            WeightRule::Region { w_min, .. } => finite("w_min", None, w_min)?,
         }
+        self.redundancy.check_finite(MAX_JOINTS)
     }
 
     /// The first number outside its domain (NaN counts as outside: call
@@ -161,7 +164,7 @@ impl StepSettings {
                 "the index of a joint of the chain",
             )?;
         }
-        Ok(())
+        self.redundancy.check_domains(joints)
     }
 
     /// W₀, the weighting outside the singular region, which σ̂ is measured with: the first
@@ -203,6 +206,12 @@ pub struct Overrides {
     pub weights: Option<[f64; MAX_TASK_ROWS]>,
     /// Which task rows the region weighting varies.
     pub weighted: Option<[bool; MAX_TASK_ROWS]>,
+    /// Joint weights (how readily each joint moves).
+    pub joint_weights: Option<[f64; MAX_JOINTS]>,
+    /// Gain of joint-limit avoidance in the null space (0 turns it off).
+    pub limit_avoidance: Option<f64>,
+    /// A posture target and its gain for the null space.
+    pub posture: Option<Posture>,
 }
 
 impl Overrides {
@@ -220,10 +229,15 @@ impl Overrides {
                 finite(what, None, v)?;
             }
         }
-        match &self.weights {
-            Some(w) => all_finite("weights", &w[..task_rows.min(MAX_TASK_ROWS)]),
-            None => Ok(()),
+        if let Some(w) = &self.weights {
+            all_finite("weights", &w[..task_rows.min(MAX_TASK_ROWS)])?;
         }
+        let redundancy = Redundancy {
+            joint_weights: self.joint_weights,
+            limit_avoidance: self.limit_avoidance.unwrap_or(0.0),
+            posture: self.posture,
+        };
+        redundancy.check_finite(MAX_JOINTS)
     }
 
     /// Refuses overrides that exclude each other: a fixed and a singular-region value of the
@@ -284,11 +298,24 @@ impl Overrides {
                 variable: self.weighted.unwrap_or(default_mask),
             };
         }
+        if let Some(w) = self.joint_weights {
+            s.redundancy.joint_weights = Some(w);
+        }
+        if let Some(k) = self.limit_avoidance {
+            s.redundancy.limit_avoidance = k;
+        }
+        if let Some(p) = self.posture {
+            s.redundancy.posture = Some(p);
+        }
         s
     }
 }
 
-fn finite(what: &'static str, index: Option<usize>, value: f64) -> Result<(), SolveError> {
+pub(crate) fn finite(
+    what: &'static str,
+    index: Option<usize>,
+    value: f64,
+) -> Result<(), SolveError> {
     if value.is_finite() {
         Ok(())
     } else {

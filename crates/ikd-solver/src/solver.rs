@@ -36,6 +36,8 @@ pub struct Workspace {
     weighted: Mat<f64>,
     svds: Decompositions,
     weighted_dx: [f64; MAX_TASK_ROWS],
+    /// D = diag(√w) of the step's joint weights, `None` for unit weights.
+    joint_scale: Option<[f64; MAX_JOINTS]>,
     pub(crate) report: StepReport,
 }
 
@@ -151,6 +153,7 @@ impl Solver {
                 reweighted_recent: false,
             },
             weighted_dx: [0.0; MAX_TASK_ROWS],
+            joint_scale: None,
             report: StepReport::empty(n, m),
         }
     }
@@ -262,17 +265,20 @@ impl Solver {
             .task_jacobian(ws.geometric.as_ref(), &rotation, ws.task_jacobian.as_mut());
     }
 
-    /// Stage 2, decompose: the SVD of W₀J, W₀ being the weighting outside the singular region
-    /// ([`StepSettings::base_weights`]), which decides σ̂. Refuses weights that make W₀J
+    /// Stage 2, decompose: the SVD of W₀J (W₀JD with joint weights, D = diag(√w)), W₀ being
+    /// the weighting outside the singular region ([`StepSettings::base_weights`]), which
+    /// decides σ̂. Refuses weights that make W₀J
     /// non-finite ([`SolveError::InvalidSetting`]) and an SVD that fails
     /// ([`SolveError::SvdFailed`]).
     pub fn decompose(&self, ws: &mut Workspace, settings: &StepSettings) -> Result<(), SolveError> {
         let weights = settings.base_weights(self.rows());
+        ws.joint_scale = settings.redundancy.joint_scale(self.joints());
         weigh_and_decompose(
             &mut ws.svds.base,
             &mut ws.weighted,
             &ws.task_jacobian,
             &weights,
+            ws.joint_scale.as_ref(),
         )
     }
 
@@ -305,6 +311,7 @@ impl Solver {
                 &mut ws.weighted,
                 &ws.task_jacobian,
                 &policy.weights,
+                ws.joint_scale.as_ref(),
             )?;
         }
         svds.reweighted_recent = policy.reweighted;
@@ -313,7 +320,10 @@ impl Solver {
 
     /// Stage 4, solve: the SVD form `δq = Σ gᵢ (ũᵢᵀ W δx) ṽᵢ` over the decomposition the policy
     /// chose, with `gᵢ = σ̃ᵢ/(σ̃ᵢ² + λ²)`, or for λ = 0 the pseudo-inverse's `1/σ̃ᵢ` with singular
-    /// values at or below `rank_tolerance · σ̃₁` dropped. Writes the report's δq.
+    /// values at or below `rank_tolerance · σ̃₁` dropped; with joint weights, D times that
+    /// (the decomposition being of W J D). Then the null-space objectives' part, projected
+    /// with the same decomposition (see [`Redundancy`](crate::Redundancy)). Writes the
+    /// report's δq = dq_task + dq_null.
     pub fn solve(
         &self,
         ws: &mut Workspace,
@@ -326,37 +336,67 @@ impl Solver {
             *weighted = w * dx;
         }
         let svd = ws.svds.chosen(policy);
-        let dq = &mut ws.report.dq;
+        let report = &mut ws.report;
+        let dq = &mut report.dq_task;
         *dq = [0.0; MAX_JOINTS];
         // Column slices rather than indexing (one bounds check per column, not per entry).
         let (u, s, v) = (svd.u(), svd.singular_values(), svd.v());
-        let sigma_max = s[0];
-        let lambda = policy.lambda;
+        let gain = |sigma: f64| gain(sigma, s[0], policy.lambda, settings.rank_tolerance);
         for (i, &sigma) in s.iter().enumerate() {
-            let gain = if lambda == 0.0 {
-                if sigma > settings.rank_tolerance * sigma_max && sigma > 0.0 {
-                    1.0 / sigma
-                } else {
-                    0.0
-                }
-            } else {
-                sigma / (sigma * sigma + lambda * lambda)
-            };
             let projection = dot(column(u, i), &ws.weighted_dx[..m]);
-            let coefficient = gain * projection;
+            let coefficient = gain(sigma) * projection;
             for (d, x) in dq[..n].iter_mut().zip(column(v, i)) {
                 *d += coefficient * x;
             }
         }
+        if let Some(scale) = &ws.joint_scale {
+            dq[..n].iter_mut().zip(scale).for_each(|(d, s)| *d *= s);
+        }
+        report.dq_null = [0.0; MAX_JOINTS];
+        let redundancy = &settings.redundancy;
+        if redundancy.has_objective() {
+            let y = &mut report.dq_null;
+            redundancy.objective_step(input.q, &self.limits, input.dt, &mut y[..n]);
+            if let Some(scale) = &ws.joint_scale {
+                y[..n].iter_mut().zip(scale).for_each(|(y, s)| *y *= s);
+            }
+            // y − Σ (σ̃ᵢ gᵢ) (ṽᵢ · y) ṽᵢ: σ̃ᵢgᵢ is σ̃ᵢ²/(σ̃ᵢ² + λ²), or 1 and 0 for the
+            // pseudo-inverse's kept and dropped singular values.
+            for (i, &sigma) in s.iter().enumerate() {
+                let vi = column(v, i);
+                let coefficient = sigma * gain(sigma) * dot(vi, &y[..n]);
+                for (y, x) in y[..n].iter_mut().zip(vi) {
+                    *y -= coefficient * x;
+                }
+            }
+            if let Some(scale) = &ws.joint_scale {
+                y[..n].iter_mut().zip(scale).for_each(|(y, s)| *y *= s);
+            }
+            for ((d, t), z) in report.dq[..n]
+                .iter_mut()
+                .zip(&report.dq_task)
+                .zip(&report.dq_null)
+            {
+                *d = t + z;
+            }
+        } else {
+            report.dq = report.dq_task;
+        }
+        report.joint_weights = redundancy.weights_or_ones();
     }
 
-    /// Stage 5, limit: scales the report's δq uniformly to the joints' speed limits over
-    /// `input.dt`, then clips it so that q + δq stays in range.
+    /// Stage 5, limit: scales the report's δq (and its task and null-space parts) uniformly to
+    /// the joints' speed limits over `input.dt`, then clips δq so that q + δq stays in range.
     pub fn limit(&self, ws: &mut Workspace, input: &StepInput<'_>) {
         let n = self.joints();
         let report = &mut ws.report;
         report.velocity_scale = self.limits.scale_to_velocity(&mut report.dq[..n], input.dt);
         report.scaled = report.velocity_scale < 1.0;
+        if report.scaled {
+            let scale = report.velocity_scale;
+            report.dq_task[..n].iter_mut().for_each(|d| *d *= scale);
+            report.dq_null[..n].iter_mut().for_each(|d| *d *= scale);
+        }
         report.clipped_joints = self.limits.clip_to_range(input.q, &mut report.dq[..n]);
         report.clipped = report.clipped_joints != 0;
     }
@@ -412,6 +452,21 @@ fn column(m: faer::MatRef<'_, f64>, i: usize) -> &[f64] {
         .as_slice()
 }
 
+/// The SVD form's gain of a singular value: `σ/(σ² + λ²)`, or for λ = 0 the pseudo-inverse's
+/// `1/σ` for σ above `rank_tolerance · σ₁` and 0 at or below it.
+#[inline]
+fn gain(sigma: f64, sigma_max: f64, lambda: f64, rank_tolerance: f64) -> f64 {
+    if lambda == 0.0 {
+        if sigma > rank_tolerance * sigma_max && sigma > 0.0 {
+            1.0 / sigma
+        } else {
+            0.0
+        }
+    } else {
+        sigma / (sigma * sigma + lambda * lambda)
+    }
+}
+
 /// x · y, summed in order.
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).fold(0.0, |sum, (a, b)| sum + a * b)
@@ -432,7 +487,8 @@ fn check_finite_input(input: &StepInput<'_>) -> Result<(), SolveError> {
     }
 }
 
-/// SVD of `diag(weights) · task_jacobian` (formed in `weighted`) into `svd`.
+/// SVD of `diag(weights) · task_jacobian` (formed in `weighted`), times `diag(joint_scale)`
+/// on the right if given, into `svd`.
 ///
 /// Refuses weights so large that W·J's squared norm overflows (1e308 on a unit-scale
 /// Jacobian), as an [`SolveError::InvalidSetting`] naming the largest weight: then some σ²
@@ -444,6 +500,7 @@ fn weigh_and_decompose(
     weighted: &mut Mat<f64>,
     task_jacobian: &Mat<f64>,
     weights: &[f64; MAX_TASK_ROWS],
+    joint_scale: Option<&[f64; MAX_JOINTS]>,
 ) -> Result<(), SolveError> {
     let mut squared_norm = 0.0;
     for j in 0..weighted.ncols() {
@@ -454,8 +511,11 @@ fn weigh_and_decompose(
             .zip(weights)
         {
             *out = w * x;
-            squared_norm += *out * *out;
         }
+        if let Some(scale) = joint_scale {
+            column.iter_mut().for_each(|x| *x *= scale[j]);
+        }
+        squared_norm += column.iter().fold(0.0, |sum, x| sum + x * x);
     }
     if !squared_norm.is_finite() {
         let largest = weights[..weighted.nrows()]

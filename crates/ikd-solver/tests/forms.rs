@@ -17,6 +17,7 @@ fn settings(mode: Mode, lambda: f64, weights: [f64; MAX_TASK_ROWS]) -> StepSetti
         epsilon: 0.1,
         sigma_hat: SigmaHat::Exact,
         rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
+        redundancy: ikd_solver::Redundancy::NONE,
     }
 }
 

@@ -499,6 +499,7 @@ fn weighted_region(solver: &Solver) -> StepSettings {
         epsilon: 0.1,
         sigma_hat: ikd_solver::SigmaHat::Exact,
         rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
+        redundancy: ikd_solver::Redundancy::NONE,
     }
 }
 

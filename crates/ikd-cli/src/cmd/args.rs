@@ -5,7 +5,7 @@ use crate::Global;
 use anyhow::{bail, Context};
 use ikd_model::ChainSpec;
 use ikd_profile::Robot;
-use ikd_solver::{Mode, Overrides, MAX_TASK_ROWS};
+use ikd_solver::{Mode, Overrides, Posture, MAX_JOINTS, MAX_TASK_ROWS};
 
 /// A comma-separated list of numbers, e.g. `0,-0.1,0.1`.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,11 +98,29 @@ pub struct StepArgs {
     /// numbers, e.g. `--weighted "ang y tool"` or `--weighted 1` (implies wdls).
     #[arg(long, value_delimiter = ',', conflicts_with = "weights")]
     pub weighted: Option<Vec<String>>,
+    /// Joint weights, one per joint (> 0): how readily each joint moves (default 1 each).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_floats)]
+    pub joint_weights: Option<Floats>,
+    /// Gain (1/s) of joint-limit avoidance in the null space (0: off).
+    #[arg(long, allow_negative_numbers = true)]
+    pub limit_avoidance: Option<f64>,
+    /// A posture q_rest, one value per joint, that the null space pulls towards.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_floats)]
+    pub posture: Option<Floats>,
+    /// Gain (1/s) of the pull towards --posture.
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        requires = "posture",
+        default_value_t = 1.0
+    )]
+    pub posture_gain: f64,
 }
 
 impl StepArgs {
-    /// The overrides these flags ask for, checked against the task (its component labels).
-    pub fn overrides(&self, task: &[String]) -> anyhow::Result<Overrides> {
+    /// The overrides these flags ask for, checked against the task (its component labels)
+    /// and the joint count.
+    pub fn overrides(&self, task: &[String], joints: usize) -> anyhow::Result<Overrides> {
         let task_rows = task.len();
         let mode = self
             .mode
@@ -124,6 +142,16 @@ impl StepArgs {
                 Some(fixed)
             }
         };
+        let per_joint = |flag: &str, values: &Option<Floats>, rest: f64| {
+            values
+                .as_ref()
+                .map(|Floats(v)| joint_vector(flag, v, joints, rest))
+                .transpose()
+        };
+        let posture = per_joint("--posture", &self.posture, 0.0)?.map(|q_rest| Posture {
+            q_rest,
+            gain: self.posture_gain,
+        });
         Ok(Overrides {
             mode,
             lambda: self.lambda,
@@ -136,8 +164,29 @@ impl StepArgs {
                 .as_deref()
                 .map(|w| weighted_rows(w, task))
                 .transpose()?,
+            joint_weights: per_joint("--joint-weights", &self.joint_weights, 1.0)?,
+            limit_avoidance: self.limit_avoidance,
+            posture,
         })
     }
+}
+
+/// One value per joint, as a fixed-size vector padded with `rest`.
+fn joint_vector(
+    flag: &str,
+    values: &[f64],
+    joints: usize,
+    rest: f64,
+) -> anyhow::Result<[f64; MAX_JOINTS]> {
+    if values.len() != joints {
+        bail!(
+            "{flag} has {} values, the chain has {joints} joints",
+            values.len()
+        );
+    }
+    let mut vector = [rest; MAX_JOINTS];
+    vector[..joints].copy_from_slice(values);
+    Ok(vector)
 }
 
 /// The task rows `labels` name (a component label such as `ang y tool`, or a row number).

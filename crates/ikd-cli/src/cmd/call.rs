@@ -67,7 +67,8 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let served = client.describe()?;
     let mut request = step_request(&args.step.joints.q.0, &args.step.dx.0)?;
     request.dt = args.step.dt.unwrap_or(0.0);
-    encode_overrides(&args.step.overrides(&served.task)?, &mut request);
+    let joints = args.step.joints.q.0.len();
+    encode_overrides(&args.step.overrides(&served.task, joints)?, &mut request);
     let response = client
         .step(&request)
         .with_context(|| format!("instance '{}'", args.instance))?;

@@ -20,7 +20,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         .iter()
         .map(|c| c.to_string())
         .collect();
-    let overrides = args.step.overrides(&labels)?;
+    let overrides = args.step.overrides(&labels, solver.joints())?;
     let mut workspace = solver.workspace();
     let input = StepInput {
         q: &args.step.joints.q.0,
