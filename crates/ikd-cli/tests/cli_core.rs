@@ -178,6 +178,15 @@ fn robots_and_describe_list_the_profiles() {
     assert_eq!(d["policy"]["epsilon"].as_f64(), Some(0.2));
     assert_eq!(d["joints"].as_array().unwrap().len(), 5);
     assert_eq!(d["task"][3], "ang y tool");
+    assert_eq!(d["redundancy"]["spare_degrees_of_freedom"], 0);
+    let panda = json(&["describe", "panda"]);
+    assert_eq!(panda["redundancy"]["spare_degrees_of_freedom"], 1);
+    assert_eq!(panda["redundancy"]["limit_avoidance"], 0.0);
+    let text = String::from_utf8(ikd(&["describe", "tr400"]).stdout).unwrap();
+    assert!(
+        text.contains("redundant none (5 joints, 5-row task: no null space)"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -23,6 +23,23 @@ pub struct ProfileFile {
     /// Per-joint overrides of the URDF limits, keyed by joint name.
     #[serde(default)]
     pub limits: BTreeMap<String, LimitOverride>,
+    #[serde(default)]
+    pub redundancy: RedundancySection,
+}
+
+/// Joint weights and null-space objectives (all off when absent).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedundancySection {
+    /// How readily each joint moves, keyed by joint name (joints not named: 1).
+    pub joint_weights: Option<BTreeMap<String, f64>>,
+    /// Gain (1/s) of joint-limit avoidance in the null space.
+    pub limit_avoidance: Option<f64>,
+    /// A posture the null space pulls towards, keyed by joint name (joints not named: the
+    /// middle of their range, 0 for a continuous joint).
+    pub posture: Option<BTreeMap<String, f64>>,
+    /// Gain (1/s) of the pull towards `posture` (default 1).
+    pub posture_gain: Option<f64>,
 }
 
 /// Default step settings. Damping: `lambda` (fixed) or `lambda_max` (region law). Weighting:

@@ -1,10 +1,11 @@
-use crate::file::{ProfileFile, SolverSection};
+use crate::file::{ProfileFile, RedundancySection, SolverSection};
 use crate::ProfileError;
 use ikd_model::{load_chain, Chain, ChainSpec, Component, Task};
 use ikd_solver::{
-    JointLimits, LambdaRule, Mode, SigmaHat, SolveError, Solver, StepSettings, WeightRule,
-    MAX_TASK_ROWS,
+    JointLimits, LambdaRule, Mode, Posture, Redundancy, SigmaHat, SolveError, Solver, StepSettings,
+    WeightRule, MAX_JOINTS, MAX_TASK_ROWS,
 };
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The profile file inside a robot's folder.
@@ -230,7 +231,16 @@ impl Builder<'_> {
             }
         };
         let limits = self.limits(&chain, &file)?;
-        let defaults = self.settings(&chain, &task, &file.solver)?;
+        let mut defaults = self.settings(&chain, &task, &file.solver)?;
+        defaults.redundancy = self.redundancy(&chain, &limits, &file.redundancy)?;
+        defaults.validate(task.rows(), chain.dof()).map_err(|e| {
+            let what = match &e {
+                SolveError::NonFinite { what, .. } => what,
+                SolveError::InvalidSetting { setting, .. } => setting,
+                _ => &"",
+            };
+            self.bad(&format!("redundancy.{what}"), e.to_string())
+        })?;
         let solver = Solver::new(chain, task, limits).map_err(|source| ProfileError::Solver {
             path: self.path.to_path_buf(),
             source,
@@ -363,6 +373,59 @@ impl Builder<'_> {
             self.bad(&at, e.to_string())
         })?;
         Ok(s)
+    }
+
+    fn redundancy(
+        &self,
+        chain: &Chain,
+        limits: &JointLimits,
+        section: &RedundancySection,
+    ) -> Result<Redundancy, ProfileError> {
+        let per_joint =
+            |key: &str, values: &BTreeMap<String, f64>, mut vector: [f64; MAX_JOINTS]| {
+                for (joint, &value) in values {
+                    let index = chain
+                        .variables()
+                        .iter()
+                        .position(|v| &v.name == joint)
+                        .ok_or_else(|| {
+                            self.bad(
+                                &format!("redundancy.{key}.{joint}"),
+                                "no such joint on the chain",
+                            )
+                        })?;
+                    vector[index] = value;
+                }
+                Ok(vector)
+            };
+        let joint_weights = section
+            .joint_weights
+            .as_ref()
+            .map(|w| per_joint("joint_weights", w, [1.0; MAX_JOINTS]))
+            .transpose()?;
+        let posture = match &section.posture {
+            None if section.posture_gain.is_some() => {
+                return Err(self.bad("redundancy.posture_gain", "needs a posture"))
+            }
+            None => None,
+            Some(values) => {
+                let mut middle = [0.0; MAX_JOINTS];
+                for (m, limit) in middle.iter_mut().zip(limits.joints()) {
+                    *m = limit
+                        .position
+                        .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
+                }
+                Some(Posture {
+                    q_rest: per_joint("posture", values, middle)?,
+                    gain: section.posture_gain.unwrap_or(1.0),
+                })
+            }
+        };
+        Ok(Redundancy {
+            joint_weights,
+            limit_avoidance: section.limit_avoidance.unwrap_or(0.0),
+            posture,
+        })
     }
 
     fn sigma_hat(&self, chain: &Chain, text: &str) -> Result<SigmaHat, ProfileError> {

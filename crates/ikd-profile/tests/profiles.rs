@@ -183,3 +183,36 @@ fn a_bare_urdf_gets_the_full_twist_task() {
     assert_eq!(robot.solver().rows(), 6);
     assert_eq!(robot.solver().joints(), 7);
 }
+
+#[test]
+fn the_redundancy_section_sets_weights_and_objectives_by_joint_name() {
+    let text = format!(
+        "{GOOD}[redundancy]\njoint_weights = {{ joint_1 = 0.5 }}\nlimit_avoidance = 2.0\n\
+         posture = {{ joint_2 = 0.3 }}\nposture_gain = 4.0\n"
+    );
+    let robot = load(&text).unwrap();
+    let r = robot.defaults().redundancy;
+    assert_eq!(r.joint_weights.unwrap()[..5], [0.5, 1.0, 1.0, 1.0, 1.0]);
+    assert_eq!(r.limit_avoidance, 2.0);
+    let posture = r.posture.unwrap();
+    // Joints not named rest at the middle of their range (all of the TR400's are symmetric).
+    assert_eq!(posture.q_rest[..5], [0.0, 0.3, 0.0, 0.0, 0.0]);
+    assert_eq!(posture.gain, 4.0);
+    assert!(load(GOOD).unwrap().defaults().redundancy == ikd_solver::Redundancy::NONE);
+    for (section, key) in [
+        (
+            "joint_weights = { joint_9 = 1.0 }",
+            "redundancy.joint_weights.joint_9",
+        ),
+        (
+            "joint_weights = { joint_1 = 0.0 }",
+            "redundancy.joint_weights",
+        ),
+        ("limit_avoidance = -1.0", "redundancy.limit_avoidance"),
+        ("posture_gain = 2.0", "redundancy.posture_gain"),
+        ("posture = { joint_1 = nan }", "redundancy.posture"),
+        ("nullspace = 1", "nullspace"),
+    ] {
+        assert_bad(&format!("{GOOD}[redundancy]\n{section}\n"), key);
+    }
+}

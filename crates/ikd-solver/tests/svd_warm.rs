@@ -748,6 +748,7 @@ per_robot! {
     irb2000 => "irb2000",
     arm7_continuous => "arm7_continuous",
     fixed_tool => "fixed_tool",
+    panda => "panda",
 }
 
 #[test]

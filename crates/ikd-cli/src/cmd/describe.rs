@@ -76,6 +76,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         })
         .collect();
     let policy = policy_json(robot.defaults(), solver.rows(), &names);
+    let redundancy = redundancy_json(robot.defaults(), solver.rows(), solver.joints());
     if global.json {
         outln!(
             "{}",
@@ -91,6 +92,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
                 "mimics": mimics,
                 "task": task,
                 "policy": policy,
+                "redundancy": redundancy,
             })
         )?;
         return Ok(());
@@ -172,5 +174,44 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
             )?;
         }
     }
+    outln!("{}", redundancy_text(s, solver.rows(), solver.joints()))?;
     Ok(())
+}
+
+/// The spare degrees of freedom n − m, which a null-space objective can use.
+fn spare(rows: usize, joints: usize) -> usize {
+    joints.saturating_sub(rows)
+}
+
+fn redundancy_text(s: &StepSettings, rows: usize, joints: usize) -> String {
+    let r = &s.redundancy;
+    let mut parts = Vec::new();
+    if let Some(w) = &r.joint_weights {
+        parts.push(format!("joint weights {:?}", &w[..joints]));
+    }
+    if r.limit_avoidance > 0.0 {
+        parts.push(format!("limit avoidance gain {}", r.limit_avoidance));
+    }
+    if let Some(p) = &r.posture {
+        parts.push(format!("posture {:?} gain {}", &p.q_rest[..joints], p.gain));
+    }
+    let objectives = if parts.is_empty() {
+        "no objectives".to_string()
+    } else {
+        parts.join("; ")
+    };
+    match spare(rows, joints) {
+        0 => format!("redundant none ({joints} joints, {rows}-row task: no null space); {objectives}"),
+        k => format!("redundant {k} spare degree(s) of freedom ({joints} joints, {rows}-row task); {objectives}"),
+    }
+}
+
+fn redundancy_json(s: &StepSettings, rows: usize, joints: usize) -> Value {
+    let r = &s.redundancy;
+    json!({
+        "spare_degrees_of_freedom": spare(rows, joints),
+        "joint_weights": r.weights_or_ones()[..joints],
+        "limit_avoidance": r.limit_avoidance,
+        "posture": r.posture.map(|p| json!({"q_rest": &p.q_rest[..joints], "gain": p.gain})),
+    })
 }
