@@ -413,3 +413,103 @@ fn bad_requests_are_refused_with_the_reason() {
         .for_each(|x| *x = (*x * 1e6).round() / 1e6);
     assert!(solve(&rounded, None, GENEROUS).unwrap().converged());
 }
+
+/// On a redundant arm the null-space objectives choose among the solutions: a posture pull
+/// towards the seed ends nearer the seed than the plain iterations, and limit avoidance
+/// ends farther from the limits; every answer still reaches its target.
+#[test]
+fn null_space_objectives_choose_among_the_solutions_of_a_redundant_arm() {
+    use ikd_solver::{Posture, Redundancy, MAX_JOINTS};
+    let robot = profile("panda");
+    let solver = robot.solver();
+    let n = solver.joints();
+    let limits = solver.limits().joints();
+    let mut ws = solver.pose_workspace();
+    let mut rng = rng(17);
+    let options = PoseOptions {
+        max_restarts: 0,
+        ..GENEROUS
+    };
+    let (mut plain_distance, mut posture_distance) = (0.0, 0.0);
+    let (mut plain_margin, mut avoiding_margin) = (0.0, 0.0);
+    let margin = |q: &[f64]| {
+        q.iter()
+            .zip(limits)
+            .map(|(q, l)| {
+                let (lo, hi) = l.position.unwrap();
+                (q - lo).min(hi - q) / (hi - lo)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut compared = 0;
+    for _ in 0..60 {
+        let q = random_q(solver, &mut rng);
+        let target = fk(solver, &q);
+        let seed: Vec<f64> = q
+            .iter()
+            .zip(limits)
+            .map(|(x, l)| {
+                let (lo, hi) = l.position.unwrap();
+                (x + rng.random_range(-0.3..0.3)).clamp(lo, hi)
+            })
+            .collect();
+        let mut q_rest = [0.0; MAX_JOINTS];
+        q_rest[..n].copy_from_slice(&seed);
+        let plain = *robot.defaults();
+        let toward_seed = StepSettings {
+            redundancy: Redundancy {
+                posture: Some(Posture { q_rest, gain: 1.0 }),
+                ..Redundancy::NONE
+            },
+            ..plain
+        };
+        let avoiding = StepSettings {
+            redundancy: Redundancy {
+                limit_avoidance: 0.05,
+                ..Redundancy::NONE
+            },
+            ..plain
+        };
+        let request = PoseRequest {
+            target: &target,
+            seed: Some(&seed),
+            options,
+        };
+        let mut solve = |settings: &StepSettings| {
+            let report = *solver.solve_pose(&mut ws, &request, settings).unwrap();
+            report.converged().then(|| {
+                check_solution(&robot, &target, &report, options.tolerance);
+                report.q().to_vec()
+            })
+        };
+        let (a, b, c) = (solve(&plain), solve(&toward_seed), solve(&avoiding));
+        let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+            continue;
+        };
+        compared += 1;
+        let distance = |q: &[f64]| {
+            q.iter()
+                .zip(&seed)
+                .map(|(x, s)| (x - s).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        plain_distance += distance(&a);
+        posture_distance += distance(&b);
+        plain_margin += margin(&a);
+        avoiding_margin += margin(&c);
+    }
+    assert!(compared >= 40, "{compared} targets solved by all three");
+    assert!(
+        posture_distance < plain_distance,
+        "mean distance to the seed: {} with the posture, {} without",
+        posture_distance / compared as f64,
+        plain_distance / compared as f64
+    );
+    assert!(
+        avoiding_margin > plain_margin,
+        "mean margin to the limits: {} with limit avoidance, {} without",
+        avoiding_margin / compared as f64,
+        plain_margin / compared as f64
+    );
+}

@@ -5,7 +5,10 @@ use crate::Global;
 use anyhow::{bail, Context};
 use ikd_model::{Motion, Pose};
 use ikd_profile::Robot;
-use ikd_solver::{PoseOptions, PoseReport, PoseRequest, PoseWorkspace, SolveError};
+use ikd_solver::{
+    PoseOptions, PoseReport, PoseRequest, PoseWorkspace, Posture, SolveError, StepSettings,
+    MAX_JOINTS,
+};
 use serde_json::{json, Value};
 use std::io::BufRead;
 use std::path::PathBuf;
@@ -44,7 +47,22 @@ pub struct Args {
     /// Most iterations of one attempt before it restarts.
     #[arg(long, default_value_t = PoseOptions::DEFAULT.max_iterations)]
     max_iterations: u32,
+    /// Of the solutions, prefer one near this posture (one value per joint): the iterations'
+    /// null space pulls towards it (redundant arms only).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_floats, conflicts_with = "near_seed")]
+    posture: Option<Floats>,
+    /// Prefer a solution near the seed (the null space pulls towards it).
+    #[arg(long)]
+    near_seed: bool,
+    /// Prefer a solution away from the joint limits, with this gain of the null space's
+    /// limit-avoidance gradient per iteration (e.g. 0.1).
+    #[arg(long, allow_negative_numbers = true)]
+    limit_avoidance: Option<f64>,
 }
+
+/// The null-space pull towards a posture, per iteration: a full step onto the posture's
+/// projection (gain 1 over an iteration's unit δt).
+const POSTURE_GAIN: f64 = 1.0;
 
 /// Longest line of a targets file: a target with a 16-joint seed printed with every digit is
 /// under 1 KiB; a longer line is refused before it is held in memory.
@@ -55,10 +73,19 @@ const MAX_TIMEOUT_MS: f64 = 60_000.0;
 pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let robot = args.robot.load(global)?;
     let options = options(&args)?;
+    let mut settings = *robot.defaults();
+    if let Some(k) = args.limit_avoidance {
+        settings.redundancy.limit_avoidance = k;
+    }
+    if let Some(Floats(q)) = &args.posture {
+        settings.redundancy.posture = Some(posture(q, robot.solver().joints(), "--posture")?);
+    }
     let mut solve = Solve {
         workspace: robot.solver().pose_workspace(),
         robot: &robot,
         options,
+        settings,
+        near_seed: args.near_seed,
     };
     match &args.targets {
         Some(path) => solve.lines(path),
@@ -100,11 +127,31 @@ fn target_from_flags(position: &[f64], rotation: &[f64]) -> anyhow::Result<Pose>
     ))
 }
 
+/// A posture of `joints` values for the pose iterations' null space.
+fn posture(q: &[f64], joints: usize, what: &str) -> anyhow::Result<Posture> {
+    if q.len() != joints {
+        bail!(
+            "{what} has {} entries, the chain has {joints} joints",
+            q.len()
+        );
+    }
+    let mut q_rest = [0.0; MAX_JOINTS];
+    q_rest[..joints].copy_from_slice(q);
+    Ok(Posture {
+        q_rest,
+        gain: POSTURE_GAIN,
+    })
+}
+
 /// One robot's solver state across the targets of a run.
 struct Solve<'r> {
     robot: &'r Robot,
     workspace: PoseWorkspace,
     options: PoseOptions,
+    /// The robot's step settings with the run's null-space objectives.
+    settings: StepSettings,
+    /// Whether each target's seed is also its posture.
+    near_seed: bool,
 }
 
 impl Solve<'_> {
@@ -115,7 +162,15 @@ impl Solve<'_> {
             seed,
             options: self.options,
         };
-        match solver.solve_pose(&mut self.workspace, &request, self.robot.defaults()) {
+        let mut settings = self.settings;
+        if self.near_seed {
+            let start = match seed {
+                Some(seed) => seed.to_vec(),
+                None => solver.middle_of_ranges(),
+            };
+            settings.redundancy.posture = Some(posture(&start, solver.joints(), "the seed")?);
+        }
+        match solver.solve_pose(&mut self.workspace, &request, &settings) {
             Ok(report) => Ok(*report),
             Err(e @ SolveError::OutOfRange { .. }) => Err(joint_named(e, solver).context("seed")),
             Err(SolveError::WrongJointCount { expected, got }) => {

@@ -34,6 +34,8 @@ use std::time::{Duration, Instant};
 pub const MAX_HALVINGS: u32 = 3;
 /// Largest change of one joint in one iteration (rad or m), or half its range if smaller.
 pub const MAX_JOINT_STEP: f64 = 1.0;
+/// Largest change of one joint in one iteration by the null-space objectives (rad or m).
+pub const MAX_NULL_STEP: f64 = 0.1;
 /// Iterations an attempt has to halve its error in before it is abandoned.
 pub const STALL_WINDOW: u32 = 10;
 
@@ -273,7 +275,7 @@ impl Solver {
         let n = self.joints();
         match request.seed {
             Some(seed) => ws.current[..n].copy_from_slice(seed),
-            None => self.middle_of_ranges(&mut ws.current[..n]),
+            None => self.write_middle_of_ranges(&mut ws.current[..n]),
         }
         let mut random = SplitMix64::from_words(request_words(&target, request.seed));
         // The warm SVD starts from the last decomposition: a solve must not depend on the
@@ -399,7 +401,21 @@ impl Solver {
             }
         }
         let dq = &mut ws.dq[..n];
-        dq.copy_from_slice(&ws.step.report.dq[..n]);
+        // The null-space part is limited on its own, to MAX_NULL_STEP and to the error's norm:
+        // a steep objective (the limit barrier near a bound) must not shrink the task's part
+        // through the common scaling, and its motion, exact only to first order, moves the
+        // tip by O(|δq_null|²), which near the target must stay below the error it leaves.
+        let report = &ws.step.report;
+        let null = &report.dq_null[..n];
+        let largest_null = null.iter().fold(0.0f64, |l, x| l.max(x.abs()));
+        let null_scale = (MAX_NULL_STEP.min(ws.error_norm) / largest_null).min(1.0);
+        for (j, ((d, t), z)) in dq.iter_mut().zip(&report.dq_task).zip(null).enumerate() {
+            *d = if locked & (1 << j) != 0 {
+                0.0
+            } else {
+                t + null_scale * z
+            };
+        }
         let mut scale = 1.0f64;
         for (d, limit) in dq.iter().zip(self.limits().joints()) {
             let largest = match limit.position {
@@ -452,8 +468,14 @@ impl Solver {
         }
     }
 
-    /// The middle of each joint's range; 0 for a continuous joint.
-    fn middle_of_ranges(&self, q: &mut [f64]) {
+    /// The middle of each joint's range (0 for a continuous joint): pose IK's default seed.
+    pub fn middle_of_ranges(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.joints()];
+        self.write_middle_of_ranges(&mut q);
+        q
+    }
+
+    fn write_middle_of_ranges(&self, q: &mut [f64]) {
         for (q, limit) in q.iter_mut().zip(self.limits().joints()) {
             *q = limit
                 .position
