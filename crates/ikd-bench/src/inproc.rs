@@ -11,7 +11,7 @@ use crate::stages::StagedStep;
 use crate::stats::{ratio, Summary};
 use crate::trajectory::{self, Scenario, Step, Sweep};
 use ikd_profile::Robot;
-use ikd_solver::{StepInput, SvdMethod, Workspace};
+use ikd_solver::{Posture, StepInput, StepSettings, SvdMethod, Workspace, MAX_JOINTS};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -82,6 +82,10 @@ pub struct StepResult {
     pub step: Summary,
     /// `Solver::step` with faer's SVD every step (`SvdMethod::Faer`).
     pub step_faer_svd: Summary,
+    /// `Solver::step` with both null-space objectives on (see [`null_space_settings`]).
+    pub step_null_space: Summary,
+    /// Its median over the plain step's (the null-space term's cost; 1.25 = 25 % more).
+    pub null_space_cost: Option<f64>,
     pub stages: Stages,
     pub peer_step: Summary,
     pub peer_jacobian: Summary,
@@ -91,13 +95,34 @@ pub struct StepResult {
 
 /// One `Solver::step` with the robot's default settings.
 fn step(robot: &Robot, ws: &mut Workspace, s: &Step) -> anyhow::Result<()> {
+    step_with(robot, ws, s, robot.defaults())
+}
+
+fn step_with(
+    robot: &Robot,
+    ws: &mut Workspace,
+    s: &Step,
+    settings: &StepSettings,
+) -> anyhow::Result<()> {
     let input = StepInput {
         q: &s.q,
         dx: &s.dx,
         dt: robot.dt(),
     };
-    robot.solver().step(ws, &input, robot.defaults())?;
+    robot.solver().step(ws, &input, settings)?;
     Ok(())
+}
+
+/// The robot's defaults with both null-space objectives on: limit avoidance and a pull
+/// towards the middle of the ranges, gain 1 each (their cost does not depend on the gains).
+fn null_space_settings(robot: &Robot) -> StepSettings {
+    let solver = robot.solver();
+    let mut q_rest = [0.0; MAX_JOINTS];
+    q_rest[..solver.joints()].copy_from_slice(&solver.middle_of_ranges());
+    let mut settings = *robot.defaults();
+    settings.redundancy.limit_avoidance = 1.0;
+    settings.redundancy.posture = Some(Posture { q_rest, gain: 1.0 });
+    settings
 }
 
 fn since(start: Instant) -> u64 {
@@ -114,6 +139,8 @@ struct Subjects<'r> {
     staged: StagedStep<'r>,
     warm: Workspace,
     faer: Workspace,
+    null_space: Workspace,
+    null_space_settings: StepSettings,
     peer: &'r Peer,
 }
 
@@ -127,6 +154,8 @@ impl<'r> Subjects<'r> {
             staged: StagedStep::new(solver, *robot.defaults(), SvdMethod::default()),
             warm: solver.workspace(),
             faer,
+            null_space: solver.workspace(),
+            null_space_settings: null_space_settings(robot),
             peer,
         }
     }
@@ -143,6 +172,12 @@ impl<'r> Subjects<'r> {
         for s in steps {
             self.staged.run(&s.q, &s.dx, dt)?;
             step(self.robot, &mut self.warm, s)?;
+            step_with(
+                self.robot,
+                &mut self.null_space,
+                s,
+                &self.null_space_settings,
+            )?;
             let report = self.warm.report();
             in_region += usize::from(report.in_singular_region);
             let dq = report.dq();
@@ -174,6 +209,7 @@ struct Samples {
     policy: Vec<u64>,
     step: Vec<u64>,
     step_faer: Vec<u64>,
+    step_null_space: Vec<u64>,
     peer_step: Vec<u64>,
     peer_jacobian: Vec<u64>,
 }
@@ -187,6 +223,7 @@ impl Samples {
             policy: v(),
             step: v(),
             step_faer: v(),
+            step_null_space: v(),
             peer_step: v(),
             peer_jacobian: v(),
         }
@@ -208,6 +245,10 @@ fn measure(subjects: &mut Subjects<'_>, steps: &[Step], passes: usize) -> anyhow
             let start = Instant::now();
             step(subjects.robot, &mut subjects.faer, s)?;
             out.step_faer.push(since(start));
+            let start = Instant::now();
+            let settings = &subjects.null_space_settings;
+            step_with(subjects.robot, &mut subjects.null_space, s, settings)?;
+            out.step_null_space.push(since(start));
             let start = Instant::now();
             std::hint::black_box(subjects.peer.step(&s.q, &s.dx, dt)?);
             out.peer_step.push(since(start));
@@ -245,6 +286,7 @@ pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResu
         let peer_step = Summary::of(&mut samples.peer_step);
         let jacobian = Summary::of(&mut samples.jacobian);
         let peer_jacobian = Summary::of(&mut samples.peer_jacobian);
+        let step_null_space = Summary::of(&mut samples.step_null_space);
         results.push(StepResult {
             robot: robot.name().to_string(),
             scenario,
@@ -259,6 +301,8 @@ pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResu
             jacobian_speedup_vs_peer: ratio(peer_jacobian.p50_ns, jacobian.p50_ns),
             step,
             step_faer_svd: Summary::of(&mut samples.step_faer),
+            null_space_cost: ratio(step_null_space.p50_ns, step.p50_ns),
+            step_null_space,
             stages: Stages {
                 jacobian,
                 svd: Summary::of(&mut samples.svd),
@@ -283,6 +327,7 @@ pub fn methods() -> serde_json::Value {
     serde_json::json!({
         "ikd_step": "Solver::step with the robot's default settings (warm-started SVD), one call per configuration, timed with std::time::Instant",
         "ikd_step_faer_svd": "the same with Workspace::set_svd_method(SvdMethod::Faer)",
+        "ikd_step_null_space": "the same with limit avoidance and a posture at mid-range (gain 1 each) in the null space; null_space_cost = its median / the plain step's",
         "ikd_stages": "the solver's stages that Solver::step runs, called in its order on a workspace of their own, input check untimed: Solver::evaluate | Solver::decompose + Solver::decompose_reweighted | Solver::policy + solve + limit + report",
         "peer_step": peer::STEP_METHOD,
         "peer_jacobian": peer::JACOBIAN_METHOD,

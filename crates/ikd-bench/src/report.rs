@@ -16,6 +16,11 @@ fn times(ratio: Option<f64>) -> String {
     ratio.map_or("–".into(), |r| format!("{r:.1}×"))
 }
 
+/// A cost ratio as what it adds: 1.12 → "+12 %".
+fn added(ratio: Option<f64>) -> String {
+    ratio.map_or("–".into(), |r| format!("{:+.0} %", 100.0 * (r - 1.0)))
+}
+
 impl Results {
     /// Every table of the run (what `ikd bench` prints, and `results.md`).
     pub fn markdown(&self) -> String {
@@ -236,13 +241,13 @@ fn targets_table(r: &Results) -> String {
 fn step_table(r: &Results) -> String {
     let mut out = String::from(
         "### In-process step (µs)\n\n\
-         | robot | path | m×n | in region | FK+J p50 | SVD p50 | policy+δq p50 | step p50 | step p99 | step (faer SVD) p50 | peer step p50 | peer p99 | speed-up vs peer | J speed-up |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | robot | path | m×n | in region | FK+J p50 | SVD p50 | policy+δq p50 | step p50 | step p99 | step (faer SVD) p50 | step + null space p50 | null-space cost | peer step p50 | peer p99 | speed-up vs peer | J speed-up |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for s in &r.step {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {:.0}% | {} | {} | {} | **{}** | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.0}% | {} | {} | {} | **{}** | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.robot,
             s.scenario.as_str(),
             s.shape,
@@ -253,6 +258,8 @@ fn step_table(r: &Results) -> String {
             us(s.median_ns),
             us(s.p99_ns),
             us(s.step_faer_svd.p50_ns),
+            us(s.step_null_space.p50_ns),
+            added(s.null_space_cost),
             us(s.peer_median_ns),
             us(s.peer_step.p99_ns),
             times(s.speedup_vs_peer),
