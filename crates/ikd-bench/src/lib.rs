@@ -8,6 +8,7 @@
 
 pub mod churn;
 pub mod client_role;
+pub mod ik;
 pub mod inproc;
 mod interrupt;
 pub mod ipc;

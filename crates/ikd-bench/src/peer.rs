@@ -30,7 +30,7 @@ pub struct Peer {
     limits: JointLimits,
 }
 
-fn axis_index(axis: Axis) -> usize {
+pub(crate) fn axis_index(axis: Axis) -> usize {
     match axis {
         Axis::X => 0,
         Axis::Y => 1,
@@ -38,26 +38,63 @@ fn axis_index(axis: Axis) -> usize {
     }
 }
 
-impl Peer {
-    /// k's serial chain between the same base and tip links as ikd's chain. Fails unless k
-    /// finds the same joint variables in the same order.
-    pub fn new(robot: &Robot) -> anyhow::Result<Self> {
-        let urdf = robot.urdf_path();
-        let tree = k::Chain::<f64>::from_urdf_file(urdf)
-            .map_err(|e| anyhow!("k cannot load {}: {e}", urdf.display()))?;
-        let chain = robot.chain();
-        let find = |link: &str| {
-            tree.find_link(link)
-                .cloned()
-                .with_context(|| format!("k has no link '{link}' in {}", urdf.display()))
-        };
-        let end = find(chain.tip())?;
-        let arm = k::SerialChain::from_end_to_root(&end, &find(chain.base())?);
-        let peer_joints: Vec<String> = arm.iter_joints().map(|j| j.name.clone()).collect();
-        let ikd_joints: Vec<&str> = chain.variables().iter().map(|v| v.name.as_str()).collect();
-        if peer_joints != ikd_joints {
-            bail!("k's chain has joints {peer_joints:?}, ikd's {ikd_joints:?}");
+/// k's serial chain from `robot`'s base link to its tip link, and the node of the tip link,
+/// loaded from the same URDF with two adjustments that make k solve the problem ikd solves:
+/// - each joint gets the range the robot uses (a profile may widen the URDF's, as irb2000's
+///   joint_3; a continuous joint gets none), since k clamps to the ranges it holds;
+/// - the chain is cut from the tree above the base link, so that k's world frame is the base
+///   frame: `k::jacobian` takes the tip from `end_transform` (relative to the chain's root)
+///   but the joint axes and origins from world transforms, which agree only then.
+///
+/// Fails unless k finds the same joint variables in the same order as ikd.
+pub(crate) fn serial_chain(robot: &Robot) -> anyhow::Result<(k::SerialChain<f64>, k::Node<f64>)> {
+    let urdf = robot.urdf_path();
+    let mut description = k_urdf::read_file(urdf)
+        .map_err(|e| anyhow!("k's urdf-rs cannot read {}: {e}", urdf.display()))?;
+    let chain = robot.chain();
+    let limits = robot.solver().limits().joints();
+    for (variable, limit) in chain.variables().iter().zip(limits) {
+        if let Some(joint) = description
+            .joints
+            .iter_mut()
+            .find(|j| j.name == variable.name)
+        {
+            // k reads lower = upper as "no range".
+            (joint.limit.lower, joint.limit.upper) = limit.position.unwrap_or((0.0, 0.0));
         }
+    }
+    let tree = k::Chain::<f64>::from(&description);
+    let end = tree
+        .find_link(chain.tip())
+        .cloned()
+        .with_context(|| format!("k has no link '{}' in {}", chain.tip(), urdf.display()))?;
+    let is_base = |node: &k::Node<f64>| {
+        node.link()
+            .as_ref()
+            .is_some_and(|link| link.name == chain.base())
+    };
+    let first = end
+        .iter_ancestors()
+        .take_while(|node| !is_base(node))
+        .last()
+        .with_context(|| format!("k finds no joint between '{}' and '{}'", chain.base(), chain.tip()))?;
+    let parent = first
+        .parent()
+        .with_context(|| format!("k finds no link '{}' above '{}'", chain.base(), chain.tip()))?;
+    first.remove_parent(&parent);
+    let arm = k::SerialChain::from_end(&end);
+    let peer_joints: Vec<String> = arm.iter_joints().map(|j| j.name.clone()).collect();
+    let ikd_joints: Vec<&str> = chain.variables().iter().map(|v| v.name.as_str()).collect();
+    if peer_joints != ikd_joints {
+        bail!("k's chain has joints {peer_joints:?}, ikd's {ikd_joints:?}");
+    }
+    Ok((arm, end))
+}
+
+impl Peer {
+    /// k's chain of `robot` (see [`serial_chain`]) with the robot's task and settings.
+    pub fn new(robot: &Robot) -> anyhow::Result<Self> {
+        let (arm, end) = serial_chain(robot)?;
         Ok(Self {
             arm,
             end,

@@ -41,6 +41,9 @@ impl Results {
         if !self.step.is_empty() {
             out.push_str(&step_table(self));
         }
+        if !self.ik.rows.is_empty() || self.ik.corpus_skipped.is_some() {
+            out.push_str(&ik_table(self));
+        }
         let served = !self.ipc.is_empty() || !self.multi.is_empty();
         if let Some(placements) = self.methods["placement"].as_object().filter(|_| served) {
             for (label, meaning) in placements {
@@ -214,6 +217,71 @@ fn python_table(r: &Results) -> String {
             us(p.call.p99_ns),
             us(p.solve.p50_ns),
         );
+    }
+    out.push('\n');
+    out
+}
+
+fn percent(rate: f64) -> String {
+    format!("{:.2} %", 100.0 * rate)
+}
+
+/// One row per robot: ikd's and the peer's success and times side by side, then the
+/// answers a solver claimed but the check refused, and why rows or peer cells are missing.
+fn ik_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### Pose IK, random reachable targets (TRAC-IK's protocol; times in µs per target, failures at their full time)\n\n\
+         | robot | joints | task rows | targets | ikd success | ikd mean | ikd p50 | ikd p99 | ikd iterations | ikd restarts | k success | k mean | k p50 | k p99 | k / ikd mean |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let us_f = |ns: f64| format!("{:.2}", ns / 1e3);
+    for row in &r.ik.rows {
+        let ikd = &row.ikd;
+        let peer = match &row.peer {
+            Some(p) => format!(
+                "{} | {} | {} | {} | {}",
+                percent(p.success_rate),
+                us_f(p.time.mean_ns),
+                us(p.time.p50_ns),
+                us(p.time.p99_ns),
+                times(row.peer_vs_ikd_mean),
+            ),
+            None => "n/a | | | | –".into(),
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | **{}** | **{}** | {} | {} | {:.1} | {:.2} | {} |",
+            row.robot,
+            row.joints,
+            row.task_rows,
+            row.targets,
+            percent(ikd.success_rate),
+            us_f(ikd.time.mean_ns),
+            us(ikd.time.p50_ns),
+            us(ikd.time.p99_ns),
+            ikd.mean_iterations.unwrap_or(0.0),
+            ikd.mean_restarts,
+            peer,
+        );
+    }
+    if let Some(why) = &r.ik.corpus_skipped {
+        let _ = writeln!(out, "| corpus robots skipped: {why} |{}", " |".repeat(14));
+    }
+    out.push('\n');
+    for row in &r.ik.rows {
+        let _ = write!(out, "- {}: {}", row.robot, row.source);
+        let claims = std::iter::once(("ikd", &row.ikd)).chain(row.peer.as_ref().map(|p| ("k", p)));
+        for (name, run) in claims {
+            let _ = write!(
+                out,
+                "; {name} claimed {} converged, {} of them refused by the check, worst accepted errors {:.1e} m / {:.1e} rad",
+                run.claimed, run.claimed_unverified, run.worst_position_error, run.worst_rotation_error,
+            );
+        }
+        if let Some(why) = &row.peer_unavailable {
+            let _ = write!(out, "; k n/a: {why}");
+        }
+        out.push('\n');
     }
     out.push('\n');
     out

@@ -1,6 +1,7 @@
 //! What one run of the suite measured: filled by `suite`, written out by `report` (its own
 //! module so that the two depend on it rather than on each other).
 
+use crate::ik::IkSection;
 use crate::inproc::StepResult;
 use crate::ipc::IpcResult;
 use crate::machine::Machine;
@@ -39,6 +40,8 @@ pub struct Results {
     pub python: Vec<PythonResult>,
     /// Why the Python section, selected, did not run (no interpreter with `iceoryx2`).
     pub python_skipped: Option<String>,
+    /// Pose IK against the peer, per robot.
+    pub ik: IkSection,
     /// The performance targets, each met or not by this run.
     pub targets: Vec<Target>,
     /// Files the run wrote (plots, JSON, markdown).

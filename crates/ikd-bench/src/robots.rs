@@ -20,6 +20,11 @@ pub fn load(spec: &str, robots_dir: &Path) -> anyhow::Result<Robot> {
         .with_context(|| format!("loading robot '{spec}'"))
 }
 
+/// The middle of each range: where a solve without a seed starts.
+pub fn centre(ranges: &[(f64, f64)]) -> Vec<f64> {
+    ranges.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect()
+}
+
 /// `(lower, upper)` of every joint; a continuous joint gets one turn around 0 so that paths
 /// through it stay bounded.
 pub fn joint_ranges(robot: &Robot) -> Vec<(f64, f64)> {

@@ -5,7 +5,7 @@ use crate::machine::{self, Machine};
 use crate::placement::Placement;
 use crate::results::Results;
 use crate::served::{self, Launcher};
-use crate::{inproc, ipc, multi, plots, progress, python, report, robots, targets};
+use crate::{ik, inproc, ipc, multi, plots, progress, python, report, robots, targets};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -17,10 +17,11 @@ pub struct Sections {
     pub ipc: bool,
     pub multi: bool,
     pub python: bool,
+    pub ik: bool,
 }
 
 impl Sections {
-    pub const NAMES: [&'static str; 4] = ["inproc", "ipc", "multi", "python"];
+    pub const NAMES: [&'static str; 5] = ["inproc", "ipc", "multi", "python", "ik"];
 
     /// From `--only` names; an empty list selects every section.
     pub fn parse(names: &[String]) -> anyhow::Result<Self> {
@@ -36,6 +37,7 @@ impl Sections {
             ipc: has("ipc"),
             multi: has("multi"),
             python: has("python"),
+            ik: has("ik"),
         })
     }
 }
@@ -56,6 +58,8 @@ pub struct Options {
     pub duration: Option<Duration>,
     /// The Python interpreter of the Python section (`None`: the section is skipped).
     pub python: Option<PathBuf>,
+    /// The robot corpus of the IK section (`None`: found by its install script).
+    pub corpus: Option<PathBuf>,
 }
 
 /// tr400 and irb2000 from the robots folder, and the 7-DOF test arm of the source tree next
@@ -71,6 +75,7 @@ struct Plan {
     ipc: ipc::Options,
     multi: multi::Options,
     python: python::Options,
+    ik: ik::Options,
 }
 
 const LEVELS: [(usize, usize); 4] = [(1, 1), (4, 2), (16, 4), (64, 8)];
@@ -106,6 +111,11 @@ impl Plan {
                 steps: if quick { 2_000 } else { 10_000 },
                 warmup_steps: if quick { 200 } else { 500 },
             },
+            // TRAC-IK's count; a quick run's robots, one of each kind, 100 each.
+            ik: ik::Options {
+                targets: if quick { 100 } else { 10_000 },
+                quick,
+            },
         }
     }
 }
@@ -134,6 +144,10 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             step.extend(inproc::run_robot(&robot, plan.inproc)?);
         }
     }
+    let ik = match options.sections.ik {
+        true => ik::run(plan.ik, &options.robots_dir, options.corpus.as_deref())?,
+        false => ik::IkSection::default(),
+    };
     let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
     let (mut multi_echo, mut multi_churn) = (Vec::new(), Vec::new());
     let (mut python, mut python_skipped) = (Vec::new(), None);
@@ -186,12 +200,13 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             "ipc": ipc::METHOD,
             "multi": multi::METHOD,
             "python": python::METHOD,
+            "ik": ik::methods(),
             "placement": multi_placements
                 .iter()
                 .map(|p| (p.label(), p.describe()))
                 .collect::<std::collections::BTreeMap<_, _>>(),
         }),
-        targets: targets::evaluate(&step, &ipc, &multi),
+        targets: targets::evaluate(&step, &ipc, &multi, &ik.rows),
         step,
         ipc,
         multi,
@@ -201,6 +216,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         multi_realtime_skipped,
         python,
         python_skipped,
+        ik,
         files: Vec::new(),
     };
     results.files = plots::write(&options.out_dir, &results.ipc, &results.multi)?;
@@ -221,6 +237,7 @@ mod tests {
             ipc: true,
             multi: true,
             python: true,
+            ik: true,
         };
         assert_eq!(Sections::parse(&[]).unwrap(), all);
         let only = Sections::parse(&["ipc".into()]).unwrap();
@@ -231,6 +248,7 @@ mod tests {
                 ipc: true,
                 multi: false,
                 python: false,
+                ik: false,
             }
         );
         assert!(Sections::parse(&["gpu".into()]).is_err());

@@ -1,6 +1,7 @@
 //! The performance targets, each judged against a run's results: stated, measured,
 //! and met or not, so a report never leaves the comparison to the reader's arithmetic.
 
+use crate::ik::IkResult;
 use crate::inproc::StepResult;
 use crate::ipc::IpcResult;
 use crate::multi::MultiResult;
@@ -37,8 +38,78 @@ fn irb_path(step: &[StepResult]) -> Option<&StepResult> {
         .find(|s| s.robot == "irb2000" && s.scenario == Scenario::Path)
 }
 
+/// The row of `rows` with the least `key` (the worst, for a target that wants more), as
+/// "value (robot)", and whether every row meets `meets`.
+fn worst_of(
+    rows: &[&IkResult],
+    key: impl Fn(&IkResult) -> f64,
+    show: impl Fn(f64) -> String,
+    meets: impl Fn(f64) -> bool,
+) -> Option<(String, bool)> {
+    let worst = rows.iter().min_by(|a, b| key(a).total_cmp(&key(b)))?;
+    let all = rows.iter().all(|r| meets(key(r)));
+    Some((format!("{} ({})", show(key(worst)), worst.robot), all))
+}
+
+/// The IK targets over the robots measured, each judged on its worst robot.
+fn ik_targets(ik: &[IkResult]) -> Vec<Target> {
+    let all: Vec<&IkResult> = ik.iter().collect();
+    let with_peer: Vec<&IkResult> = ik.iter().filter(|r| r.peer.is_some()).collect();
+    let percent = |x: f64| format!("{:.2} %", 100.0 * x);
+    // Keyed negated where less is better, so that the minimum is the worst.
+    let mean_us = |r: &IkResult| -r.ikd.time.mean_ns / 1e3;
+    let median_us = |r: &IkResult| -(r.ikd.time.p50_ns as f64) / 1e3;
+    let vs_peer = worst_of(
+        &with_peer,
+        |r| r.peer_vs_ikd_mean.unwrap_or(0.0),
+        |x| format!("{x:.1}×"),
+        |x| x >= 10.0,
+    )
+    .map(|(shown, faster)| {
+        let not_higher: Vec<&str> = with_peer
+            .iter()
+            .filter(|r| r.peer.as_ref().is_some_and(|p| p.successes >= r.ikd.successes))
+            .map(|r| r.robot.as_str())
+            .collect();
+        match not_higher.is_empty() {
+            true => (shown, faster),
+            false => (
+                format!("{shown}; success not higher on {}", not_higher.join(", ")),
+                false,
+            ),
+        }
+    });
+    vec![
+        target(
+            "IK success, every robot",
+            "≥ 99.9 %",
+            worst_of(&all, |r| r.ikd.success_rate, percent, |x| x >= 0.999),
+        ),
+        target(
+            "IK mean time vs peer (k), at a higher success rate, every robot",
+            "≥ 10× lower",
+            vs_peer,
+        ),
+        target(
+            "IK mean time per target, every robot",
+            "≤ 40 µs",
+            worst_of(&all, mean_us, |x| format!("{:.1} µs", -x), |x| -x <= 40.0),
+        ),
+        target(
+            "IK median time per target, every robot",
+            "≤ 15 µs",
+            worst_of(&all, median_us, |x| format!("{:.1} µs", -x), |x| -x <= 15.0),
+        ),
+    ]
+}
+
 /// Every target, the IPC and many-robot ones once per placement measured.
-pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -> Vec<Target> {
+pub fn evaluate(
+    step: &[StepResult],
+    ipc: &[IpcResult],
+    multi: &[MultiResult],
+    ik: &[IkResult],
+) -> Vec<Target> {
     let irb = irb_path(step);
     let mut targets = vec![
         target(
@@ -116,5 +187,6 @@ pub fn evaluate(step: &[StepResult], ipc: &[IpcResult], multi: &[MultiResult]) -
             None,
         ));
     }
+    targets.extend(ik_targets(ik));
     targets
 }

@@ -6,7 +6,7 @@
 //! region policy, a second decomposition for region weights, and the fallbacks of a warm start
 //! happen).
 
-use crate::robots::joint_ranges;
+use crate::robots::{centre, joint_ranges};
 use anyhow::Context;
 use ikd_profile::Robot;
 use ikd_solver::StepInput;
@@ -58,10 +58,6 @@ fn safe_ranges(robot: &Robot) -> Vec<(f64, f64)> {
         .into_iter()
         .map(|(lo, hi)| (lo + MARGIN * (hi - lo), hi - MARGIN * (hi - lo)))
         .collect()
-}
-
-fn centre(ranges: &[(f64, f64)]) -> Vec<f64> {
-    ranges.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect()
 }
 
 /// σ̂ of the robot's default settings at `q` (the estimator its profile names).

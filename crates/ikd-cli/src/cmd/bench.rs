@@ -23,9 +23,16 @@ pub struct Args {
     /// The robot the IPC and many-robot runs serve.
     #[arg(long, value_name = "ROBOT", default_value = "irb2000")]
     served_robot: String,
-    /// Only these sections (comma-separated: inproc, ipc, multi, python); default: all.
+    /// Only these sections (comma-separated: inproc, ipc, multi, python, ik); default: all.
     #[arg(long = "only", value_name = "SECTION", value_delimiter = ',')]
     only: Vec<String>,
+    /// The pose-IK section (with --only: in addition to those; alone: only it).
+    #[arg(long)]
+    ik: bool,
+    /// The example-robot-data corpus folder for the IK section (default: $IKD_ROBOT_CORPUS,
+    /// else what tests/corpus/example-robot-data.sh prints, which installs it).
+    #[arg(long, value_name = "DIR")]
+    corpus: Option<PathBuf>,
     /// Length (s) of each paced IPC run and each many-robot level (default: 10, quick 0.5).
     #[arg(long, value_name = "SECONDS")]
     duration: Option<f64>,
@@ -48,6 +55,13 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     };
     let robots_dir = global.robots_dir();
     let python = ikd_bench::python::interpreter(args.python.as_deref(), &robots_dir);
+    let mut only = args.only;
+    if args.ik {
+        only.push("ik".into());
+    }
+    let corpus = args
+        .corpus
+        .or_else(|| std::env::var_os("IKD_ROBOT_CORPUS").map(PathBuf::from));
     let robots = if args.robot.is_empty() {
         suite::default_robots(&robots_dir)
     } else {
@@ -59,10 +73,11 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         robots,
         served_robot: args.served_robot,
         out_dir: args.out,
-        sections: Sections::parse(&args.only)?,
+        sections: Sections::parse(&only)?,
         exe: std::env::current_exe().context("locating the ikd executable")?,
         duration,
         python,
+        corpus,
     };
     let results = suite::run(&options)?;
     if global.json {
