@@ -77,7 +77,13 @@ pub(crate) fn serial_chain(robot: &Robot) -> anyhow::Result<(k::SerialChain<f64>
         .iter_ancestors()
         .take_while(|node| !is_base(node))
         .last()
-        .with_context(|| format!("k finds no joint between '{}' and '{}'", chain.base(), chain.tip()))?;
+        .with_context(|| {
+            format!(
+                "k finds no joint between '{}' and '{}'",
+                chain.base(),
+                chain.tip()
+            )
+        })?;
     let parent = first
         .parent()
         .with_context(|| format!("k finds no link '{}' above '{}'", chain.base(), chain.tip()))?;

@@ -68,7 +68,11 @@ fn ik_targets(ik: &[IkResult]) -> Vec<Target> {
     .map(|(shown, faster)| {
         let not_higher: Vec<&str> = with_peer
             .iter()
-            .filter(|r| r.peer.as_ref().is_some_and(|p| p.successes >= r.ikd.successes))
+            .filter(|r| {
+                r.peer
+                    .as_ref()
+                    .is_some_and(|p| p.successes >= r.ikd.successes)
+            })
             .map(|r| r.robot.as_str())
             .collect();
         match not_higher.is_empty() {

@@ -272,3 +272,50 @@ fn python_section_runs_or_says_why_not() {
         }
     }
 }
+
+#[test]
+fn ik_section_has_its_robots_and_every_converged_answer_verifies() {
+    let (results, out) = bench("ik");
+    let ik = &results["ik"];
+    let rows = list(ik, "rows");
+    let mut robots: Vec<&str> = rows.iter().map(|r| r["robot"].as_str().unwrap()).collect();
+    // The profiles are always at hand; the corpus arms only with the corpus, and a run
+    // without it says why (under CI the corpus is required, as by tests/robot_corpus.rs).
+    let mut expected = vec!["IRB 2000", "TR400"];
+    match ik["corpus_skipped"].as_str() {
+        Some(why) => skip::skipped_outside_ci("the bench's IK rows of the corpus arms", why),
+        None => expected.extend(["UR5", "Panda"]),
+    }
+    robots.sort_unstable();
+    expected.sort_unstable();
+    assert_eq!(robots, expected);
+    for row in rows {
+        assert_eq!(row["targets"], 100, "{row}");
+        let ikd = &row["ikd"];
+        // What ikd reports as converged is what ikd's own FK, measured geometrically, and
+        // the ranges confirm.
+        assert_eq!(ikd["claimed_unverified"], 0, "{row}");
+        let successes = positive(ikd, "successes");
+        assert!(successes >= ikd["claimed"].as_f64().unwrap(), "{row}");
+        assert!(positive(&ikd["time"], "p99_ns") >= positive(&ikd["time"], "p50_ns"));
+        positive(ikd, "mean_iterations");
+        match row["robot"].as_str().unwrap() {
+            // k selects rotation components in base axes only: the TR400's task, free
+            // about the tool x axis, has no k equivalent.
+            "TR400" => {
+                assert!(row["peer"].is_null(), "{row}");
+                assert!(row["peer_unavailable"].as_str().unwrap().contains("tool"));
+            }
+            // The peer solves the same problem: an answer k calls converged passes ikd's
+            // check (a wrong frame or range in the harness would fail it).
+            _ => {
+                let peer = &row["peer"];
+                assert_eq!(peer["claimed_unverified"], 0, "{row}");
+                positive(peer, "successes");
+                positive(row, "peer_vs_ikd_mean");
+            }
+        }
+    }
+    let md = std::fs::read_to_string(out.0.join("results.md")).unwrap();
+    assert!(md.contains("### Pose IK"), "no IK table");
+}

@@ -144,7 +144,10 @@ pub fn locate_corpus(robots_dir: &Path, explicit: Option<&Path>) -> Result<PathB
     if let Some(dir) = explicit {
         return match dir.is_dir() {
             true => Ok(dir.to_path_buf()),
-            false => Err(format!("the corpus folder {} does not exist", dir.display())),
+            false => Err(format!(
+                "the corpus folder {} does not exist",
+                dir.display()
+            )),
         };
     }
     let script = robots_dir.join("../tests/corpus/example-robot-data.sh");

@@ -58,7 +58,7 @@ pub const METHOD: &str = "per robot, targets = FK (ikd's chain) of q drawn unifo
 pub fn methods() -> serde_json::Value {
     serde_json::json!({
         "protocol": METHOD,
-        "peer": peer::METHOD,
+        "peer": peer::method(),
     })
 }
 
@@ -137,7 +137,14 @@ impl Tally {
 
     /// One answer: its time, whether the solver claimed convergence, the check, and the
     /// solver's restarts and iterations (0 where it does not say).
-    fn add(&mut self, ns: u64, claimed: bool, check: &verify::Check, restarts: u32, iterations: u32) {
+    fn add(
+        &mut self,
+        ns: u64,
+        claimed: bool,
+        check: &verify::Check,
+        restarts: u32,
+        iterations: u32,
+    ) {
         self.samples.push(ns);
         self.restarts += u64::from(restarts);
         self.iterations += u64::from(iterations);

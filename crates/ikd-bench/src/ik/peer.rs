@@ -13,18 +13,25 @@ use k::InverseKinematicsSolver;
 use rand::Rng;
 use std::time::{Duration, Instant};
 
-/// Iterations of one k attempt.
-pub const ITERATIONS_PER_ATTEMPT: usize = 100;
-/// k's step factor: its default, 0.5, and 1 (a full Newton step) gave ... (see docs).
-pub const JACOBIAN_MULTIPLIER: f64 = 0.5;
+/// k's step factor (`jacobian_multiplier`) and iterations per attempt (`num_max_try`): the
+/// best for k of a grid of 0.5, 0.7, 1 × 10, 15, 20, 30 (the lowest geometric mean of k's
+/// mean time over the eight robots it can solve, 300 targets each; 2-vCPU AMD EPYC VM,
+/// 2026-12-18; the grid is in `docs/performance.md`). k's defaults, 0.5 and 10, never reach
+/// 1e-5: each iteration only halves the error.
+const JACOBIAN_MULTIPLIER: f64 = 0.7;
+const ITERATIONS_PER_ATTEMPT: usize = 20;
 
 /// How the peer's answers are made, recorded with the results.
-pub const METHOD: &str = "k 0.32 JacobianIkSolver (allowable_target_distance = \
-    allowable_target_angle = tolerance, jacobian_multiplier 0.5, num_max_try 100) via \
-    solve_with_constraints on k's chain of the same URDF (ranges as ikd's, base link as k's \
-    world); first attempt from the middle of the ranges, then from uniform random q within them \
-    (continuous joints in [-pi, pi]) until the budget is spent, checked between attempts (an \
-    attempt is not interruptible)";
+pub fn method() -> String {
+    format!(
+        "k 0.32 JacobianIkSolver (allowable_target_distance = allowable_target_angle = \
+         tolerance, jacobian_multiplier {JACOBIAN_MULTIPLIER}, num_max_try \
+         {ITERATIONS_PER_ATTEMPT}) via solve_with_constraints on k's chain of the same URDF \
+         (ranges as ikd's, base link as k's world); first attempt from the middle of the \
+         ranges, then from uniform random q within them (continuous joints in [-pi, pi]) until \
+         the budget is spent, checked between attempts (an attempt is not interruptible)"
+    )
+}
 
 /// One robot as k's IK sees it.
 pub struct PosePeer {
@@ -144,5 +151,45 @@ impl PosePeer {
                 *q = random.random_range(lower..=upper);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ikd_model::Task;
+
+    fn task(components: &[&str]) -> Vec<Component> {
+        let parsed = components.iter().map(|c| Component::parse(c).unwrap());
+        Task::new(parsed.collect()).unwrap().components().to_vec()
+    }
+
+    #[test]
+    fn base_components_and_whole_motions_map_to_k_constraints() {
+        let full = constraints(Task::full_base().components()).unwrap();
+        assert!(full.position_x && full.position_y && full.position_z);
+        assert!(full.rotation_x && full.rotation_y && full.rotation_z);
+        let tool = constraints(&task(&[
+            "lin x tool",
+            "lin y tool",
+            "lin z tool",
+            "ang z base",
+        ]))
+        .unwrap();
+        assert!(tool.position_x && tool.position_y && tool.position_z);
+        assert!(!tool.rotation_x && !tool.rotation_y && tool.rotation_z);
+    }
+
+    #[test]
+    fn a_subset_of_tool_rotations_has_no_k_equivalent() {
+        let tr400 = task(&[
+            "lin x base",
+            "lin y base",
+            "lin z base",
+            "ang y tool",
+            "ang z tool",
+        ]);
+        let why = constraints(&tr400).unwrap_err().to_string();
+        assert!(why.contains("ang y tool"), "{why}");
     }
 }

@@ -43,9 +43,7 @@ pub struct Check {
 
 impl Check {
     pub fn passes(&self, tolerance: f64) -> bool {
-        self.within_limits
-            && self.position_error <= tolerance
-            && self.rotation_error <= tolerance
+        self.within_limits && self.position_error <= tolerance && self.rotation_error <= tolerance
     }
 }
 
