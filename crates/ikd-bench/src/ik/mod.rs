@@ -38,7 +38,7 @@ const OPTIONS: PoseOptions = PoseOptions::DEFAULT;
 /// The random sequences of the targets and of the peer's restarts (fixed: every run draws
 /// the same targets).
 const TARGET_SEED: u64 = 0x1d6b_7a21;
-const RESTART_SEED: u64 = 0x5eed_0f_0b;
+const RESTART_SEED: u64 = 0x5eed_0f0b;
 /// How often a long robot run reports its progress.
 const PROGRESS_EVERY: Duration = Duration::from_secs(10);
 
