@@ -274,7 +274,7 @@ fn ik_table(r: &Results) -> String {
         for (name, run) in claims {
             let _ = write!(
                 out,
-                "; {name} claimed {} converged, {} of them refused by the check, worst accepted errors {:.1e} m / {:.1e} rad",
+                "; {name} claimed {} converged, {} of them refused by the check, worst accepted errors {:.2e} m / {:.2e} rad",
                 run.claimed, run.claimed_unverified, run.worst_position_error, run.worst_rotation_error,
             );
         }
