@@ -16,8 +16,8 @@ use std::time::{Duration, Instant};
 /// k's step factor (`jacobian_multiplier`) and iterations per attempt (`num_max_try`): the
 /// best for k of a grid of 0.5, 0.7, 1 × 10, 15, 20, 30 (the lowest geometric mean of k's
 /// mean time over the eight robots it can solve, 300 targets each; 2-vCPU AMD EPYC VM,
-/// 2026-12-18; the grid is in `docs/bench/2026-12-18-epyc-2vcpu-ik/`). k's defaults, 0.5 and 10, never reach
-/// 1e-5: each iteration only halves the error.
+/// 2026-12-18; the grid is in `docs/bench/2026-12-18-epyc-2vcpu-ik/`). k's defaults, 0.5
+/// and 10, never reach 1e-5: each iteration only halves the error.
 const JACOBIAN_MULTIPLIER: f64 = 0.7;
 const ITERATIONS_PER_ATTEMPT: usize = 20;
 
