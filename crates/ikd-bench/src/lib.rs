@@ -1,7 +1,7 @@
 //! The ikd benchmark suite (`ikd bench`): the in-process step by stage against a peer (openrr's
-//! `k`), round trips over iceoryx2 from separate client processes, and many robots served by
-//! one server. Results go to a JSON file, a markdown table and SVG plots; `docs/performance.md`
-//! explains every number.
+//! `k`), round trips over iceoryx2 from separate client processes, many robots served by
+//! one server, and pose IK on random reachable targets against k's IK solver. Results go to
+//! a JSON file, a markdown table and SVG plots; `docs/performance.md` explains every number.
 //!
 //! Speed is only ever measured here, never asserted: the tests check the shape and sanity of
 //! the results, and the reader compares against the targets.

@@ -107,7 +107,8 @@ enum Command {
     Demo(cmd::demo::Args),
     /// Run the hydraulic servo simulator against a running service (the demo's client process).
     Sim(cmd::sim::Args),
-    /// The benchmark suite: in-process stages against a peer, IPC round trips, many robots.
+    /// The benchmark suite: in-process stages against a peer, IPC round trips, many robots,
+    /// pose IK against a peer.
     Bench(cmd::bench::Args),
 }
 
