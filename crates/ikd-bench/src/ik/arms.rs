@@ -110,6 +110,10 @@ pub const ARMS: [Arm; 9] = [
 ];
 
 impl Arm {
+    pub fn in_corpus(&self) -> bool {
+        matches!(self.source, Source::Corpus { .. })
+    }
+
     /// What the row measures: the profile, or the URDF and its chain.
     pub fn describe(&self) -> String {
         match self.source {

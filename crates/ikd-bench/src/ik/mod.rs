@@ -43,7 +43,7 @@ const RESTART_SEED: u64 = 0x5eed_0f0b;
 const PROGRESS_EVERY: Duration = Duration::from_secs(10);
 
 /// What a run of the section records, beside its rows.
-pub const METHOD: &str = "per robot, targets = FK (ikd's chain) of q drawn uniformly within the \
+const METHOD: &str = "per robot, targets = FK (ikd's chain) of q drawn uniformly within the \
     joint ranges (continuous joints in [-pi, pi]; ChaCha8, fixed seed); each target solved by \
     ikd Solver::solve_pose (PoseOptions::DEFAULT: tolerance 1e-5 m and rad, 5 ms budget, \
     restarts until it is spent, 100 iterations per attempt; seed None = middle of the ranges; \
@@ -264,12 +264,9 @@ pub fn run(
     robots_dir: &Path,
     corpus: Option<&Path>,
 ) -> anyhow::Result<IkSection> {
-    let arms: Vec<&Arm> = ARMS.iter().filter(|a| a.quick || !options.quick).collect();
-    let needs_corpus = arms
-        .iter()
-        .any(|a| matches!(a.source, arms::Source::Corpus { .. }));
+    let selected: Vec<&Arm> = ARMS.iter().filter(|a| a.quick || !options.quick).collect();
     let mut section = IkSection::default();
-    if needs_corpus {
+    if selected.iter().any(|a| a.in_corpus()) {
         match arms::locate_corpus(robots_dir, corpus) {
             Ok(dir) => section.corpus = Some(dir),
             Err(why) => {
@@ -278,9 +275,8 @@ pub fn run(
             }
         }
     }
-    for arm in arms {
-        let is_corpus = matches!(arm.source, arms::Source::Corpus { .. });
-        if is_corpus && section.corpus.is_none() {
+    for arm in selected {
+        if arm.in_corpus() && section.corpus.is_none() {
             continue;
         }
         interrupt::check()?;

@@ -37,7 +37,7 @@ pub struct Check {
     pub position_error: f64,
     /// See [`Rotation`] (rad).
     pub rotation_error: f64,
-    /// Every joint within its range (no slack), every entry finite.
+    /// One entry per joint, each finite and within its range (no slack).
     pub within_limits: bool,
 }
 
@@ -112,7 +112,7 @@ impl<'r> Verifier<'r> {
     /// Checks `q` against `target`.
     pub fn check(&mut self, q: &[f64], target: &Pose) -> Check {
         let within_limits = within(self.robot.solver().limits(), q);
-        if !within_limits || q.len() != self.robot.chain().dof() {
+        if !within_limits {
             return Check {
                 position_error: f64::INFINITY,
                 rotation_error: f64::INFINITY,
