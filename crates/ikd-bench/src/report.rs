@@ -222,7 +222,8 @@ fn python_table(r: &Results) -> String {
     out
 }
 
-fn percent(rate: f64) -> String {
+/// A fraction as a percentage with two decimals (success rates: 99.9 % is a target).
+pub(crate) fn percent(rate: f64) -> String {
     format!("{:.2} %", 100.0 * rate)
 }
 

@@ -5,6 +5,7 @@ use crate::ik::IkResult;
 use crate::inproc::StepResult;
 use crate::ipc::IpcResult;
 use crate::multi::MultiResult;
+use crate::report::percent;
 use crate::trajectory::Scenario;
 use serde::Serialize;
 
@@ -55,7 +56,6 @@ fn worst_of(
 fn ik_targets(ik: &[IkResult]) -> Vec<Target> {
     let all: Vec<&IkResult> = ik.iter().collect();
     let with_peer: Vec<&IkResult> = ik.iter().filter(|r| r.peer.is_some()).collect();
-    let percent = |x: f64| format!("{:.2} %", 100.0 * x);
     // Keyed negated where less is better, so that the minimum is the worst.
     let mean_us = |r: &IkResult| -r.ikd.time.mean_ns / 1e3;
     let median_us = |r: &IkResult| -(r.ikd.time.p50_ns as f64) / 1e3;
