@@ -1,15 +1,19 @@
 //! Conversions between the wire types (`ikd-wire`) and the solver's (`ikd-solver`), both
 //! directions: the mode and overrides a step request carries, the report a step response
-//! carries, and the wire code of a task component. The wire crate knows nothing of the
+//! carries, the target and options of a pose request and the report of a pose response, and
+//! the wire code of a task component. The wire crate knows nothing of the
 //! solver; this is the one place the two meet, shared by the server and every client that
 //! speaks Rust, so a served step reads exactly like an in-process one.
 //!
 //! Nothing here allocates: the server converts on its allocation-free step path.
 
-use ikd_model::{Axis, Component, Frame, Motion};
-use ikd_solver::{Mode, Overrides, StepReport, MAX_JOINTS, MAX_TASK_ROWS};
-use ikd_wire::codes::{flags, mode, overrides as bit, status};
-use ikd_wire::{StepRequest, StepResponse};
+use ikd_model::{Axis, Component, Frame, Motion, Pose};
+use ikd_solver::{
+    Mode, Overrides, PoseOptions, PoseReport, PoseStop, StepReport, MAX_JOINTS, MAX_TASK_ROWS,
+};
+use ikd_wire::codes::{flags, mode, overrides as bit, status, stop};
+use ikd_wire::{PoseRequest, PoseResponse, StepRequest, StepResponse};
+use std::time::Duration;
 
 // The conversions copy whole arrays between the wire's and the solver's types.
 const _: () = assert!(ikd_solver::MAX_JOINTS == ikd_wire::MAX_JOINTS);
@@ -152,6 +156,99 @@ pub fn report_from_response(resp: &StepResponse) -> StepReport {
     }
 }
 
+/// The target pose of a pose request (its rotation as sent: the solver checks it).
+pub fn pose_target(req: &PoseRequest) -> Pose {
+    let r = &req.rotation;
+    Pose::from_rows(
+        req.position,
+        [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]],
+    )
+}
+
+/// The options of a pose request, its time budget capped at `max_timeout`. `timeout_ms` must
+/// be finite and > 0 (a server refuses anything else before this).
+pub fn pose_options(req: &PoseRequest, max_timeout: Duration) -> PoseOptions {
+    let asked = Duration::try_from_secs_f64(req.timeout_ms / 1e3).unwrap_or(max_timeout);
+    PoseOptions {
+        tolerance: req.tolerance,
+        timeout: asked.min(max_timeout),
+        max_restarts: req.max_restarts,
+        max_iterations: req.max_iterations,
+    }
+}
+
+/// Sets the target, seed and option fields of `req` (the inverse of [`pose_target`] and
+/// [`pose_options`]; no seed is `n_joints` = 0). The seed must fit the wire's capacity.
+pub fn encode_pose_request(
+    target: &Pose,
+    seed: Option<&[f64]>,
+    options: &PoseOptions,
+    req: &mut PoseRequest,
+) {
+    req.position = [target.position.x, target.position.y, target.position.z];
+    for (i, row) in target.rotation_rows().iter().enumerate() {
+        req.rotation[3 * i..3 * i + 3].copy_from_slice(row);
+    }
+    let seed = seed.unwrap_or(&[]);
+    req.n_joints = seed.len() as u32;
+    req.seed = [0.0; MAX_JOINTS];
+    req.seed[..seed.len()].copy_from_slice(seed);
+    req.tolerance = options.tolerance;
+    req.timeout_ms = options.timeout.as_secs_f64() * 1e3;
+    req.max_restarts = options.max_restarts;
+    req.max_iterations = options.max_iterations;
+}
+
+/// The wire code of a stop reason ([`ikd_wire::codes::stop`]).
+pub fn stop_code(s: PoseStop) -> u32 {
+    match s {
+        PoseStop::Converged => stop::CONVERGED,
+        PoseStop::TimedOut => stop::TIMED_OUT,
+        PoseStop::OutOfRestarts => stop::OUT_OF_RESTARTS,
+    }
+}
+
+/// The stop reason of a wire code (`None` for 0, a refusal's, or an unknown code).
+pub fn decode_stop(code: u32) -> Option<PoseStop> {
+    match code {
+        stop::CONVERGED => Some(PoseStop::Converged),
+        stop::TIMED_OUT => Some(PoseStop::TimedOut),
+        stop::OUT_OF_RESTARTS => Some(PoseStop::OutOfRestarts),
+        _ => None,
+    }
+}
+
+/// Writes every result field of `report` into `resp` (status OK, no detail; `solve_ns` is the
+/// server's to set: it counts the checks too).
+pub fn fill_pose_response(report: &PoseReport, resp: &mut PoseResponse) {
+    resp.status = status::OK;
+    resp.n_joints = report.joints as u32;
+    resp.stop = stop_code(report.stop);
+    resp.converged = u32::from(report.converged());
+    resp.iterations = report.iterations;
+    resp.restarts = report.restarts;
+    resp.position_error = report.position_error;
+    resp.rotation_error = report.rotation_error;
+    resp.q = report.q;
+    resp.detail = [0; ikd_wire::DETAIL_LEN];
+}
+
+/// The pose report an OK response carries (the inverse of [`fill_pose_response`], `elapsed`
+/// from `solve_ns`); `None` if `stop` is no stop reason. The joint count is clamped to the
+/// capacity, so a corrupt response cannot make the report's accessors panic.
+pub fn pose_report_from_response(resp: &PoseResponse) -> Option<PoseReport> {
+    Some(PoseReport {
+        joints: (resp.n_joints as usize).min(MAX_JOINTS),
+        q: resp.q,
+        stop: decode_stop(resp.stop)?,
+        position_error: resp.position_error,
+        rotation_error: resp.rotation_error,
+        iterations: resp.iterations,
+        restarts: resp.restarts,
+        elapsed: Duration::from_nanos(resp.solve_ns),
+    })
+}
+
 /// The wire code of a task component ([`ikd_wire::codes::task`]).
 pub fn task_code(c: &Component) -> u8 {
     let axis = match c.axis {
@@ -195,6 +292,48 @@ mod tests {
             assert_eq!(decode_mode(mode_code(m)), Ok(m));
         }
         assert_eq!(decode_mode(4), Err(UnknownMode(4)));
+    }
+
+    #[test]
+    fn pose_requests_and_reports_survive_the_wire() {
+        let target = Pose::from_rows(
+            [0.5, -0.25, 1.0],
+            [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        );
+        let options = PoseOptions {
+            tolerance: 1e-6,
+            timeout: Duration::from_micros(2500),
+            max_restarts: 7,
+            max_iterations: 50,
+        };
+        let seed = [0.1, 0.2, 0.3, 0.4, 0.5];
+        let mut req = PoseRequest::zeroed();
+        encode_pose_request(&target, Some(&seed), &options, &mut req);
+        assert_eq!(req.n_joints, 5);
+        assert_eq!(pose_target(&req), target);
+        assert_eq!(pose_options(&req, Duration::from_secs(1)), options);
+        assert_eq!(
+            pose_options(&req, Duration::from_millis(1)).timeout,
+            Duration::from_millis(1)
+        );
+        for stop in [PoseStop::Converged, PoseStop::TimedOut, PoseStop::OutOfRestarts] {
+            assert_eq!(decode_stop(stop_code(stop)), Some(stop));
+            let report = PoseReport {
+                joints: 5,
+                q: [0.25; MAX_JOINTS],
+                stop,
+                position_error: 1e-7,
+                rotation_error: 2e-7,
+                iterations: 12,
+                restarts: 1,
+                elapsed: Duration::from_nanos(123_456),
+            };
+            let mut resp = PoseResponse::zeroed();
+            fill_pose_response(&report, &mut resp);
+            resp.solve_ns = 123_456;
+            assert_eq!(pose_report_from_response(&resp), Some(report));
+        }
+        assert_eq!(decode_stop(0), None);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! The numeric codes carried in `u32`/`u8` fields. Plain constants rather than Rust enums: a
 //! foreign client may write any number, and the server must be able to read (and refuse) it.
 
-/// `StepResponse::status` / `AttachResponse::status` / `DiscoveryResponse::status`.
+/// `StepResponse::status` / `PoseResponse::status` / `AttachResponse::status` /
+/// `DiscoveryResponse::status`.
 pub mod status {
     /// The step was computed; every result field is valid.
     pub const OK: u32 = 0;
@@ -28,9 +29,11 @@ pub mod status {
     /// (Attach) the server could not open the client's boards (missing, or created with
     /// another layout or other limits); `detail` says why.
     pub const NO_BOARDS: u32 = 10;
+    /// (Pose) the server's pose queue is full: nothing was solved; ask again later.
+    pub const BUSY: u32 = 11;
 
     /// Every status with its name, in code order.
-    pub const ALL: [(u32, &str); 11] = [
+    pub const ALL: [(u32, &str); 12] = [
         (OK, "ok"),
         (BAD_VERSION, "bad_version"),
         (WRONG_JOINT_COUNT, "wrong_joint_count"),
@@ -42,9 +45,34 @@ pub mod status {
         (INTERNAL, "internal"),
         (TOO_MANY_CLIENTS, "too_many_clients"),
         (NO_BOARDS, "no_boards"),
+        (BUSY, "busy"),
     ];
 
     /// The name of a status code (`"unknown"` for a code this version does not define).
+    pub fn name(code: u32) -> &'static str {
+        ALL.iter()
+            .find(|(c, _)| *c == code)
+            .map_or("unknown", |(_, n)| n)
+    }
+}
+
+/// `PoseResponse::stop`: why a pose solve ended (0 when the request was refused).
+pub mod stop {
+    /// The position and rotation errors are within the tolerance.
+    pub const CONVERGED: u32 = 1;
+    /// The time budget was spent; `q` is the best found.
+    pub const TIMED_OUT: u32 = 2;
+    /// Every allowed restart was tried; `q` is the best found.
+    pub const OUT_OF_RESTARTS: u32 = 3;
+
+    /// Every stop reason with its name, in code order.
+    pub const ALL: [(u32, &str); 3] = [
+        (CONVERGED, "converged"),
+        (TIMED_OUT, "timed_out"),
+        (OUT_OF_RESTARTS, "out_of_restarts"),
+    ];
+
+    /// The name of a stop code (`"unknown"` for a code this version does not define).
     pub fn name(code: u32) -> &'static str {
         ALL.iter()
             .find(|(c, _)| *c == code)
@@ -93,8 +121,8 @@ pub mod flags {
     pub const CLIPPED: u32 = 1 << 2;
 }
 
-/// `StepRequest::wake` / `AttachRequest::wake` / `DiscoveryRequest::wake`: how the server
-/// tells a waiting client that its response is ready.
+/// `StepRequest::wake` / `PoseRequest::wake` / `AttachRequest::wake` /
+/// `DiscoveryRequest::wake`: how the server tells a waiting client that its response is ready.
 pub mod wake {
     /// No notification: the client polls its reply board (or pending response).
     pub const NONE: u32 = 0;

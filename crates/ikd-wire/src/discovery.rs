@@ -14,7 +14,7 @@ pub const MAX_INSTANCES: usize = 64;
 /// "Which instances do you serve?"
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ikd_discovery_request_v2")]
+#[type_name("ikd_discovery_request_v3")]
 pub struct DiscoveryRequest {
     /// [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -53,7 +53,7 @@ pub struct InstanceInfo {
 /// The instances of one server process.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_discovery_response_v2")]
+#[type_name("ikd_discovery_response_v3")]
 pub struct DiscoveryResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].
     pub version: u32,

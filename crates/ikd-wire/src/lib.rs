@@ -10,6 +10,7 @@ mod attach;
 pub mod codes;
 mod discovery;
 mod names;
+mod pose;
 mod step;
 mod text;
 
@@ -18,15 +19,17 @@ pub use discovery::{DiscoveryRequest, DiscoveryResponse, InstanceInfo, MAX_INSTA
 pub use names::{
     fnv1a32, listener_name, step_request_id, Boards, Endpoint, NameError, BOARD_KEY,
     BOARD_MAX_NODES, BOARD_MAX_READERS, DISCOVERY_NAME, DISCOVERY_REQUEST_ID, LISTENER_NAME_PREFIX,
-    MAX_INSTANCE_NAME, MAX_REQUEST_ID, REQUEST_READY_NAME, STEP_REQUEST_IDS,
+    MAX_INSTANCE_NAME, MAX_REQUEST_ID, POSE_REQUEST_READY_NAME, REQUEST_READY_NAME,
+    STEP_REQUEST_IDS,
 };
+pub use pose::{PoseRequest, PoseResponse};
 pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 
 /// Version of the protocol (services and payload layouts); a request carrying another version
 /// is refused with [`codes::status::BAD_VERSION`]. The iceoryx2 type names carry it too
-/// (`..._v2`). Version 1 sent steps over request-response; version 2 sends them on
-/// blackboards (see [`Boards`]).
-pub const PROTOCOL_VERSION: u32 = 2;
+/// (`..._v3`). Version 1 sent steps over request-response; version 2 sends them on
+/// blackboards (see [`Boards`]); version 3 adds the pose service ([`Endpoint::pose`]).
+pub const PROTOCOL_VERSION: u32 = 3;
 /// Joint capacity of a request or response (the solver's limit; `ikd-codec` asserts they agree).
 pub const MAX_JOINTS: usize = 16;
 /// Task-row capacity (the full twist).

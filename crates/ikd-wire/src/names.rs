@@ -10,9 +10,13 @@ pub const DISCOVERY_NAME: &str = "ikd/discovery";
 /// listener whatever the number of instances, and polls only the endpoints named in the
 /// events it drained.
 pub const REQUEST_READY_NAME: &str = "ikd/request-ready";
+/// The event service a client notifies after sending a pose request, with the pose
+/// endpoint's [`Endpoint::request_id`]: only the server's pose thread listens to it, so pose
+/// traffic never wakes the thread that serves the steps.
+pub const POSE_REQUEST_READY_NAME: &str = "ikd/pose-request-ready";
 /// The request id of the discovery endpoint.
 pub const DISCOVERY_REQUEST_ID: usize = 0;
-/// Step endpoints' request ids are `1 + fnv1a32(attach service name) % STEP_REQUEST_IDS`: 1 to 127.
+/// Step and pose endpoints' request ids are `1 + fnv1a32(attach service name) % STEP_REQUEST_IDS`: 1 to 127.
 pub const STEP_REQUEST_IDS: u32 = 127;
 /// The largest request id (the event service's `event_id_max_value`).
 pub const MAX_REQUEST_ID: usize = STEP_REQUEST_IDS as usize;
@@ -29,20 +33,22 @@ pub const BOARD_MAX_READERS: usize = 1;
 pub const BOARD_MAX_NODES: usize = 4;
 
 /// The three shared iceoryx2 services of one endpoint: a request-response service (the step
-/// endpoint's attach service, or discovery) and the two event services that let either side
-/// sleep instead of polling.
+/// endpoint's attach service, a pose service, or discovery) and the two event services that
+/// let either side sleep instead of polling.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Endpoint {
-    /// Request-response service: `ikd/<instance>/attach`, or `ikd/discovery`.
+    /// Request-response service: `ikd/<instance>/attach`, `ikd/<instance>/pose`, or
+    /// `ikd/discovery`.
     pub rpc: String,
     /// Event service a client notifies after sending a request ([`REQUEST_READY_NAME`], shared
-    /// by every endpoint), with [`Endpoint::request_id`] as the event id.
+    /// by the step and discovery endpoints, or [`POSE_REQUEST_READY_NAME`], shared by the pose
+    /// endpoints), with [`Endpoint::request_id`] as the event id.
     pub request_ready: String,
     /// The event id of this endpoint's request-ready notifications (several step endpoints
     /// may share one: the server then polls each of them).
     pub request_id: usize,
-    /// Event service a server notifies after answering (`ikd/<instance>/response-ready`, or
-    /// `ikd/discovery/response-ready`).
+    /// Event service a server notifies after answering (`ikd/<instance>/response-ready`,
+    /// `ikd/<instance>/pose/response-ready`, or `ikd/discovery/response-ready`).
     pub response_ready: String,
 }
 
@@ -102,6 +108,19 @@ impl Endpoint {
         Ok(Self::new(rpc, format!("ikd/{instance}/response-ready"), id))
     }
 
+    /// The pose endpoint of an instance: request-response service `ikd/<instance>/pose`,
+    /// announced on [`POSE_REQUEST_READY_NAME`], wake-ups on
+    /// `ikd/<instance>/pose/response-ready`.
+    pub fn pose(instance: &str) -> Result<Self, NameError> {
+        validate_instance_name(instance)?;
+        let rpc = format!("ikd/{instance}/pose");
+        let id = step_request_id(&rpc);
+        Ok(Self {
+            request_ready: POSE_REQUEST_READY_NAME.to_string(),
+            ..Self::new(rpc.clone(), format!("{rpc}/response-ready"), id)
+        })
+    }
+
     /// The discovery endpoint: `ikd/discovery`.
     pub fn discovery() -> Self {
         Self::new(
@@ -119,7 +138,8 @@ pub fn fnv1a32(bytes: &[u8]) -> u32 {
     })
 }
 
-/// The request id of a step endpoint: `1 + fnv1a32(attach service name) % 127`.
+/// The request id of a step or pose endpoint: `1 + fnv1a32(rpc) % 127`, `rpc` its
+/// request-response service's name.
 pub fn step_request_id(rpc: &str) -> usize {
     1 + (fnv1a32(rpc.as_bytes()) % STEP_REQUEST_IDS) as usize
 }
@@ -175,6 +195,11 @@ mod tests {
         assert_eq!(Endpoint::discovery().request_id, 0);
         assert!((1..=MAX_REQUEST_ID).contains(&e.request_id));
         assert_eq!(e.response_ready, "ikd/left/response-ready");
+        let pose = Endpoint::pose("left").unwrap();
+        assert_eq!(pose.rpc, "ikd/left/pose");
+        assert_eq!(pose.request_ready, "ikd/pose-request-ready");
+        assert_eq!(pose.response_ready, "ikd/left/pose/response-ready");
+        assert_eq!(pose.request_id, step_request_id("ikd/left/pose"));
         assert_eq!(
             Endpoint::discovery().response_ready,
             "ikd/discovery/response-ready"
