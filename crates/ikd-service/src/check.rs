@@ -10,7 +10,7 @@
 use ikd_codec::{decode_mode, decode_overrides, UnknownMode};
 use ikd_solver::{Overrides, SolveError, Solver};
 use ikd_wire::codes::{overrides as bit, status, wake};
-use ikd_wire::{StepRequest, PROTOCOL_VERSION};
+use ikd_wire::{PoseRequest, StepRequest, MAX_JOINTS, PROTOCOL_VERSION};
 use std::fmt;
 
 /// Why a request was refused.
@@ -157,6 +157,42 @@ pub fn check(req: &StepRequest, solver: &Solver, default_dt: f64) -> Result<Chec
         dt: if req.dt == 0.0 { default_dt } else { req.dt },
         overrides: decode_overrides(req, mode, m),
     })
+}
+
+/// Checks the wire-specific part of a pose request for `solver`, in protocol order: version,
+/// wake, seed length (`n_joints`, 0 for no seed), time budget (`timeout_ms`, which becomes a
+/// `Duration`). The rest is the solver's ([`Solver::check_pose`]).
+pub fn check_pose(req: &PoseRequest, solver: &Solver) -> Result<(), Refusal> {
+    if req.version != PROTOCOL_VERSION {
+        return Err(Refusal::BadVersion(req.version));
+    }
+    if !wake::ALL.contains(&req.wake) {
+        return Err(Refusal::UnknownWake(req.wake));
+    }
+    // Within the wire's capacity too, so that `req.seed[..n_joints]` is valid.
+    if req.n_joints != 0 && req.n_joints as usize != solver.joints() {
+        debug_assert!(solver.joints() <= MAX_JOINTS);
+        return Err(Refusal::WrongJointCount {
+            expected: solver.joints(),
+            got: req.n_joints,
+        });
+    }
+    if !req.timeout_ms.is_finite() {
+        return Err(Refusal::Solver(SolveError::NonFinite {
+            what: "timeout_ms",
+            index: None,
+            value: req.timeout_ms,
+        }));
+    }
+    if req.timeout_ms <= 0.0 {
+        return Err(Refusal::Solver(SolveError::InvalidSetting {
+            setting: "timeout_ms",
+            index: None,
+            value: req.timeout_ms,
+            rule: "> 0",
+        }));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

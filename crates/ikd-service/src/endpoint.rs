@@ -1,12 +1,14 @@
-//! The server side of one request-response endpoint (an instance's attach service, or
-//! discovery): the server port and a response-ready notifier that wakes the requesters, both
-//! of the control thread (`crate::control`), hence `ipc_threadsafe` ports (wire-identical to
-//! the clients' `ipc` ones). The serving thread wakes the clients of an instance's steps with
+//! The server side of one request-response endpoint (an instance's attach or pose service,
+//! or discovery): the server port and a response-ready notifier that wakes the requesters,
+//! created on the thread that starts the server and used on the control thread
+//! (`crate::control`) or the pose threads (`crate::pose`), hence `ipc_threadsafe` ports
+//! (wire-identical to the clients' `ipc` ones). The serving thread wakes the clients of an instance's steps with
 //! a notifier of its own on the same response-ready service (`crate::step_endpoint`).
 //! Requests announce themselves on the one request-ready event service every endpoint shares
 //! (`crate::wakeup`).
 
 use crate::{Limits, ServeError};
+use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
@@ -14,7 +16,9 @@ use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::service::port_factory::{event, request_response};
 use iceoryx2::service::Service;
 use ikd_wire::codes::wake;
-use ikd_wire::{listener_name, AttachRequest, DiscoveryRequest, Endpoint, StepRequest};
+use ikd_wire::{
+    listener_name, AttachRequest, DiscoveryRequest, Endpoint, PoseRequest, StepRequest,
+};
 use std::fmt::Debug;
 
 /// How a request asks to be woken when its response is ready.
@@ -35,6 +39,12 @@ impl WakeRequest for AttachRequest {
     }
 }
 
+impl WakeRequest for PoseRequest {
+    fn wake(&self) -> (u32, u64) {
+        (self.wake, self.reply_tag)
+    }
+}
+
 impl WakeRequest for DiscoveryRequest {
     fn wake(&self) -> (u32, u64) {
         (self.wake, self.reply_tag)
@@ -48,13 +58,18 @@ pub enum Owner<'a> {
     Discovery,
 }
 
-/// The service type of the control thread's ports, which are created on the thread that
-/// starts the server and used on the control thread.
+/// The service type of the control and pose threads' ports, which are created on the thread
+/// that starts the server and used on those threads.
 pub type Control = ipc_threadsafe::Service;
 
 /// Notifiers of an instance's response-ready service per server: the control thread's (attach
 /// answers) and the serving thread's (steps).
 pub const INSTANCE_NOTIFIERS_PER_SERVER: usize = 2;
+
+/// A request received at a served endpoint, to be answered with [`respond`] (on any thread:
+/// `ipc_threadsafe` requests may move). Dropped unanswered, it tells its client that no
+/// response will come.
+pub type Active<Req, Resp> = ActiveRequest<Control, Req, (), Resp, ()>;
 
 /// A served endpoint. The port factories are kept so the services live as long as the ports.
 pub struct ServedEndpoint<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySend + 'static> {
@@ -62,7 +77,9 @@ pub struct ServedEndpoint<Req: Debug + ZeroCopySend, Resp: Debug + ZeroCopySend 
     span: tracing::Span,
     _rpc: request_response::PortFactory<Control, Req, (), Resp, ()>,
     server: Server<Control, Req, (), Resp, ()>,
-    _response_ready: event::PortFactory<Control>,
+    response_ready: event::PortFactory<Control>,
+    /// The response-ready service's name, for errors.
+    response_ready_name: String,
     notifier: Notifier<Control>,
 }
 
@@ -155,50 +172,83 @@ where
             span: tracing::info_span!("endpoint", service = %names.rpc),
             _rpc: rpc,
             server,
-            _response_ready: response_ready,
+            response_ready,
+            response_ready_name: names.response_ready.clone(),
             notifier,
         })
     }
 
-    /// Answers every request waiting at the server port with `answer`, writing the response
-    /// in place in shared memory, and wakes each requester as it asked. Returns how many
-    /// requests were answered. IPC failures are logged and end the batch; they never panic.
+    /// Hands every request waiting at the server port to `take`; returns how many. IPC
+    /// failures are logged and end the batch; they never panic.
     ///
     /// The loop calls this on every pass for the endpoints it polls directly, so an empty
     /// endpoint costs one shared-memory check: the span is entered only once a request is in.
-    pub fn answer_pending(&self, mut answer: impl FnMut(&Req, &mut Resp)) -> usize {
-        let mut answered = 0;
+    pub fn take_pending(&self, mut take: impl FnMut(Active<Req, Resp>)) -> usize {
+        let mut taken = 0;
         let mut span = None;
         loop {
             let received = self.server.receive();
             if !matches!(received, Ok(None)) {
                 span.get_or_insert_with(|| self.span.enter());
             }
-            let active = match received {
-                Ok(Some(active)) => active,
-                Ok(None) => return answered,
+            match received {
+                Ok(Some(active)) => take(active),
+                Ok(None) => return taken,
                 Err(e) => {
                     tracing::warn!(error = ?e, "receiving a request failed");
-                    return answered;
+                    return taken;
                 }
-            };
-            let loan = match active.loan_uninit() {
-                Ok(loan) => loan,
-                Err(e) => {
-                    tracing::warn!(error = ?e, "loaning a response failed");
-                    return answered;
-                }
-            };
-            let mut response = loan.write_payload(Resp::default());
-            answer(active.payload(), response.payload_mut());
-            if let Err(e) = response.send() {
-                // The client went away (timed out, or was killed) before its answer.
-                tracing::debug!(error = ?e, "sending a response failed");
             }
-            wake_client(&self.notifier, active.payload().wake());
-            answered += 1;
+            taken += 1;
         }
     }
+
+    /// Answers every request waiting at the server port with `answer`, writing the response
+    /// in place in shared memory, and wakes each requester as it asked. Returns how many
+    /// requests were answered.
+    pub fn answer_pending(&self, mut answer: impl FnMut(&Req, &mut Resp)) -> usize {
+        self.take_pending(|active| respond(&self.notifier, active, &mut answer))
+    }
+
+    /// The endpoint's own notifier, which wakes the requesters of the answers [`respond`]s.
+    pub fn notifier(&self) -> &Notifier<Control> {
+        &self.notifier
+    }
+
+    /// Another notifier of the endpoint's response-ready service, for a thread that answers
+    /// requests of this endpoint beside the one that receives them.
+    pub fn extra_notifier(&self) -> Result<Notifier<Control>, ServeError> {
+        self.response_ready
+            .notifier_builder()
+            .create()
+            .map_err(|e| ipc_error("creating a notifier", &self.response_ready_name, e))
+    }
+}
+
+/// Answers `active` with `answer`, writing the response in place in shared memory, and wakes
+/// its requester with `notifier` as it asked. IPC failures are logged, never panic.
+pub fn respond<Req, Resp>(
+    notifier: &Notifier<Control>,
+    active: Active<Req, Resp>,
+    answer: impl FnOnce(&Req, &mut Resp),
+) where
+    Req: Debug + ZeroCopySend + WakeRequest,
+    Resp: Debug + ZeroCopySend + Default + 'static,
+{
+    let loan = match active.loan_uninit() {
+        Ok(loan) => loan,
+        Err(e) => {
+            tracing::warn!(error = ?e, "loaning a response failed");
+            return;
+        }
+    };
+    let mut response = loan.write_payload(Resp::default());
+    answer(active.payload(), response.payload_mut());
+    if let Err(e) = response.send() {
+        // The client went away (timed out, or was killed) before its answer.
+        tracing::debug!(error = ?e, "sending a response failed");
+    }
+    wake_client(notifier, active.payload().wake());
 }
 
 /// Wakes the client of a request answered as it asked: its own listener, every listener, or

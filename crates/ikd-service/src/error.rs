@@ -18,6 +18,8 @@ pub enum ServeError {
     AlreadyServed { instance: String, service: String },
     #[error(transparent)]
     Realtime(#[from] RealtimeError),
+    #[error("{0}")]
+    InvalidConfig(&'static str),
     #[error("{what} failed for {service}: {error}")]
     Ipc {
         what: &'static str,

@@ -1,6 +1,7 @@
 //! The ikd server: robot instances loaded from profiles, each served over iceoryx2 shared
 //! memory (clients attach on `ikd/<instance>/attach`, then step on two blackboards of their
-//! own), plus a discovery endpoint listing them. Wire layout and names: `ikd-wire` and
+//! own; pose solves on `ikd/<instance>/pose`, served by worker threads), plus a discovery
+//! endpoint listing them. Wire layout and names: `ikd-wire` and
 //! `docs/protocol.md`; the conversions between wire and solver types: `ikd-codec`.
 //!
 //! The request → response computation ([`Instance::handle`]) is pure and allocation-free;
@@ -16,6 +17,7 @@ mod error;
 mod fixed_text;
 mod housekeeping;
 mod instance;
+mod pose;
 mod realtime;
 mod server;
 mod stats;
@@ -25,6 +27,7 @@ mod wakeup;
 pub use check::Refusal;
 pub use error::ServeError;
 pub use instance::Instance;
+pub use pose::{answer_pose, PoseConfig};
 pub use realtime::{set_thread_nice, Realtime, RealtimeError, Setting};
 pub use server::{serve, InstanceReport, InstanceSpec, Limits, ServeConfig, Server};
 pub use stats::{Histogram, Stats};

@@ -1,6 +1,6 @@
 //! The serving loop: every instance's steps on one thread (the data plane), attaching clients
-//! and discovery on a second (the control plane, `crate::control`), dead-node cleanup on a
-//! third (`crate::housekeeping`). The serving thread polls boards, steps and answers, and
+//! and discovery on a second (the control plane, `crate::control`), pose solves on a third
+//! and its workers (`crate::pose`), dead-node cleanup on another (`crate::housekeeping`). The serving thread polls boards, steps and answers, and
 //! takes the clients the control thread hands over (and hands back those it lets go of) at
 //! every pass; it opens and closes no port while serving.
 //!
@@ -25,6 +25,7 @@ use crate::control::{self, AttachEndpoint, ControlPlane, Handover, ServingLink};
 use crate::endpoint::{self as ep, Control, Owner, ServedEndpoint};
 use crate::housekeeping;
 use crate::instance::Instance;
+use crate::pose::{PoseConfig, PosePlane};
 use crate::realtime::{Realtime, Scheduling};
 use crate::stats::Stats;
 use crate::step_endpoint::StepEndpoint;
@@ -73,6 +74,9 @@ pub struct Limits {
     /// each, were most of a server's memory). A departed client cannot take a response, so
     /// overflowing this only drops requests nobody waits for.
     pub expired_connections: usize,
+    /// Client ports of an instance's pose service (and listeners of its response-ready
+    /// service): pose clients plan rather than control, so fewer than the attach service's.
+    pub max_pose_clients: usize,
 }
 
 impl Limits {
@@ -101,6 +105,7 @@ impl Default for Limits {
             max_nodes: 96,
             max_discovery_servers: 16,
             expired_connections: 4,
+            max_pose_clients: 4,
         }
     }
 }
@@ -138,6 +143,8 @@ pub struct ServeConfig {
     pub realtime: Realtime,
     /// Serve echoing instances ([`Instance::echoing`]): the benchmarks' baseline.
     pub echo: bool,
+    /// The pose workers, their queue and the longest time budget of a solve.
+    pub pose: PoseConfig,
 }
 
 /// The serving defaults, one source for [`ServeConfig::new`], the flags of `ikd serve` and the
@@ -163,6 +170,7 @@ impl ServeConfig {
             limits: Limits::default(),
             realtime: Realtime::default(),
             echo: false,
+            pose: PoseConfig::default(),
         }
     }
 }
@@ -222,6 +230,8 @@ pub struct Server {
     _node: Node<ipc::Service>,
     /// The control thread's ports and nodes, moved to it by [`Server::run`].
     control: Option<ControlPlane>,
+    /// The pose threads' ports and node, moved to them by [`Server::run`].
+    pose: Option<PosePlane>,
     /// One per instance, in the order of `ports.steps`.
     slots: Vec<Slot>,
     windows: Windows,
@@ -312,7 +322,7 @@ impl Server {
         // (every client notifies it), then the instances' endpoints, then discovery, so
         // that a client that can discover an instance finds everything it needs to reach
         // it (a server seen half-started otherwise refuses a client with DoesNotExist).
-        let request_ready = RequestReady::open(&node)?;
+        let request_ready = RequestReady::open(&node, ikd_wire::REQUEST_READY_NAME)?;
         let mut directory = Box::new(DiscoveryResponse::zeroed());
         directory.version = PROTOCOL_VERSION;
         directory.server_pid = std::process::id();
@@ -364,6 +374,14 @@ impl Server {
                 cadence: Cadence::default(),
             });
         }
+        let pose = PosePlane::open(
+            &iceoryx,
+            &config.instances,
+            &limits,
+            config.pose,
+            config.sweep_interval,
+            scheduling,
+        )?;
         // Every server opens the shared discovery service with the same limits, whatever its
         // own options (an opener asking for more than the creator allowed would fail).
         let discovery_limits = Limits {
@@ -413,6 +431,7 @@ impl Server {
                 cleanup_interval: config.cleanup_interval,
                 scheduling,
             }),
+            pose: Some(pose),
             slots,
             windows: Windows {
                 spin: config.spin,
@@ -428,29 +447,40 @@ impl Server {
     }
 
     /// Serves until `shutdown` is set or SIGINT/SIGTERM arrives, then returns each instance's
-    /// totals. Nothing a client sends ends this loop. The control plane (`crate::control`) and
-    /// dead-node cleanup (`crate::housekeeping`) run meanwhile on threads of their own.
+    /// totals. Nothing a client sends ends this loop. The control plane (`crate::control`), the
+    /// pose threads (`crate::pose`) and dead-node cleanup (`crate::housekeeping`) run
+    /// meanwhile on threads of their own.
     pub fn run(mut self, shutdown: &AtomicBool) -> Result<Vec<InstanceReport>, ServeError> {
         if std::thread::current().id() != self.started_on {
             self.realtime.apply()?;
         }
-        let Some(control) = self.control.take() else {
+        let (Some(control), Some(pose)) = (self.control.take(), self.pose.take()) else {
             return Err(node_error(
                 "starting the control thread",
                 "the server ran before",
             ));
         };
         let (cleanup_done, control_done) = (AtomicBool::new(false), AtomicBool::new(false));
+        let pose_done = AtomicBool::new(false);
         let (iceoryx, interval, done) =
             (self.iceoryx.clone(), self.cleanup_interval, &cleanup_done);
         std::thread::scope(|scope| {
-            let control_done = &control_done;
-            let control = std::thread::Builder::new()
-                .name("ikd-control".into())
+            let (control_done, pose_done) = (&control_done, &pose_done);
+            let pose = std::thread::Builder::new()
+                .name("ikd-pose".into())
                 // Small: with --lock-memory (mlockall) a thread's whole stack is resident.
                 .stack_size(1024 * 1024)
+                .spawn_scoped(scope, move || pose.run(pose_done))
+                .map_err(|e| node_error("starting the pose thread", e))?;
+            let control = std::thread::Builder::new()
+                .name("ikd-control".into())
+                .stack_size(1024 * 1024)
                 .spawn_scoped(scope, move || control.run(control_done))
-                .map_err(|e| node_error("starting the control thread", e))?;
+                .map_err(|e| {
+                    // The scope waits for the pose thread, which stops at its next tick.
+                    pose_done.store(true, Ordering::Relaxed);
+                    node_error("starting the control thread", e)
+                })?;
             self.ports.link.set_control(control.thread().clone());
             let cleanup = std::thread::Builder::new()
                 .name("ikd-cleanup".into())
@@ -463,10 +493,14 @@ impl Server {
             }
             let served = self.serve(shutdown);
             control_done.store(true, Ordering::Relaxed);
+            pose_done.store(true, Ordering::Relaxed);
             cleanup_done.store(true, Ordering::Relaxed);
             control.thread().unpark();
             if control.join().is_err() {
                 tracing::warn!("the control thread panicked");
+            }
+            if pose.join().is_err() {
+                tracing::warn!("the pose thread panicked");
             }
             if let Ok(thread) = cleanup {
                 match thread.join() {

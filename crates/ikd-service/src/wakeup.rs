@@ -10,6 +10,9 @@
 //! there. A foreign or misbehaving client that does not notify is still answered by the
 //! server's periodic sweep of every endpoint.
 //!
+//! The pose thread (`crate::pose`) listens alike to `ikd/pose-request-ready`, which pose
+//! clients notify instead, so that pose requests never wake the serving thread.
+//!
 //! Draining costs system calls (the listener reads its socket), and a notifier only writes to
 //! the socket when the previous notification was drained: so a server that drains rarely while
 //! it polls makes every client's notification a few atomic operations instead of a system call.
@@ -19,10 +22,11 @@ use crate::ServeError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event;
+use iceoryx2::service::Service;
 use iceoryx2_bb_posix::file_descriptor::FileDescriptorBased;
-use ikd_wire::{MAX_REQUEST_ID, REQUEST_READY_NAME};
+use ikd_wire::MAX_REQUEST_ID;
 
-/// Limits of the shared request-ready service. They do not depend on any server's options:
+/// Limits of the shared request-ready services (steps and pose alike). They do not depend on any server's options:
 /// whichever server creates the service fixes them, and a server that asked for more when
 /// opening it would fail to start.
 pub const REQUEST_READY_NOTIFIERS: usize = 4096;
@@ -66,9 +70,11 @@ impl Ready {
 }
 
 /// The listener and its service (kept so the service lives as long as the listener).
-pub struct RequestReady {
-    _service: event::PortFactory<ipc::Service>,
-    listener: Listener<ipc::Service>,
+pub struct RequestReady<S: Service = ipc::Service> {
+    /// The service's name, for errors.
+    name: &'static str,
+    _service: event::PortFactory<S>,
+    listener: Listener<S>,
     ready: Ready,
 }
 
@@ -82,22 +88,24 @@ pub enum Woken {
     Interrupted,
 }
 
-impl RequestReady {
-    pub fn open(node: &Node<ipc::Service>) -> Result<Self, ServeError> {
+impl<S: Service> RequestReady<S> {
+    /// Opens (or creates) the request-ready service `name` and a listener.
+    pub fn open(node: &Node<S>, name: &'static str) -> Result<Self, ServeError> {
         let service = node
-            .service_builder(&service_name(REQUEST_READY_NAME)?)
+            .service_builder(&service_name(name)?)
             .event()
             .event_id_max_value(MAX_REQUEST_ID)
             .max_notifiers(REQUEST_READY_NOTIFIERS)
             .max_listeners(REQUEST_READY_LISTENERS)
             .max_nodes(REQUEST_READY_NODES)
             .open_or_create()
-            .map_err(|e| ipc_error("opening the event service", REQUEST_READY_NAME, e))?;
+            .map_err(|e| ipc_error("opening the event service", name, e))?;
         let listener = service
             .listener_builder()
             .create()
-            .map_err(|e| ipc_error("creating the listener", REQUEST_READY_NAME, e))?;
+            .map_err(|e| ipc_error("creating the listener", name, e))?;
         Ok(Self {
+            name,
             _service: service,
             listener,
             ready: Ready::new(),
@@ -121,7 +129,10 @@ impl RequestReady {
     /// notification has its datagram in the socket (the notifier writes one whenever the
     /// previous notification was drained), so the socket is readable exactly when there is
     /// something to drain.
-    pub fn wait(&mut self, timeout: std::time::Duration) -> Result<Woken, ServeError> {
+    pub fn wait(&mut self, timeout: std::time::Duration) -> Result<Woken, ServeError>
+    where
+        Listener<S>: FileDescriptorBased,
+    {
         // SAFETY: the descriptor belongs to `self.listener`, which outlives this call.
         let fd = unsafe { self.listener.file_descriptor().native_handle() };
         let mut pollfd = libc::pollfd {
@@ -141,7 +152,7 @@ impl RequestReady {
             if error.kind() == std::io::ErrorKind::Interrupted {
                 return Ok(Woken::Interrupted);
             }
-            return Err(ipc_error("waiting", REQUEST_READY_NAME, error));
+            return Err(ipc_error("waiting", self.name, error));
         }
         if rc == 0 {
             return Ok(Woken::TimedOut);
