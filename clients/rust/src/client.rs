@@ -3,11 +3,15 @@
 use crate::attach::{Attached, Attaching, Attachment};
 use crate::connection::create_node;
 use crate::discovery::{discover, InstanceDescription};
+use crate::pose::PoseConnection;
 use crate::reply_tag::new_reply_tag;
 use crate::{ClientError, ClientOptions, WaitStrategy};
 use iceoryx2::prelude::*;
 use ikd_wire::codes::status;
-use ikd_wire::{Endpoint, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS, PROTOCOL_VERSION};
+use ikd_wire::{
+    Endpoint, PoseRequest, PoseResponse, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS,
+    PROTOCOL_VERSION,
+};
 use std::time::{Duration, Instant};
 
 /// A step request for `q` and `dx` with every setting left at the instance's defaults.
@@ -46,6 +50,9 @@ pub struct Client {
     attachment: Option<Attachment>,
     /// An attach request still unanswered (only while `attachment` is `None`).
     attaching: Option<Attaching>,
+    /// The instance's pose endpoint, opened by the first [`Client::ik`].
+    pose: Option<PoseConnection>,
+    pose_seq: u64,
 }
 
 impl Client {
@@ -67,6 +74,8 @@ impl Client {
             seq: 0,
             attachment: None,
             attaching: None,
+            pose: None,
+            pose_seq: 0,
         };
         loop {
             let error = match client.ensure_attached() {
@@ -148,6 +157,30 @@ impl Client {
             });
         }
         Ok(resp)
+    }
+
+    /// Solves for joint positions that bring the tip to the pose `req` asks for (see
+    /// [`crate::pose_request`]), on the server's pose workers. `seq`, `version`, `wake` and
+    /// `reply_tag` are set by the client. An answer is `Ok` whether or not it converged (its
+    /// `stop` and `converged` say); a refusal, or `busy` when the server's pose queue is full,
+    /// is `Err(Rejected)`. The client waits its timeout beyond the request's time budget.
+    pub fn ik(&mut self, req: &PoseRequest) -> Result<PoseResponse, ClientError> {
+        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+            return Err(ClientError::Interrupted);
+        }
+        self.pose_seq += 1;
+        let (timeout, wait) = (self.options.timeout, self.options.wait);
+        let pose = match &mut self.pose {
+            Some(pose) => pose,
+            slot => slot.insert(PoseConnection::open(&self.node, &self.instance, wait)?),
+        };
+        let result = pose.solve(req, self.pose_seq, timeout, wait);
+        if result.as_ref().is_err_and(ClientError::is_connection_lost) {
+            // The next call opens the endpoint afresh, among live servers only.
+            self.pose = None;
+            self.node.try_cleanup_dead_nodes();
+        }
+        result
     }
 
     /// The served description of this client's instance (via discovery).

@@ -1,5 +1,5 @@
-//! Rust client of the ikd service: steps a served robot instance over iceoryx2 shared memory
-//! and lists the served instances. Only the wire crate and iceoryx2 are needed; the layout and
+//! Rust client of the ikd service: steps a served robot instance over iceoryx2 shared memory,
+//! solves poses on it, and lists the served instances. Only the wire crate and iceoryx2 are needed; the layout and
 //! waiting rules are those of `docs/protocol.md`.
 //!
 //! ```no_run
@@ -19,6 +19,7 @@ mod discovery;
 mod error;
 mod namespace;
 mod options;
+mod pose;
 mod reply_tag;
 
 pub use attach::ATTACH_PATIENCE;
@@ -28,3 +29,7 @@ pub use error::ClientError;
 pub use ikd_wire as wire;
 pub use namespace::{iceoryx_config, Namespace, ICEORYX_CONFIG_ENV};
 pub use options::{ClientOptions, WaitStrategy};
+pub use pose::{
+    pose_request, DEFAULT_POSE_ITERATIONS, DEFAULT_POSE_RESTARTS, DEFAULT_POSE_TIMEOUT,
+    DEFAULT_POSE_TOLERANCE,
+};

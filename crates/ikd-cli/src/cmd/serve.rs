@@ -3,7 +3,7 @@ use crate::Global;
 use anyhow::{bail, Context};
 use ikd_model::ChainSpec;
 use ikd_profile::Robot;
-use ikd_service::{InstanceSpec, Limits, Realtime, ServeConfig};
+use ikd_service::{InstanceSpec, Limits, PoseConfig, Realtime, ServeConfig};
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -41,6 +41,20 @@ pub struct Args {
     /// ports, at least 4, so that one more client is told too_many_clients).
     #[arg(long, default_value_t = Limits::default().max_clients)]
     max_clients: usize,
+    /// Threads that solve pose requests (`ikd/<instance>/pose`), at the lowest priority
+    /// (nice 19), beside the serving thread: at most this many cores go to pose solves.
+    #[arg(long, value_name = "N", default_value_t = PoseConfig::DEFAULT_WORKERS as u16,
+          value_parser = clap::value_parser!(u16).range(1..=256))]
+    pose_workers: u16,
+    /// Pose requests that may wait for a worker; a request beyond is answered busy.
+    #[arg(long, value_name = "N", default_value_t = PoseConfig::DEFAULT_QUEUE as u16,
+          value_parser = clap::value_parser!(u16).range(1..))]
+    pose_queue: u16,
+    /// The longest time budget (ms) of one pose solve; a request asking for more gets this.
+    #[arg(long, value_name = "MS",
+          default_value_t = PoseConfig::DEFAULT_MAX_TIMEOUT.as_millis() as u64,
+          value_parser = clap::value_parser!(u64).range(1..=60_000))]
+    pose_max_ms: u64,
     /// iceoryx2 config file (its root path and prefix select the namespace clients must use;
     /// default: $IKD_ICEORYX_CONFIG, else iceoryx2's own lookup).
     #[arg(long, value_name = "FILE")]
@@ -154,6 +168,11 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     config.limits.max_clients = args.max_clients;
     config.realtime = args.realtime.settings();
     config.echo = args.echo;
+    config.pose = PoseConfig {
+        workers: usize::from(args.pose_workers),
+        queue: usize::from(args.pose_queue),
+        max_timeout: Duration::from_millis(args.pose_max_ms),
+    };
     // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
     let never = AtomicBool::new(false);
     ikd_service::serve(config, &never)?;
