@@ -316,7 +316,11 @@ mod tests {
             pose_options(&req, Duration::from_millis(1)).timeout,
             Duration::from_millis(1)
         );
-        for stop in [PoseStop::Converged, PoseStop::TimedOut, PoseStop::OutOfRestarts] {
+        for stop in [
+            PoseStop::Converged,
+            PoseStop::TimedOut,
+            PoseStop::OutOfRestarts,
+        ] {
             assert_eq!(decode_stop(stop_code(stop)), Some(stop));
             let report = PoseReport {
                 joints: 5,

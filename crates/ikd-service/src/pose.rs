@@ -335,7 +335,12 @@ fn work(
 /// response is exactly [`Solver::solve_pose`] from a fresh workspace with the profile's
 /// settings and the request's options (its budget capped at `max_timeout`), so it equals an
 /// in-process solve bit for bit (unless the budget cut either short).
-pub fn answer_pose(robot: &Robot, req: &PoseRequest, resp: &mut PoseResponse, max_timeout: Duration) {
+pub fn answer_pose(
+    robot: &Robot,
+    req: &PoseRequest,
+    resp: &mut PoseResponse,
+    max_timeout: Duration,
+) {
     let started = Instant::now();
     let solved = with_request(robot, req, max_timeout, |solver, request| {
         let mut workspace = solver.pose_workspace();
@@ -399,5 +404,96 @@ fn elapsed_ns(since: Instant) -> u64 {
 fn set_nice(nice: i32, who: &str) {
     if let Err(error) = crate::realtime::set_thread_nice(nice) {
         tracing::warn!(%error, "{who} keeps the serving thread's nice value");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ikd_codec::encode_pose_request;
+    use ikd_solver::PoseOptions;
+
+    fn request(robot: &Robot) -> PoseRequest {
+        let q = [0.0, -0.1, 0.1, -0.1, 1.1708];
+        let chain = robot.chain();
+        let target = chain.forward_kinematics(&q, &mut ikd_model::ChainData::new(chain));
+        let mut req = PoseRequest::zeroed();
+        encode_pose_request(&target, None, &PoseOptions::DEFAULT, &mut req);
+        req.version = PROTOCOL_VERSION;
+        req.seq = 7;
+        req
+    }
+
+    fn answered(robot: &Robot, req: &PoseRequest) -> PoseResponse {
+        let mut resp = PoseResponse::zeroed();
+        answer_pose(robot, req, &mut resp, PoseConfig::DEFAULT_MAX_TIMEOUT);
+        assert_eq!((resp.version, resp.seq), (PROTOCOL_VERSION, 7));
+        resp
+    }
+
+    #[test]
+    fn protocol_faults_are_refused_first() {
+        let robot = crate::tr400();
+        let good = request(&robot);
+        let resp = answered(&robot, &good);
+        assert_eq!((resp.status, resp.converged), (status::OK, 1));
+        let old = PoseRequest {
+            version: 2,
+            position: [f64::NAN; 3],
+            ..good
+        };
+        let resp = answered(&robot, &old);
+        assert_eq!(resp.status, status::BAD_VERSION);
+        assert_eq!(
+            resp.detail_str(),
+            "request version 2, this server speaks version 3"
+        );
+        let resp = answered(&robot, &PoseRequest { wake: 3, ..good });
+        assert_eq!(resp.status, status::INVALID_SETTING);
+        assert!(resp.detail_str().starts_with("wake 3 is not"));
+        assert_eq!((resp.q, resp.stop), ([0.0; ikd_wire::MAX_JOINTS], 0));
+    }
+
+    #[test]
+    fn a_budget_beyond_the_servers_is_capped() {
+        let robot = crate::tr400();
+        let mut req = request(&robot);
+        // Unreachable: the solve runs its whole budget.
+        req.position = [10.0, 0.0, 0.0];
+        req.timeout_ms = 60_000.0;
+        let mut resp = PoseResponse::zeroed();
+        answer_pose(&robot, &req, &mut resp, Duration::from_millis(20));
+        assert_eq!(resp.stop, ikd_wire::codes::stop::TIMED_OUT);
+        assert!(resp.solve_ns < 2_000_000_000, "{} ns", resp.solve_ns);
+    }
+
+    #[test]
+    fn the_rust_clients_defaults_are_the_solvers() {
+        let d = PoseOptions::DEFAULT;
+        assert_eq!(ikd_client::DEFAULT_POSE_TOLERANCE, d.tolerance);
+        assert_eq!(ikd_client::DEFAULT_POSE_TIMEOUT, d.timeout);
+        assert_eq!(ikd_client::DEFAULT_POSE_RESTARTS, d.max_restarts);
+        assert_eq!(ikd_client::DEFAULT_POSE_ITERATIONS, d.max_iterations);
+    }
+
+    #[test]
+    fn a_config_without_workers_or_queue_is_refused() {
+        for config in [
+            PoseConfig {
+                workers: 0,
+                ..PoseConfig::default()
+            },
+            PoseConfig {
+                queue: 0,
+                ..PoseConfig::default()
+            },
+            PoseConfig {
+                max_timeout: Duration::ZERO,
+                ..PoseConfig::default()
+            },
+        ] {
+            assert!(config.validate().is_err(), "{config:?}");
+        }
+        assert!(PoseConfig::default().validate().is_ok());
     }
 }
