@@ -11,7 +11,10 @@
 //! request-response, which allocates twice per request in 0.10 (see
 //! `ICEORYX2_ALLOCATIONS_PER_REQUEST`): the second test holds the control thread to exactly
 //! that, and the serving thread to none, while discovery is answered between steps. (Steps
-//! left request-response for blackboards in protocol version 2 for this reason.)
+//! left request-response for blackboards in protocol version 2 for this reason.) The third
+//! holds the serving and control threads to none while pose solves run beside the steps, on
+//! the pose threads (which are not counted: they allocate per request, see
+//! `ikd_service::pose`).
 //!
 //! A real `Server` runs on its own thread in a private namespace and real `Client`s step it
 //! from the test thread; the global allocator counts only the allocations of a thread that
@@ -458,9 +461,10 @@ struct Counters {
 
 /// Warms up (connecting, stepping, discovering: all of which may allocate), then counts the
 /// allocations over `MEASURED_STEPS` steps of every kind and wait strategy with `discoveries`
-/// discovery requests through a persistent port spread among them; checks the server's own
-/// totals against what was sent.
-fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
+/// discovery requests through a persistent port spread among them, and, if `posing`, a client
+/// on another thread asking pose solves one after the other throughout; checks the server's
+/// own totals against what was sent.
+fn measure(label: &str, counters: Counters, discoveries: usize, posing: bool) -> Window {
     let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     CONTROL_COUNTER.store(
         std::ptr::from_ref(counters.control).cast_mut(),
@@ -469,6 +473,7 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
     let ns = Namespace::unique(label).unwrap();
     let config = server_config(&ns);
     let shutdown = AtomicBool::new(false);
+    let posed = AtomicU64::new(0);
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
     std::thread::scope(|scope| {
         let server = scope.spawn(|| {
@@ -483,6 +488,15 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
 
         let mut clients = Clients::connect(&ns);
         let mut discovery = Discovery::open(&ns);
+        // Connected before the warm-up: a newcomer's listener makes the serving thread's
+        // notifier update its connections (allocating) at its next wake-up.
+        let poser = posing.then(|| {
+            let (ns, posed, shutdown) = (&ns, &posed, &shutdown);
+            scope.spawn(move || pose_until(ns, posed, shutdown))
+        });
+        while posing && posed.load(Ordering::SeqCst) == 0 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         for _ in 0..WARM_UP_STEPS {
             clients.step();
         }
@@ -515,12 +529,41 @@ fn measure(label: &str, counters: Counters, discoveries: usize) -> Window {
             ok_steps: clients.ok - ok_before,
         };
 
+        let posed_in_window = posed.load(Ordering::SeqCst);
         drop(stop);
+        if let Some(poser) = poser {
+            poser.join().unwrap();
+            assert!(posed_in_window > 1, "{posed_in_window} pose solves");
+        }
         let reports: Vec<InstanceReport> = server.join().unwrap().unwrap();
         assert_eq!(reports[0].stats.ok(), clients.ok);
         assert_eq!(reports[0].stats.requests(), clients.ok + clients.refused);
         window
     })
+}
+
+/// Asks pose solves of the instance one after the other until `stop` is set, counting them.
+fn pose_until(ns: &Namespace, posed: &AtomicU64, stop: &AtomicBool) {
+    let options = ClientOptions {
+        timeout: Duration::from_secs(5),
+        wait: WaitStrategy::default(),
+        iceoryx: Some(ns.config().clone()),
+    };
+    let mut client = Client::connect("left", options).unwrap();
+    let robot = tr400();
+    let chain = robot.chain();
+    let target = chain.forward_kinematics(&Q, &mut ikd_model::ChainData::new(chain));
+    let p = target.position;
+    let req = ikd_client::pose_request([p.x, p.y, p.z], target.rotation_rows(), None).unwrap();
+    while !stop.load(Ordering::Relaxed) {
+        match client.ik(&req) {
+            Ok(resp) => assert_eq!(resp.status, status::OK),
+            // The server shut down while a solve was queued.
+            Err(_) if stop.load(Ordering::Relaxed) => return,
+            Err(e) => panic!("pose solve: {e}"),
+        }
+        posed.fetch_add(1, Ordering::SeqCst);
+    }
 }
 
 /// The allocation claim of docs/performance.md: nothing on the server thread allocates while
@@ -536,7 +579,7 @@ fn a_step_allocates_nothing_in_the_server_or_the_client() {
         control: &CONTROL,
         client: &CLIENT,
     };
-    let window = measure("ikdalloc", counters, 0);
+    let window = measure("ikdalloc", counters, 0, false);
     assert_eq!(
         window.server,
         0,
@@ -581,7 +624,7 @@ fn discovery_costs_the_server_only_iceoryx2s_allocations() {
         control: &CONTROL,
         client: &CLIENT,
     };
-    let window = measure("ikdallocd", counters, DISCOVERIES);
+    let window = measure("ikdallocd", counters, DISCOVERIES, false);
     assert_eq!(
         window.server,
         0,
@@ -595,6 +638,36 @@ fn discovery_costs_the_server_only_iceoryx2s_allocations() {
         ICEORYX2_ALLOCATIONS_PER_REQUEST * DISCOVERIES as u64,
         "the control thread allocated {} times while answering {DISCOVERIES} discovery \
          requests; {}",
+        window.control,
+        CONTROL.report()
+    );
+}
+
+/// Pose solves beside the steps cost the serving thread and the control thread nothing: they
+/// arrive on a service only the pose threads listen to, and are solved there.
+#[test]
+fn pose_solves_cost_the_serving_thread_nothing() {
+    static SERVER: Counter = Counter::new();
+    static CONTROL: Counter = Counter::new();
+    static CLIENT: Counter = Counter::new();
+    let counters = Counters {
+        server: &SERVER,
+        control: &CONTROL,
+        client: &CLIENT,
+    };
+    let window = measure("ikdallocp", counters, 0, true);
+    assert_eq!(
+        window.server,
+        0,
+        "the server thread allocated {} times while answering {MEASURED_STEPS} steps with \
+         pose solves running; {}",
+        window.server,
+        SERVER.report()
+    );
+    assert_eq!(
+        window.control,
+        0,
+        "the control thread allocated {} times while pose solves ran; {}",
         window.control,
         CONTROL.report()
     );
