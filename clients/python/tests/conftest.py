@@ -64,15 +64,19 @@ class Namespace:
 class Server:
     """One ``ikd serve`` process serving ``instances`` (name → profile) in a namespace."""
 
-    def __init__(self, namespace: Namespace, instances: dict[str, str]) -> None:
+    def __init__(
+        self, namespace: Namespace, instances: dict[str, str], options: Sequence[str] = ()
+    ) -> None:
         self.namespace = namespace
         self.instances = instances
+        #: Further ``ikd serve`` flags.
+        self.options = list(options)
         self.process: subprocess.Popen | None = None
         self.log = namespace.dir / "serve.log"
 
     def start(self) -> Server:
         args = [str(IKD), "serve", "--iceoryx-config", self.namespace.config]
-        args += ["--summary-secs", "3600"]
+        args += ["--summary-secs", "3600", *self.options]
         for name, profile in self.instances.items():
             args += ["--instance", f"{name}={profile}"]
         with open(self.log, "ab") as log:
@@ -143,6 +147,15 @@ def own_server():
     yield srv
     srv.stop()
     ns.remove()
+
+
+def fk_json(profile: str, q: Sequence[float]) -> dict:
+    """``ikd fk --json``: the tip pose at ``q``, computed in-process (``position``, and
+    ``rotation`` as three rows)."""
+    args = [str(IKD), "--json", "fk", profile, "--q", ",".join(repr(float(x)) for x in q)]
+    done = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
 
 
 def solve_json(profile: str, q: Sequence[float], dx: Sequence[float], *flags: str) -> dict:

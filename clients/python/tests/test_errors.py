@@ -18,7 +18,7 @@ from protocol_doc import ProtocolDoc
 NAN, INF = math.nan, math.inf
 
 # (step() arguments, expected exception): every status but BAD_VERSION, which step() cannot
-# produce (it always sends version 2), and INTERNAL, which no known request produces; several
+# produce (it always sends the client's version), and INTERNAL, which no known request produces; several
 # causes of INVALID_SETTING.
 REFUSED_STEPS = [
     ({"q": TR400_Q0[:4]}, ikd.WrongJointCountError),

@@ -7,6 +7,7 @@ Steps a served robot instance over iceoryx2 shared memory, with no Rust toolchai
     with ikd.Client("tr400", timeout=0.1) as arm:
         result = arm.step(q, dx)          # overrides: mode, dt, lambda_, w_min, ...
         q += result.dq
+        pose = arm.ik(position, rotation)  # joint positions for a tip pose
 
 The wire layout, names and waiting rules are those of ``docs/protocol.md``.
 """
@@ -15,6 +16,7 @@ from .client import Client
 from .discovery import list_instances
 from .errors import (
     BadVersionError,
+    BusyError,
     IkdError,
     IkdTimeoutError,
     InputError,
@@ -34,10 +36,11 @@ from .errors import (
     WrongJointCountError,
     WrongTaskSizeError,
 )
-from .result import InstanceDescription, JointRange, StepResult
+from .result import InstanceDescription, JointRange, PoseResult, StepResult
 
 __all__ = [
     "BadVersionError",
+    "BusyError",
     "Client",
     "IkdError",
     "IkdTimeoutError",
@@ -51,6 +54,7 @@ __all__ = [
     "NoServerError",
     "NonFiniteError",
     "OutOfRangeError",
+    "PoseResult",
     "ProtocolError",
     "RefusedError",
     "StepResult",

@@ -1,7 +1,8 @@
-"""``Client``: steps one served instance over shared memory."""
+"""``Client``: steps one served instance over shared memory, and solves poses on it."""
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Iterable, Sequence
 
@@ -16,16 +17,17 @@ from .errors import (
     ProtocolError,
     refusal,
 )
-from .request import ModeArg, encode
-from .result import InstanceDescription, StepResult
+from .request import ModeArg, encode, encode_pose
+from .result import InstanceDescription, PoseResult, StepResult
 
 #: Failures after which the connection is dropped and the next call opens it afresh.
 _CONNECTION_LOST = (NoServerError, IkdTimeoutError, IpcError)
 
 
 class Client:
-    """A connection to one instance (protocol version 2: attached once through
-    ``ikd/<instance>/attach``, then stepping on two blackboards of its own).
+    """A connection to one instance: attached once through ``ikd/<instance>/attach``, then
+    stepping on two blackboards of its own; pose solves (``ik``) go to
+    ``ikd/<instance>/pose``, opened at the first.
 
     It survives its server: after a timeout or a lost server it drops its boards and ports,
     cleans up dead nodes, and the next call connects afresh (a new reply tag, new boards, a
@@ -66,6 +68,8 @@ class Client:
         self._task: list[str] | None = None
         self._connection: transport.StepConnection | None = None
         self._response = wire.StepResponse()
+        self._pose: transport.Endpoint | None = None
+        self._pose_seq = 0
         # A missing server is reported now, not at the first step; the attach answer is
         # awaited longer than a step's (the server opens the boards first).
         try:
@@ -134,7 +138,13 @@ class Client:
         if self._connection is not None:
             self._connection.close()
             self._connection = None
+        self._close_pose()
         self._node = None  # the binding has no Node.delete(): dropping it frees it
+
+    def _close_pose(self) -> None:
+        if self._pose is not None:
+            self._pose.close()
+            self._pose = None
 
     def __enter__(self) -> Client:
         return self
@@ -239,6 +249,105 @@ class Client:
             raise ProtocolError(
                 f"sent seq {request.seq} (version {wire.PROTOCOL_VERSION}), got seq "
                 f"{response.seq} (version {response.version})"
+            )
+        return response
+
+    def ik(
+        self,
+        position: Sequence[float],
+        rotation: Sequence[Sequence[float]] | Sequence[float],
+        seed: Sequence[float] | None = None,
+        *,
+        tolerance: float = 1e-5,
+        timeout_ms: float = 5.0,
+        max_restarts: int | None = None,
+        max_iterations: int = 100,
+    ) -> PoseResult:
+        """Joint positions that bring the tip to ``position`` (m, base frame) with
+        ``rotation`` (the rotation matrix base ← tip: three rows, or nine numbers row by
+        row), solved on the server's pose workers, never on the thread that serves steps.
+
+        The search starts from ``seed`` (default: the middle of the joint ranges), stops
+        once the position and rotation errors are below ``tolerance`` (m and rad), and
+        restarts from random joint positions (at most ``max_restarts`` times; default: as
+        often as the budget allows) within a time budget of ``timeout_ms`` (capped by the
+        server's ``--pose-max-ms``). The defaults are TRAC-IK's. The same request gives the
+        same answer. A result that did not converge is returned, not raised: check
+        ``converged`` (its ``q`` is the best found).
+
+        Raises ``BusyError`` when the server's pose queue is full, the ``RefusedError``
+        subclass of its status for a bad request (``NonFiniteError``, ``InvalidSettingError``
+        for a rotation that is not one or a tolerance <= 0, ``WrongJointCountError`` for a
+        seed of the wrong length, ``OutOfRangeError`` for a seed outside the ranges),
+        ``IkdTimeoutError`` when no answer comes within the client's timeout beyond the
+        budget, ``NoServerError`` when no server serves the instance.
+        """
+        request = encode_pose(
+            position,
+            rotation,
+            seed,
+            tolerance=tolerance,
+            timeout_ms=timeout_ms,
+            max_restarts=max_restarts,
+            max_iterations=max_iterations,
+        )
+        try:
+            response = self._solve_pose(request)
+        except _CONNECTION_LOST:
+            self._close_pose()
+            self._live_node().try_cleanup_dead_nodes()
+            raise
+        if response.status != wire.STATUS_OK:
+            raise refusal(response.status, wire.text(response.detail))
+        return PoseResult.from_wire(response)
+
+    def _solve_pose(self, request: wire.PoseRequest) -> wire.PoseResponse:
+        node = self._live_node()
+        if self._pose is None:
+            self._pose = transport.Endpoint(
+                node,
+                wire.EndpointNames.pose(self.instance),
+                wire.PoseRequest,
+                wire.PoseResponse,
+                transport.new_reply_tag(),
+                self._wait,
+                self._spin,
+            )
+        endpoint = self._pose
+        self._pose_seq += 1
+        request.seq = self._pose_seq
+        request.reply_tag = endpoint.reply_tag
+        request.wake = endpoint.wake_code
+        budget = request.timeout_ms / 1e3 if 0 < request.timeout_ms < math.inf else 0.0
+        # The wait covers the solve's budget, then the client's timeout.
+        deadline = time.perf_counter() + budget + self.timeout
+        response = wire.PoseResponse()
+        pending = endpoint.send(request)
+        try:
+
+            def poll() -> bool | None:
+                sample = pending.receive()
+                if sample is not None:
+                    endpoint.take(sample, response)
+                    return True
+                if not pending.is_connected:
+                    raise NoServerError(
+                        f"no server for '{endpoint.names.rpc}': the server dropped the pose "
+                        "request unanswered"
+                    )
+                return None
+
+            if endpoint.wait_for(deadline, poll) is None:
+                raise IkdTimeoutError(
+                    f"no answer from '{endpoint.names.rpc}' within {budget + self.timeout:.3f} s: "
+                    "the server is dead, stopped or overloaded"
+                )
+        finally:
+            pending.delete()
+        if response.version != wire.PROTOCOL_VERSION or response.seq != request.seq:
+            raise ProtocolError(
+                f"sent pose request {request.seq} (version {wire.PROTOCOL_VERSION}), got the "
+                f"answer to {response.seq} (version {response.version})"
             )
         return response
 

@@ -114,6 +114,13 @@ class NoBoardsError(RefusedError):
     status, status_name = 10, "no_boards"
 
 
+class BusyError(RefusedError):
+    """(Pose) the server's pose queue is full: nothing was solved. Ask again later, or start
+    the server with more ``--pose-workers`` or a longer ``--pose-queue``."""
+
+    status, status_name = 11, "busy"
+
+
 class UnknownStatusError(RefusedError):
     """A status code this client version does not define (a newer server)."""
 
@@ -132,6 +139,7 @@ REFUSALS: dict[int, type[RefusedError]] = {
         InternalError,
         TooManyClientsError,
         NoBoardsError,
+        BusyError,
     )
 }
 

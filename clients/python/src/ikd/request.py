@@ -1,4 +1,5 @@
-"""Encoding a step call (``q``, ``dx`` and keyword overrides) into a ``wire.StepRequest``.
+"""Encoding a step call (``q``, ``dx`` and keyword overrides) into a ``wire.StepRequest``, and
+a pose call (target, seed, options) into a ``wire.PoseRequest``.
 
 Only what the wire cannot carry is refused here (``InputError``). Everything it can carry is
 sent as given and checked by the server, which knows the instance: a wrong joint count, a
@@ -107,3 +108,49 @@ def encode(
         req.weighted_mask = _weighted_mask(weighted, task)
     req.overrides = bits
     return req
+
+
+#: ``PoseRequest.max_restarts`` for "as many as the time budget allows".
+_UNLIMITED_RESTARTS = 0xFFFF_FFFF
+
+
+def _u32(value: int, what: str) -> int:
+    if not isinstance(value, int) or not 0 <= value <= 0xFFFF_FFFF:
+        raise InputError(f"{what} must be an integer in 0..=4294967295, got {value!r}")
+    return value
+
+
+def encode_pose(
+    position: Sequence[float],
+    rotation: Sequence[Sequence[float]] | Sequence[float],
+    seed: Sequence[float] | None,
+    *,
+    tolerance: float,
+    timeout_ms: float,
+    max_restarts: int | None,
+    max_iterations: int,
+) -> wire.PoseRequest:
+    """The wire request of a pose call (``version`` set; ``seq``, ``wake`` and ``reply_tag``
+    are the connection's to set). ``rotation`` is three rows or nine numbers row by row."""
+    request = wire.PoseRequest(version=wire.PROTOCOL_VERSION)
+    if _fill(request.position, list(position), "position") != 3:
+        raise InputError(f"position must have 3 entries, got {len(position)}")
+    rows = list(rotation)
+    try:
+        flat = [x for row in rows for x in row] if len(rows) == 3 else rows
+    except TypeError as e:
+        raise InputError(f"rotation must be 3 rows of 3 or 9 numbers: {e}") from e
+    if _fill(request.rotation, flat, "rotation") != 9:
+        raise InputError(f"rotation must be 3 rows of 3 or 9 numbers, got {len(flat)} numbers")
+    if seed is not None:
+        request.n_joints = _fill(request.seed, list(seed), "seed")
+    try:
+        request.tolerance = tolerance
+        request.timeout_ms = timeout_ms
+    except TypeError as e:
+        raise InputError(f"tolerance and timeout_ms must be numbers: {e}") from e
+    request.max_restarts = _u32(
+        _UNLIMITED_RESTARTS if max_restarts is None else max_restarts, "max_restarts"
+    )
+    request.max_iterations = _u32(max_iterations, "max_iterations")
+    return request

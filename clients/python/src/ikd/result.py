@@ -1,5 +1,5 @@
-"""What the client hands back: a step's result and an instance's description, as plain Python
-objects copied out of the wire structs (so no shared-memory slot stays borrowed by them).
+"""What the client hands back: a step's result, a pose solve's and an instance's description,
+as plain Python objects copied out of the wire structs (so no shared-memory slot stays borrowed by them).
 
 Vectors are numpy arrays when numpy is installed (what a control loop computes with) and
 lists otherwise, so the client itself needs nothing beyond iceoryx2.
@@ -159,4 +159,45 @@ class InstanceDescription:
             joints=[JointRange(info.lower[j], info.upper[j], info.velocity[j]) for j in range(n)],
             rate_hz=info.rate_hz,
             server_pid=server_pid,
+        )
+
+
+_STOPS = {int(s): s.name.lower() for s in wire.Stop}
+
+
+@dataclass(eq=False)
+class PoseResult:
+    """One pose solve: the joint positions found and how the search went."""
+
+    #: The solution, or when not converged the best joint positions found (n entries, within
+    #: the ranges).
+    q: Any
+    #: The position and rotation errors are within the tolerance asked for.
+    converged: bool
+    #: Why the solve ended: ``"converged"``, ``"timed_out"`` or ``"out_of_restarts"``.
+    stop: str
+    #: Position error of ``q`` (m).
+    position_error: float
+    #: Rotation error of ``q`` (rad).
+    rotation_error: float
+    #: Iterations (evaluations of FK and J) over all attempts.
+    iterations: int
+    #: Attempts after the seed's (restarts from random joint positions).
+    restarts: int
+    #: Server time spent on the request (checks and solve), ns.
+    solve_ns: int
+
+    @classmethod
+    def from_wire(cls, r: wire.PoseResponse) -> PoseResult:
+        n = min(r.n_joints, wire.MAX_JOINTS)
+        q = list(r.q[:n])
+        return cls(
+            q=_np.array(q) if _np is not None else q,
+            converged=bool(r.converged),
+            stop=_STOPS.get(r.stop, "unknown"),
+            position_error=r.position_error,
+            rotation_error=r.rotation_error,
+            iterations=r.iterations,
+            restarts=r.restarts,
+            solve_ns=r.solve_ns,
         )

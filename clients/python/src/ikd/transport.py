@@ -7,7 +7,7 @@ notifies so a sleeping server wakes up, and a *response-ready* event the server 
 sleeping client wakes up. Neither a client port nor a blackboard can be waited on directly,
 hence the events.
 
-Steps (protocol version 2) do not travel over request-response: a ``StepConnection`` creates
+Steps (since protocol version 2) do not travel over request-response: a ``StepConnection`` creates
 two blackboards of its own, named by a fresh reply tag, attaches them once through the
 instance's attach service, then writes each request on its request board and polls its reply
 board for the answer.
@@ -149,6 +149,8 @@ class Endpoint:
         spin: float,
     ) -> None:
         self.names = names
+        #: Names this endpoint's listener (and what a request's ``reply_tag`` must carry).
+        self.reply_tag = reply_tag
         self.spin = spin if wait == "hybrid" else (math.inf if wait == "spin" else 0.0)
         self.wake_code = wire.WAKE_NONE if wait == "spin" else wire.WAKE_TAGGED
         self._response_size = ctypes.sizeof(response_type)

@@ -1,4 +1,4 @@
-"""The ikd wire protocol, version 2: payload structs, codes and service names.
+"""The ikd wire protocol, version 3: payload structs, codes and service names.
 
 Written from ``docs/protocol.md`` (the protocol's reference) and nothing else, so that this
 module is what any foreign client would write. ``tests/test_protocol_doc.py`` parses that
@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 #: Joint capacity of a request or response (``q``, ``dq``, joint limits).
 MAX_JOINTS = 16
 #: Task-row capacity (the full twist: ``dx``, ``weights`` and the per-row results).
@@ -34,9 +34,13 @@ DISCOVERY_SERVICE = "ikd/discovery"
 #: The event service every client notifies after sending a request, with its endpoint's
 #: request id (``EndpointNames.request_id``) as the event id.
 REQUEST_READY_SERVICE = "ikd/request-ready"
+#: The event service a client notifies after sending a pose request, with the pose endpoint's
+#: request id: only the server's pose thread listens to it.
+POSE_REQUEST_READY_SERVICE = "ikd/pose-request-ready"
 #: The request id of the discovery endpoint.
 DISCOVERY_REQUEST_ID = 0
-#: Step endpoints' request ids are ``1 + fnv1a32(attach service name) % STEP_REQUEST_IDS``.
+#: Step and pose endpoints' request ids are ``1 + fnv1a32(rpc) % STEP_REQUEST_IDS``, ``rpc``
+#: the name of their request-response service.
 STEP_REQUEST_IDS = 127
 #: The key of the one entry of a client's request and reply boards (key type ``u64``).
 BOARD_KEY = 0
@@ -85,6 +89,14 @@ class Flag(enum.IntFlag):
     CLIPPED = 4
 
 
+class Stop(enum.IntEnum):
+    """``PoseResponse.stop``: why a pose solve ended (0 when the request was refused)."""
+
+    CONVERGED = 1
+    TIMED_OUT = 2
+    OUT_OF_RESTARTS = 3
+
+
 #: ``status`` of a successful step; every other code is a refusal (see ``errors.REFUSALS``).
 STATUS_OK = 0
 
@@ -123,7 +135,7 @@ class _Payload(ctypes.Structure):
 
 
 class AttachRequest(_Payload):
-    TYPE_NAME = "ikd_attach_request_v2"
+    TYPE_NAME = "ikd_attach_request_v3"
     _fields_ = [
         ("version", _u32),
         ("wake", _u32),
@@ -132,7 +144,7 @@ class AttachRequest(_Payload):
 
 
 class AttachResponse(_Payload):
-    TYPE_NAME = "ikd_attach_response_v2"
+    TYPE_NAME = "ikd_attach_response_v3"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -142,7 +154,7 @@ class AttachResponse(_Payload):
 
 
 class StepRequest(_Payload):
-    TYPE_NAME = "ikd_step_request_v2"
+    TYPE_NAME = "ikd_step_request_v3"
     _fields_ = [
         ("version", _u32),
         ("n_joints", _u32),
@@ -166,7 +178,7 @@ class StepRequest(_Payload):
 
 
 class StepResponse(_Payload):
-    TYPE_NAME = "ikd_step_response_v2"
+    TYPE_NAME = "ikd_step_response_v3"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -191,8 +203,47 @@ class StepResponse(_Payload):
     ]
 
 
+class PoseRequest(_Payload):
+    TYPE_NAME = "ikd_pose_request_v3"
+    _fields_ = [
+        ("version", _u32),
+        ("n_joints", _u32),
+        ("seq", _u64),
+        ("reply_tag", _u64),
+        ("wake", _u32),
+        ("max_iterations", _u32),
+        ("max_restarts", _u32),
+        ("_pad0", _u32),
+        ("timeout_ms", _f64),
+        ("tolerance", _f64),
+        ("position", _f64 * 3),
+        ("rotation", _f64 * 9),
+        ("seed", _f64 * MAX_JOINTS),
+    ]
+
+
+class PoseResponse(_Payload):
+    TYPE_NAME = "ikd_pose_response_v3"
+    _fields_ = [
+        ("version", _u32),
+        ("status", _u32),
+        ("seq", _u64),
+        ("solve_ns", _u64),
+        ("n_joints", _u32),
+        ("stop", _u32),
+        ("converged", _u32),
+        ("iterations", _u32),
+        ("restarts", _u32),
+        ("_pad0", _u32),
+        ("position_error", _f64),
+        ("rotation_error", _f64),
+        ("q", _f64 * MAX_JOINTS),
+        ("detail", _u8 * DETAIL_LEN),
+    ]
+
+
 class DiscoveryRequest(_Payload):
-    TYPE_NAME = "ikd_discovery_request_v2"
+    TYPE_NAME = "ikd_discovery_request_v3"
     _fields_ = [
         ("version", _u32),
         ("wake", _u32),
@@ -219,7 +270,7 @@ class InstanceInfo(ctypes.Structure):
 
 
 class DiscoveryResponse(_Payload):
-    TYPE_NAME = "ikd_discovery_response_v2"
+    TYPE_NAME = "ikd_discovery_response_v3"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -247,8 +298,9 @@ def fnv1a32(data: bytes) -> int:
 
 
 class EndpointNames(NamedTuple):
-    """The three services of one endpoint (the request-ready one is shared by all): the
-    request-response service (an instance's attach service, or discovery) and its events."""
+    """The three services of one endpoint (the request-ready one is shared): the
+    request-response service (an instance's attach or pose service, or discovery) and its
+    events."""
 
     rpc: str
     request_ready: str
@@ -257,7 +309,7 @@ class EndpointNames(NamedTuple):
     @property
     def request_id(self) -> int:
         """The event id to notify ``request_ready`` with after a request (a step written on
-        a board, an attach or a discovery request)."""
+        a board, an attach, pose or discovery request)."""
         if self.rpc == DISCOVERY_SERVICE:
             return DISCOVERY_REQUEST_ID
         return 1 + fnv1a32(self.rpc.encode()) % STEP_REQUEST_IDS
@@ -269,6 +321,13 @@ class EndpointNames(NamedTuple):
         return cls(
             f"ikd/{instance}/attach", REQUEST_READY_SERVICE, f"ikd/{instance}/response-ready"
         )
+
+    @classmethod
+    def pose(cls, instance: str) -> EndpointNames:
+        """``ikd/<instance>/pose``, announced on the pose request-ready service."""
+        check_instance_name(instance)
+        rpc = f"ikd/{instance}/pose"
+        return cls(rpc, POSE_REQUEST_READY_SERVICE, f"{rpc}/response-ready")
 
     @classmethod
     def discovery(cls) -> EndpointNames:
