@@ -48,7 +48,7 @@ def test_the_doc_documents_every_wire_struct_and_only_those():
         if isinstance(obj, type) and issubclass(obj, ctypes.Structure) and not name.startswith("_")
     }
     assert set(STRUCTS) == ours
-    assert len(STRUCTS) == 7
+    assert len(STRUCTS) == 9
 
 
 @pytest.mark.parametrize("name", sorted(STRUCTS))
@@ -88,6 +88,8 @@ def test_protocol_version_and_capacities():
     assert response["detail"].type == f"u8[{wire.DETAIL_LEN}]"
     info = {f.name: f for f in STRUCTS["InstanceInfo"].fields}
     assert info["name"].type == f"u8[{wire.NAME_LEN}]"
+    pose = {f.name: f for f in STRUCTS["PoseRequest"].fields}
+    assert pose["seed"].type == f"f64[{wire.MAX_JOINTS}]"
     discovery = {f.name: f for f in STRUCTS["DiscoveryResponse"].fields}
     assert discovery["instances"].type == f"InstanceInfo[{wire.MAX_INSTANCES}]"
 
@@ -99,6 +101,7 @@ def test_protocol_version_and_capacities():
         ("Override bits", wire.Override),
         ("Wake codes", wire.Wake),
         ("Result flags", wire.Flag),
+        ("Stop reasons", wire.Stop),
     ],
 )
 def test_codes_match_the_doc(caption, enum):
@@ -140,10 +143,12 @@ def _services() -> dict:
 def test_service_names_match_the_doc():
     documented, tag = _services()
     step, discovery = wire.EndpointNames.step("left"), wire.EndpointNames.discovery()
+    pose = wire.EndpointNames.pose("left")
     boards = wire.BoardNames.of("left", tag)
-    assert set(documented) == set(step) | set(discovery) | set(boards)
+    assert set(documented) == set(step) | set(pose) | set(discovery) | set(boards)
     for names, request, response in [
         (step, wire.AttachRequest, wire.AttachResponse),
+        (pose, wire.PoseRequest, wire.PoseResponse),
         (discovery, wire.DiscoveryRequest, wire.DiscoveryResponse),
     ]:
         pattern, _, payloads = documented[names.rpc]
@@ -151,7 +156,9 @@ def test_service_names_match_the_doc():
         assert payloads == (request.type_name(), response.type_name())
         for event in (names.request_ready, names.response_ready):
             assert documented[event][0] == "event" and documented[event][2] == ()
-        assert names.request_ready == "ikd/request-ready"
+    assert step.request_ready == discovery.request_ready == "ikd/request-ready"
+    assert pose.request_ready == "ikd/pose-request-ready"
+    assert pose.rpc == "ikd/left/pose" and pose.response_ready == "ikd/left/pose/response-ready"
     assert step.rpc == "ikd/left/attach" and step.response_ready == "ikd/left/response-ready"
     assert discovery.response_ready == "ikd/discovery/response-ready"
     # The boards are the client's own; everything else the client only opens.

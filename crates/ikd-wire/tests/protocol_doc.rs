@@ -3,7 +3,7 @@
 //! match the Rust definitions, and the layouts must have no implicit padding.
 
 use iceoryx2::prelude::ZeroCopySend;
-use ikd_wire::codes::{flags, mode, overrides, status, task, wake};
+use ikd_wire::codes::{flags, mode, overrides, status, stop, task, wake};
 use ikd_wire::*;
 use std::collections::BTreeMap;
 use std::mem::{align_of, offset_of, size_of};
@@ -119,6 +119,49 @@ fn rust_layouts() -> BTreeMap<&'static str, Layout> {
                     achieved_dx,
                     task_error,
                     degenerate_direction,
+                    detail
+                }),
+            ),
+        ),
+        (
+            "PoseRequest",
+            layout_of::<PoseRequest>(
+                type_name::<PoseRequest>(),
+                layout!(PoseRequest {
+                    version,
+                    n_joints,
+                    seq,
+                    reply_tag,
+                    wake,
+                    max_iterations,
+                    max_restarts,
+                    _pad0,
+                    timeout_ms,
+                    tolerance,
+                    position,
+                    rotation,
+                    seed
+                }),
+            ),
+        ),
+        (
+            "PoseResponse",
+            layout_of::<PoseResponse>(
+                type_name::<PoseResponse>(),
+                layout!(PoseResponse {
+                    version,
+                    status,
+                    seq,
+                    solve_ns,
+                    n_joints,
+                    stop,
+                    converged,
+                    iterations,
+                    restarts,
+                    _pad0,
+                    position_error,
+                    rotation_error,
+                    q,
                     detail
                 }),
             ),
@@ -356,6 +399,10 @@ fn the_code_tables_match_the_constants() {
             (flags::CLIPPED, "CLIPPED"),
         ]),
         named(&status::ALL),
+        stop::ALL
+            .iter()
+            .map(|(v, n)| (*v, n.to_uppercase()))
+            .collect(),
         task::LABELS
             .iter()
             .enumerate()
@@ -380,11 +427,15 @@ fn the_code_tables_match_the_constants() {
 fn the_service_names_are_the_documented_ones() {
     let doc = doc();
     let step = Endpoint::step("left").unwrap();
+    let pose = Endpoint::pose("left").unwrap();
     let discovery = Endpoint::discovery();
     for name in [
         &step.rpc,
         &step.request_ready,
         &step.response_ready,
+        &pose.rpc,
+        &pose.request_ready,
+        &pose.response_ready,
         &discovery.rpc,
         &discovery.request_ready,
         &discovery.response_ready,
@@ -422,8 +473,13 @@ fn the_service_names_are_the_documented_ones() {
         fnv1a32(b"foobar")
     )));
     assert!(doc.contains(&format!("% {STEP_REQUEST_IDS}`")));
+    for service in [REQUEST_READY_NAME, POSE_REQUEST_READY_NAME] {
+        assert!(doc.contains(&format!(
+            "| largest event id of `{service}` | {MAX_REQUEST_ID} |"
+        )));
+    }
     assert!(doc.contains(&format!(
-        "| largest event id of `{REQUEST_READY_NAME}` | {MAX_REQUEST_ID} |"
+        "with the id\n`1 + fnv1a32(pose) % {STEP_REQUEST_IDS}` of the pose service's name"
     )));
     let listener = String::from_utf8(listener_name(0x3a2f_0000_0001).to_vec()).unwrap();
     assert!(doc.contains(&format!("`{listener}`")), "{listener}");

@@ -326,11 +326,14 @@ class Client:
         try:
 
             def poll() -> bool | None:
+                # Connected first: the server lets go of the request right after answering,
+                # so an answer sent before that is then seen.
+                connected = pending.is_connected
                 sample = pending.receive()
                 if sample is not None:
                     endpoint.take(sample, response)
                     return True
-                if not pending.is_connected:
+                if not connected:
                     raise NoServerError(
                         f"no server for '{endpoint.names.rpc}': the server dropped the pose "
                         "request unanswered"
