@@ -1,11 +1,18 @@
-//! Attach churn: a client that connects to an instance, steps once and disconnects, over and
-//! over, while the measured clients step every instance (the churned one too, of which it is
-//! a second client). Connecting is the
-//! control plane's work (opening the newcomer's boards, then releasing them); the measured
-//! rows with and without churn, from the same run, show whether it reaches the data plane.
+//! Load beside the measured clients, on the last instance, while they step every instance:
+//! - attach churn: a client that connects, steps once and disconnects, over and over (a second
+//!   client of the instance). Connecting is the control plane's work (opening the newcomer's
+//!   boards, then releasing them);
+//! - pose solves: a client that asks pose solves one after the other, flat out. Solving is the
+//!   pose workers' work (milliseconds each, beside the serving thread).
+//!
+//! The measured rows with and without the load, from the same run, show whether it reaches
+//! the data plane.
 
-use ikd_client::wire::StepRequest;
-use ikd_client::{Client, ClientOptions};
+use ikd_client::wire::codes::status;
+use ikd_client::wire::{PoseRequest, StepRequest};
+use ikd_client::{Client, ClientError, ClientOptions};
+use ikd_model::ChainData;
+use ikd_profile::Robot;
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -60,6 +67,105 @@ impl Churn {
 
     /// Stops the churn and says what it did.
     pub fn stop(self) -> ChurnCount {
+        self.stop.store(true, Ordering::Relaxed);
+        self.thread.join().unwrap_or_default()
+    }
+}
+
+/// What the posing client did.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct PoseCount {
+    /// Pose solves answered (status ok).
+    pub solves: u64,
+    /// Of those, the converged ones.
+    pub converged: u64,
+    /// Requests answered busy (the server's pose queue was full).
+    pub busy: u64,
+    /// Requests that failed otherwise.
+    pub failures: u64,
+    /// Median of the server's time per answered solve (`solve_ns`), µs.
+    pub solve_p50_us: f64,
+}
+
+/// The posing client's thread.
+pub struct PoseLoad {
+    stop: Arc<AtomicBool>,
+    thread: JoinHandle<PoseCount>,
+}
+
+/// Targets of the posing client: the tip poses at joint positions spread over the ranges
+/// (fixed, so every run asks the same), each solved from the middle of the ranges with the
+/// client's default tolerance and budget (1e-5, 5 ms).
+fn pose_targets(robot: &Robot) -> Vec<PoseRequest> {
+    let chain = robot.chain();
+    let mut data = ChainData::new(chain);
+    [0.2, 0.4, 0.6, 0.8]
+        .iter()
+        .map(|&at| {
+            let q: Vec<f64> = robot
+                .solver()
+                .limits()
+                .joints()
+                .iter()
+                .enumerate()
+                .map(|(j, limit)| {
+                    let (lower, upper) = limit.position.unwrap_or((-3.0, 3.0));
+                    // Each joint at another fraction of its range.
+                    let f = (at + 0.15 * j as f64).fract();
+                    lower + (0.1 + 0.8 * f) * (upper - lower)
+                })
+                .collect();
+            let pose = chain.forward_kinematics(&q, &mut data);
+            let p = pose.position;
+            ikd_client::pose_request([p.x, p.y, p.z], pose.rotation_rows(), None)
+                .expect("a pose request without a seed fits the wire")
+        })
+        .collect()
+}
+
+impl PoseLoad {
+    /// Starts asking pose solves of `instance` one after the other, cycling through targets
+    /// of `robot`, until [`PoseLoad::stop`]. The client runs at normal priority (it mostly
+    /// waits for its answers); the server solves at the lowest.
+    pub fn start(instance: String, options: ClientOptions, robot: &Robot) -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let stopping = Arc::clone(&stop);
+        let targets = pose_targets(robot);
+        let thread = std::thread::spawn(move || {
+            let mut count = PoseCount::default();
+            let mut solve_ns = Vec::new();
+            let mut client = Client::connect(&instance, options).ok();
+            for req in targets.iter().cycle() {
+                if stopping.load(Ordering::Relaxed) {
+                    break;
+                }
+                let Some(c) = client.as_mut() else {
+                    count.failures += 1;
+                    break;
+                };
+                match c.ik(req) {
+                    Ok(resp) => {
+                        count.solves += 1;
+                        count.converged += u64::from(resp.converged == 1);
+                        solve_ns.push(resp.solve_ns);
+                    }
+                    Err(ClientError::Rejected { status: code, .. }) if code == status::BUSY => {
+                        count.busy += 1;
+                    }
+                    Err(_) => count.failures += 1,
+                }
+            }
+            solve_ns.sort_unstable();
+            count.solve_p50_us = solve_ns
+                .get(solve_ns.len() / 2)
+                .map_or(0.0, |&ns| ns as f64 / 1e3);
+            count
+        });
+        Self { stop, thread }
+    }
+
+    /// Stops asking and says what was solved.
+    pub fn stop(self) -> PoseCount {
         self.stop.store(true, Ordering::Relaxed);
         self.thread.join().unwrap_or_default()
     }

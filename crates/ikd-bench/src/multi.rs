@@ -12,7 +12,7 @@
 //! Every level runs in each placement, the real-time one (`rt-pinned`, SCHED_FIFO server and
 //! clients) included when the OS allows it, with that placement's server polling.
 
-use crate::churn::{Churn, ChurnCount};
+use crate::churn::{Churn, ChurnCount, PoseCount, PoseLoad};
 use crate::client_role::{Outcome, Wait};
 use crate::placement::Placement;
 use crate::procfs::{rss_bytes, CpuWindow};
@@ -33,8 +33,8 @@ pub struct Options {
     pub flat_out: Duration,
     pub warmup_steps: usize,
     pub start_in: Duration,
-    /// Whether the extra rows (aligned ticks, echo server, attach churn) run in every
-    /// placement, or only in the first (a quick run).
+    /// Whether the extra rows (aligned ticks, echo server, attach churn, pose solves) run in
+    /// every placement, or only in the first (a quick run).
     pub extras_in_every_placement: bool,
 }
 
@@ -62,6 +62,9 @@ pub struct MultiResult {
     /// With attach churn: a further client attached, stepped once and detached every 100 ms
     /// on the last instance (a second client of it) during the run (`None`: no churn).
     pub attach_churn: Option<ChurnCount>,
+    /// With pose solves: a further client asked pose solves one after the other on the last
+    /// instance during the run (`None`: none).
+    pub pose_load: Option<PoseCount>,
     /// Where the server and the clients ran (see `placement`).
     pub placement: String,
     /// How the server polled (`ikd serve --spin-us`, `--anticipate-us`).
@@ -136,39 +139,51 @@ fn polling(placement: Placement) -> Polling {
     }
 }
 
-/// A variant of a level: who answers, and whether a client churns beside the measured ones.
+/// What runs beside the measured clients, on the last instance (see `crate::churn`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Beside {
+    Nothing,
+    /// A client attaching, stepping once and detaching every 100 ms.
+    AttachChurn,
+    /// A client asking pose solves flat out.
+    PoseSolves,
+}
+
+/// A variant of a level: who answers, and what runs beside the measured clients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Variant {
     answer: Answer,
-    churn: bool,
+    beside: Beside,
 }
 
 impl Variant {
     const IKD: Self = Self {
         answer: Answer::Solve,
-        churn: false,
+        beside: Beside::Nothing,
     };
 
     fn label(self) -> &'static str {
-        match (self.answer, self.churn) {
+        match (self.answer, self.beside) {
             (Answer::Echo, _) => "echo",
-            (Answer::Solve, true) => "churn",
-            (Answer::Solve, false) => "ikd",
+            (Answer::Solve, Beside::AttachChurn) => "churn",
+            (Answer::Solve, Beside::PoseSolves) => "pose",
+            (Answer::Solve, Beside::Nothing) => "ikd",
         }
     }
 
     /// How the progress line names the variant (nothing for the plain run).
     fn describe(self) -> &'static str {
-        match (self.answer, self.churn) {
+        match (self.answer, self.beside) {
             (Answer::Echo, _) => ", echo server",
-            (Answer::Solve, true) => ", with attach churn",
-            (Answer::Solve, false) => "",
+            (Answer::Solve, Beside::AttachChurn) => ", with attach churn",
+            (Answer::Solve, Beside::PoseSolves) => ", with pose solves flat out",
+            (Answer::Solve, Beside::Nothing) => "",
         }
     }
 }
 
-/// One level: `instances` served (answering as `variant` says; a churning client, if any,
-/// is a second client of the last instance), stepped by `clients` processes ticking as
+/// One level: `instances` served (answering as `variant` says; a churning or posing client,
+/// if any, is a further client of the last instance), stepped by `clients` processes ticking as
 /// `ticks` says, placed as `placement` says.
 fn level(
     launcher: &Launcher,
@@ -202,13 +217,11 @@ fn level(
         variant.answer,
     )?;
     let groups = split(served.instances(), clients);
-    let churn = variant.churn.then(|| {
-        Churn::start(
-            served.instances()[instances - 1].clone(),
-            served.client_options(),
-            mid_range_request(robot),
-        )
-    });
+    let last = || served.instances()[instances - 1].clone();
+    let churn = (variant.beside == Beside::AttachChurn)
+        .then(|| Churn::start(last(), served.client_options(), mid_range_request(robot)));
+    let posing = (variant.beside == Beside::PoseSolves)
+        .then(|| PoseLoad::start(last(), served.client_options(), robot));
     let plan = ClientPlan {
         wait: WAIT,
         rate_hz: Some(options.rate_hz),
@@ -233,6 +246,7 @@ fn level(
     };
     let flat = served.run_clients(&groups, &flat_plan, || Ok(()))?;
     let attach_churn = churn.map(Churn::stop);
+    let pose_load = posing.map(PoseLoad::stop);
     let rtt = pooled_rtt(&paced);
     let mut solve: Vec<u64> = paced
         .iter()
@@ -243,6 +257,7 @@ fn level(
     Ok(MultiResult {
         server: variant.answer.label().into(),
         attach_churn,
+        pose_load,
         placement: placement.label().into(),
         polling,
         instances,
@@ -299,10 +314,13 @@ pub struct MultiRows {
     pub echo: Vec<MultiResult>,
     /// The largest level, staggered, with attach churn beside it, in each placement.
     pub churn: Vec<MultiResult>,
+    /// The largest level, staggered, with pose solves flat out beside it, in each placement.
+    pub pose: Vec<MultiResult>,
 }
 
 /// Every level with staggered ticks, smallest first, in each placement; then the largest
-/// level with aligned ticks, against the echo server, and with attach churn, in each placement
+/// level with aligned ticks, against the echo server, with attach churn and with pose solves,
+/// in each placement
 /// (or only the first, see [`Options::extras_in_every_placement`]).
 pub fn run(
     launcher: &Launcher,
@@ -338,16 +356,17 @@ pub fn run(
     };
     let echo = Variant {
         answer: Answer::Echo,
-        churn: false,
+        beside: Beside::Nothing,
     };
-    let churn = Variant {
+    let beside = |beside| Variant {
         answer: Answer::Solve,
-        churn: true,
+        beside,
     };
     Ok(MultiRows {
         staggered,
         aligned: at_largest(Ticks::Aligned, Variant::IKD)?,
         echo: at_largest(Ticks::Staggered, echo)?,
-        churn: at_largest(Ticks::Staggered, churn)?,
+        churn: at_largest(Ticks::Staggered, beside(Beside::AttachChurn))?,
+        pose: at_largest(Ticks::Staggered, beside(Beside::PoseSolves))?,
     })
 }

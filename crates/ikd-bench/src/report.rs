@@ -104,10 +104,19 @@ fn multi_table(r: &Results) -> String {
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let rows = r.multi.iter().chain(&r.multi_aligned);
-    for m in rows.chain(&r.multi_echo).chain(&r.multi_churn) {
-        let mut server = match &m.attach_churn {
-            Some(churn) => format!("{} + attach churn ({} cycles)", m.server, churn.cycles),
-            None => m.server.clone(),
+    let extras = r
+        .multi_echo
+        .iter()
+        .chain(&r.multi_churn)
+        .chain(&r.multi_pose);
+    for m in rows.chain(extras) {
+        let mut server = match (&m.attach_churn, &m.pose_load) {
+            (Some(churn), _) => format!("{} + attach churn ({} cycles)", m.server, churn.cycles),
+            (None, Some(pose)) => format!(
+                "{} + pose solves ({} solved, {} converged, {} busy; {:.0} µs each)",
+                m.server, pose.solves, pose.converged, pose.busy, pose.solve_p50_us
+            ),
+            (None, None) => m.server.clone(),
         };
         if !m.unreachable.is_empty() {
             let _ = write!(server, "; not measured: {}", m.unreachable.join(", "));
@@ -168,6 +177,16 @@ fn multi_table(r: &Results) -> String {
              row):",
         );
         out.push_str(&differences(&r.multi_churn, &r.multi));
+    }
+    if !r.multi_pose.is_empty() {
+        out.push_str(
+            "\n*pose solves*: the same run while one more client asks pose solves of the last \
+             instance one after the other, flat out (reachable targets, 1e-5, 5 ms budget; solved \
+             on the server's pose worker at nice 19, beside the serving thread; µs each: the \
+             median server time per solve). What pose solves add (the pose row minus ikd's \
+             staggered row):",
+        );
+        out.push_str(&differences(&r.multi_pose, &r.multi));
     }
     out.push('\n');
     out

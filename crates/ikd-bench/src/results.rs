@@ -34,6 +34,9 @@ pub struct Results {
     /// The largest level, staggered, while one more client attaches and detaches every 100 ms
     /// (on the last instance): the data plane's exposure to the control plane.
     pub multi_churn: Vec<MultiResult>,
+    /// The largest level, staggered, while one more client asks pose solves flat out (on the
+    /// last instance): the data plane's exposure to the pose workers.
+    pub multi_pose: Vec<MultiResult>,
     /// Why the many-robot section, selected, has no real-time (`rt-pinned`) rows.
     pub multi_realtime_skipped: Option<String>,
     /// The Python client's round trips, per wait mode.

@@ -149,7 +149,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         false => ik::IkSection::default(),
     };
     let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut multi_echo, mut multi_churn) = (Vec::new(), Vec::new());
+    let (mut multi_echo, mut multi_churn, mut multi_pose) = (Vec::new(), Vec::new(), Vec::new());
     let (mut python, mut python_skipped) = (Vec::new(), None);
     let placements = Placement::available();
     // Real-time scheduling only for the many-robot section, whose target it is for.
@@ -177,7 +177,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         if options.sections.multi {
             let rows = multi::run(&launcher, &robot, &plan.multi, &multi_placements)?;
             (multi, multi_aligned) = (rows.staggered, rows.aligned);
-            (multi_echo, multi_churn) = (rows.echo, rows.churn);
+            (multi_echo, multi_churn, multi_pose) = (rows.echo, rows.churn, rows.pose);
         }
         if options.sections.python {
             let python_exe = options.python.as_deref();
@@ -213,6 +213,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         multi_aligned,
         multi_echo,
         multi_churn,
+        multi_pose,
         multi_realtime_skipped,
         python,
         python_skipped,

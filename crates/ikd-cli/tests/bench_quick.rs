@@ -244,9 +244,31 @@ fn multi_section_has_every_level_and_placement() {
         assert_eq!(m["errors"], 0, "{m}");
     }
     assert!(md.contains("What churn adds"), "no churn line");
+    // Pose solves flat out beside the largest level: the posing client was answered, and the
+    // measured clients kept being served.
+    let pose = list(&results, "multi_pose");
+    let pose_placements: Vec<&str> = pose
+        .iter()
+        .map(|m| m["placement"].as_str().unwrap())
+        .collect();
+    assert_eq!(pose_placements, ["shared"], "one pose row, shared");
+    for m in pose {
+        assert_eq!(
+            (&m["server"], &m["instances"]),
+            (&"ikd".into(), &64.into()),
+            "{m}"
+        );
+        let solves = m["pose_load"]["solves"].as_u64().unwrap();
+        assert!(solves > 0, "{m}");
+        assert_eq!(m["pose_load"]["failures"], 0, "{m}");
+        assert!(m["attach_churn"].is_null(), "{m}");
+        assert_eq!(m["errors"], 0, "{m}");
+    }
+    assert!(md.contains("What pose solves add"), "no pose line");
     for m in multi {
         assert_eq!(m["server"], "ikd", "{m}");
         assert!(m["attach_churn"].is_null(), "{m}");
+        assert!(m["pose_load"].is_null(), "{m}");
     }
 }
 
