@@ -87,6 +87,10 @@ pub struct PoseCount {
     pub solve_p50_us: f64,
 }
 
+/// How long the posing client waits for an answer beyond its budget: a worker at nice 19 on a
+/// machine the measured clients keep busy may wait that long for a CPU.
+pub const POSE_PATIENCE: Duration = Duration::from_secs(10);
+
 /// The posing client's thread.
 pub struct PoseLoad {
     stop: Arc<AtomicBool>,
@@ -126,8 +130,13 @@ fn pose_targets(robot: &Robot) -> Vec<PoseRequest> {
 impl PoseLoad {
     /// Starts asking pose solves of `instance` one after the other, cycling through targets
     /// of `robot`, until [`PoseLoad::stop`]. The client runs at normal priority (it mostly
-    /// waits for its answers); the server solves at the lowest.
+    /// waits for its answers); the server solves at the lowest, so under full load a solve
+    /// waits for CPU: the client waits [`POSE_PATIENCE`] for each answer.
     pub fn start(instance: String, options: ClientOptions, robot: &Robot) -> Self {
+        let options = ClientOptions {
+            timeout: POSE_PATIENCE,
+            ..options
+        };
         let stop = Arc::new(AtomicBool::new(false));
         let stopping = Arc::clone(&stop);
         let targets = pose_targets(robot);
