@@ -22,11 +22,11 @@
 //! many instances are served, and any worker serves any instance, so one busy instance does
 //! not leave the others' pose requests waiting while workers idle.
 //!
-//! Each solve starts from a fresh `PoseWorkspace`: a reused one would warm-start the solve's
-//! first SVD from the previous solve's, which changes q at the round-off level, and the same
-//! request must give the same answer bit for bit (an in-process solve's). That, and iceoryx2's
-//! request-response (which allocates per exchange, upstream issue #101), allocate on these
-//! threads per request; the serving thread allocates nothing for them and never sees them.
+//! Each worker keeps a `PoseWorkspace` per instance, made when it starts: a solve then
+//! allocates nothing (and starts cold, so the same request gives the same answer bit for bit,
+//! an in-process solve's, whatever was solved before). iceoryx2's request-response allocates
+//! per exchange (upstream issue #101), on these threads only; the serving thread allocates
+//! nothing for pose requests and never sees them.
 
 use crate::check::{check_pose, Refusal};
 use crate::endpoint::{respond, Active, Control, Owner, Ports, ServedEndpoint};
@@ -39,7 +39,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use ikd_codec::{fill_pose_response, pose_options, pose_target};
 use ikd_profile::Robot;
-use ikd_solver::{SolveError, Solver};
+use ikd_solver::{PoseWorkspace, SolveError, Solver};
 use ikd_wire::codes::status;
 use ikd_wire::{Endpoint, PoseRequest, PoseResponse, POSE_REQUEST_READY_NAME, PROTOCOL_VERSION};
 use std::fmt::{Display, Write};
@@ -302,6 +302,10 @@ fn work(
     done: &AtomicBool,
 ) {
     set_nice(WORKER_NICE, "a pose worker");
+    let mut workspaces: Vec<PoseWorkspace> = endpoints
+        .iter()
+        .map(|e| e.robot.solver().pose_workspace())
+        .collect();
     while !done.load(Ordering::Relaxed) {
         // One worker waits on the queue, the others on the lock; a poisoned lock (a worker
         // panicked while waiting) still guards a sound receiver.
@@ -318,8 +322,9 @@ fn work(
             return;
         }
         let robot = &endpoints[job.instance].robot;
+        let workspace = &mut workspaces[job.instance];
         respond(&notifiers[job.instance], job.active, |req, resp| {
-            answer_pose(robot, req, resp, max_timeout);
+            answer_pose(robot, workspace, req, resp, max_timeout);
             tracing::debug!(
                 seq = req.seq,
                 status = status::name(resp.status),
@@ -331,21 +336,22 @@ fn work(
     }
 }
 
-/// Computes the response to a pose request: no IPC, no panic on any request content. An OK
-/// response is exactly [`Solver::solve_pose`] from a fresh workspace with the profile's
-/// settings and the request's options (its budget capped at `max_timeout`), so it equals an
-/// in-process solve bit for bit (unless the budget cut either short).
+/// Computes the response to a pose request in `workspace` (the robot's): no IPC, no
+/// allocation, no panic on any request content. An OK response is exactly
+/// [`Solver::solve_pose`] with the profile's settings and the request's options (its budget
+/// capped at `max_timeout`), so it equals an in-process solve bit for bit (unless the budget
+/// cut either short).
 pub fn answer_pose(
     robot: &Robot,
+    workspace: &mut PoseWorkspace,
     req: &PoseRequest,
     resp: &mut PoseResponse,
     max_timeout: Duration,
 ) {
     let started = Instant::now();
     let solved = with_request(robot, req, max_timeout, |solver, request| {
-        let mut workspace = solver.pose_workspace();
         solver
-            .solve_pose(&mut workspace, request, robot.defaults())
+            .solve_pose(workspace, request, robot.defaults())
             .copied()
     });
     match solved {
@@ -426,7 +432,14 @@ mod tests {
 
     fn answered(robot: &Robot, req: &PoseRequest) -> PoseResponse {
         let mut resp = PoseResponse::zeroed();
-        answer_pose(robot, req, &mut resp, PoseConfig::DEFAULT_MAX_TIMEOUT);
+        let mut ws = robot.solver().pose_workspace();
+        answer_pose(
+            robot,
+            &mut ws,
+            req,
+            &mut resp,
+            PoseConfig::DEFAULT_MAX_TIMEOUT,
+        );
         assert_eq!((resp.version, resp.seq), (PROTOCOL_VERSION, 7));
         resp
     }
@@ -462,7 +475,8 @@ mod tests {
         req.position = [10.0, 0.0, 0.0];
         req.timeout_ms = 60_000.0;
         let mut resp = PoseResponse::zeroed();
-        answer_pose(&robot, &req, &mut resp, Duration::from_millis(20));
+        let mut ws = robot.solver().pose_workspace();
+        answer_pose(&robot, &mut ws, &req, &mut resp, Duration::from_millis(20));
         assert_eq!(resp.stop, ikd_wire::codes::stop::TIMED_OUT);
         assert!(resp.solve_ns < 2_000_000_000, "{} ns", resp.solve_ns);
     }

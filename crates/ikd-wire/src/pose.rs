@@ -42,7 +42,7 @@ pub struct PoseRequest {
     pub tolerance: f64,
     /// Target tip position in the base frame (m).
     pub position: [f64; 3],
-    /// Target tip rotation in the base frame, row-major (a rotation matrix within 1e-6).
+    /// Target tip rotation in the base frame, row-major (a rotation matrix within 1e-5).
     pub rotation: [f64; 9],
     /// Joint positions to start from (`n_joints` used), within the ranges.
     pub seed: [f64; MAX_JOINTS],
