@@ -25,8 +25,9 @@
 //! Each worker keeps a `PoseWorkspace` per instance, made when it starts: a solve then
 //! allocates nothing (and starts cold, so the same request gives the same answer bit for bit,
 //! an in-process solve's, whatever was solved before). iceoryx2's request-response allocates
-//! per exchange (upstream issue #101), on these threads only; the serving thread allocates
-//! nothing for pose requests and never sees them.
+//! twice per exchange (upstream issue #101: the intake's receive, the worker's loan), on these
+//! threads only; the serving thread allocates nothing for pose requests and never sees them
+//! (`tests/server_hot_path_alloc.rs` counts both).
 
 use crate::check::{check_pose, Refusal};
 use crate::endpoint::{respond, Active, Control, Owner, Ports, ServedEndpoint};

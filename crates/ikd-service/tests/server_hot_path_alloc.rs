@@ -12,16 +12,16 @@
 //! `ICEORYX2_ALLOCATIONS_PER_REQUEST`): the second test holds the control thread to exactly
 //! that, and the serving thread to none, while discovery is answered between steps. (Steps
 //! left request-response for blackboards in protocol version 2 for this reason.) The third
-//! holds the serving and control threads to none while pose solves run beside the steps, on
-//! the pose threads (which are not counted: they allocate per request, see
-//! `ikd_service::pose`).
+//! holds the serving and control threads to none while pose solves run beside the steps, and
+//! the pose threads (intake and workers, which also go over request-response) to exactly
+//! iceoryx2's two per pose request: the solves themselves allocate nothing.
 //!
 //! A real `Server` runs on its own thread in a private namespace and real `Client`s step it
 //! from the test thread; the global allocator counts only the allocations of a thread that
 //! flagged itself (the server's, and the test thread's around each client step) and of the
-//! server's control thread (known by its name, `ikd-control`). This file is its own test
-//! binary, so the allocator sees nothing else; its tests run one at a time, so that only one
-//! control thread runs.
+//! server's control and pose threads (known by their names, `ikd-control` and `ikd-pose…`).
+//! This file is its own test binary, so the allocator sees nothing else; its tests run one at
+//! a time, so that only one server's named threads run.
 
 use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::notifier::Notifier;
@@ -128,38 +128,51 @@ thread_local! {
     static THREAD_COUNTER: Cell<Option<&'static Counter>> = const { Cell::new(None) };
     /// Set while this thread captures a backtrace, whose own allocations are not the loop's.
     static CAPTURING: Cell<bool> = const { Cell::new(false) };
-    /// Whether this thread is a server's control thread: unknown (0), yes (1), no (2).
-    static IS_CONTROL: Cell<u8> = const { Cell::new(0) };
+    /// Which of the server's named threads this is: unknown (0), the control thread (1), a
+    /// pose thread (2), another (3).
+    static NAMED: Cell<u8> = const { Cell::new(0) };
 }
 
 /// The name the server gives its control thread.
 const CONTROL_THREAD: &[u8] = b"ikd-control";
+/// The names of the server's pose threads start so (`ikd-pose`, `ikd-pose-<k>`).
+const POSE_THREADS: &[u8] = b"ikd-pose";
 
-/// Where the allocations of the control thread go (null: nowhere).
+/// Where the allocations of the control thread and of the pose threads go (null: nowhere).
 static CONTROL_COUNTER: AtomicPtr<Counter> = AtomicPtr::new(std::ptr::null_mut());
+static POSE_COUNTER: AtomicPtr<Counter> = AtomicPtr::new(std::ptr::null_mut());
 
-/// One test at a time: the control thread is known by its name, which every server's shares.
+/// One test at a time: the control and pose threads are known by their names, which every
+/// server's share.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// Whether the calling thread is named `ikd-control` (asked of the kernel once per thread:
-/// `std::thread::current` may allocate).
-fn on_control_thread() -> bool {
-    IS_CONTROL
+/// The counter of the calling thread if it is the server's control or a pose thread, known by
+/// its name (asked of the kernel once per thread: `std::thread::current` may allocate).
+fn named_thread_counter() -> Option<&'static Counter> {
+    let kind = NAMED
         .try_with(|known| {
             if known.get() == 0 {
                 let mut name = [0u8; 16];
                 // SAFETY: PR_GET_NAME writes at most 16 bytes, NUL-terminated, into `name`.
                 let rc = unsafe { libc::prctl(libc::PR_GET_NAME, name.as_mut_ptr(), 0, 0, 0) };
                 let len = name.iter().position(|&b| b == 0).unwrap_or(name.len());
-                known.set(if rc == 0 && &name[..len] == CONTROL_THREAD {
-                    1
-                } else {
-                    2
+                let name = &name[..len];
+                known.set(match rc {
+                    0 if name == CONTROL_THREAD => 1,
+                    0 if name.starts_with(POSE_THREADS) => 2,
+                    _ => 3,
                 });
             }
-            known.get() == 1
+            known.get()
         })
-        .unwrap_or(false)
+        .unwrap_or(3);
+    let counter = match kind {
+        1 => &CONTROL_COUNTER,
+        2 => &POSE_COUNTER,
+        _ => return None,
+    };
+    // SAFETY: the counters hold null or a `&'static Counter`.
+    unsafe { counter.load(Ordering::SeqCst).as_ref() }
 }
 
 impl ServerThreadCounting {
@@ -168,12 +181,7 @@ impl ServerThreadCounting {
             .try_with(Cell::get)
             .ok()
             .flatten()
-            .or_else(|| {
-                // SAFETY: CONTROL_COUNTER holds null or a `&'static Counter`.
-                on_control_thread()
-                    .then(|| unsafe { CONTROL_COUNTER.load(Ordering::SeqCst).as_ref() })
-                    .flatten()
-            });
+            .or_else(named_thread_counter);
         let capturing = CAPTURING.try_with(Cell::get).unwrap_or(true);
         if let (Some(counter), false) = (counter, capturing) {
             counter.note();
@@ -446,34 +454,46 @@ struct Window {
     server: u64,
     /// By the server's control thread.
     control: u64,
+    /// By the server's pose threads (intake and workers).
+    pose: u64,
     /// By the test thread inside the OK steps of the clients.
     client: u64,
     /// OK steps (each counted on the client side).
     ok_steps: u64,
 }
 
-/// The counters of a test: the server thread's, its control thread's and the test thread's.
+/// The counters of a test: the server thread's, its control thread's, its pose threads' and
+/// the test thread's.
 struct Counters {
     server: &'static Counter,
     control: &'static Counter,
+    pose: &'static Counter,
     client: &'static Counter,
+}
+
+impl Counters {
+    fn all(&self) -> [&'static Counter; 4] {
+        [self.server, self.control, self.pose, self.client]
+    }
 }
 
 /// Warms up (connecting, stepping, discovering: all of which may allocate), then counts the
 /// allocations over `MEASURED_STEPS` steps of every kind and wait strategy with `discoveries`
-/// discovery requests through a persistent port spread among them, and, if `posing`, a client
-/// on another thread asking pose solves one after the other throughout; checks the server's
-/// own totals against what was sent.
-fn measure(label: &str, counters: Counters, discoveries: usize, posing: bool) -> Window {
+/// discovery requests through a persistent port spread among them, and `poses` pose solves
+/// asked one after the other by a client on another thread meanwhile; checks the server's own
+/// totals against what was sent.
+fn measure(label: &str, counters: Counters, discoveries: usize, poses: usize) -> Window {
     let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    CONTROL_COUNTER.store(
-        std::ptr::from_ref(counters.control).cast_mut(),
-        Ordering::SeqCst,
-    );
+    for (named, counter) in [
+        (&CONTROL_COUNTER, counters.control),
+        (&POSE_COUNTER, counters.pose),
+    ] {
+        named.store(std::ptr::from_ref(counter).cast_mut(), Ordering::SeqCst);
+    }
     let ns = Namespace::unique(label).unwrap();
     let config = server_config(&ns);
     let shutdown = AtomicBool::new(false);
-    let posed = AtomicU64::new(0);
+    let (posed, go) = (AtomicU64::new(0), AtomicBool::new(false));
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
     std::thread::scope(|scope| {
         let server = scope.spawn(|| {
@@ -488,13 +508,14 @@ fn measure(label: &str, counters: Counters, discoveries: usize, posing: bool) ->
 
         let mut clients = Clients::connect(&ns);
         let mut discovery = Discovery::open(&ns);
-        // Connected before the warm-up: a newcomer's listener makes the serving thread's
-        // notifier update its connections (allocating) at its next wake-up.
-        let poser = posing.then(|| {
-            let (ns, posed, shutdown) = (&ns, &posed, &shutdown);
-            scope.spawn(move || pose_until(ns, posed, shutdown))
+        // Connected (and one solve answered) before the warm-up: a newcomer's listener makes
+        // the serving thread's notifier update its connections (allocating) at its next
+        // wake-up, and its first request the pose thread's server port.
+        let poser = (poses > 0).then(|| {
+            let (ns, posed, go, shutdown) = (&ns, &posed, &go, &shutdown);
+            scope.spawn(move || pose(ns, poses, (posed, go, shutdown)))
         });
-        while posing && posed.load(Ordering::SeqCst) == 0 {
+        while poses > 0 && posed.load(Ordering::SeqCst) == 0 {
             std::thread::sleep(Duration::from_millis(1));
         }
         for _ in 0..WARM_UP_STEPS {
@@ -505,13 +526,12 @@ fn measure(label: &str, counters: Counters, discoveries: usize, posing: bool) ->
         clients.describe();
 
         let ok_before = clients.ok;
-        let server_before = counters.server.count();
-        let control_before = counters.control.count();
-        let client_before = counters.client.count();
-        counters.server.window_open.store(true, Ordering::SeqCst);
-        counters.control.window_open.store(true, Ordering::SeqCst);
-        counters.client.window_open.store(true, Ordering::SeqCst);
+        let before = counters.all().map(Counter::count);
+        for counter in counters.all() {
+            counter.window_open.store(true, Ordering::SeqCst);
+        }
         clients.counted = Some(counters.client);
+        go.store(true, Ordering::SeqCst);
         for i in 0..MEASURED_STEPS {
             if discoveries > 0 && i % (MEASURED_STEPS / discoveries) == 0 {
                 discovery.ask((i / (MEASURED_STEPS / discoveries)).is_multiple_of(2));
@@ -519,22 +539,33 @@ fn measure(label: &str, counters: Counters, discoveries: usize, posing: bool) ->
             clients.step();
         }
         clients.counted = None;
-        counters.server.window_open.store(false, Ordering::SeqCst);
-        counters.control.window_open.store(false, Ordering::SeqCst);
-        counters.client.window_open.store(false, Ordering::SeqCst);
+        // Every pose solve of the window answered before it closes; the posing client stays
+        // until the server stops (its listener's departure would make the serving thread's
+        // notifier update its connections, allocating, at its next wake-up).
+        let all_posed = poses as u64 + u64::from(poses > 0);
+        while posed.load(Ordering::SeqCst) < all_posed {
+            assert!(
+                !poser.as_ref().is_some_and(|p| p.is_finished()),
+                "the poser failed"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        for counter in counters.all() {
+            counter.window_open.store(false, Ordering::SeqCst);
+        }
+        let after = counters.all().map(Counter::count);
         let window = Window {
-            server: counters.server.count() - server_before,
-            control: counters.control.count() - control_before,
-            client: counters.client.count() - client_before,
+            server: after[0] - before[0],
+            control: after[1] - before[1],
+            pose: after[2] - before[2],
+            client: after[3] - before[3],
             ok_steps: clients.ok - ok_before,
         };
-
-        let posed_in_window = posed.load(Ordering::SeqCst);
+        assert_eq!(
+            posed.load(Ordering::SeqCst),
+            poses as u64 + u64::from(poses > 0)
+        );
         drop(stop);
-        if let Some(poser) = poser {
-            poser.join().unwrap();
-            assert!(posed_in_window > 1, "{posed_in_window} pose solves");
-        }
         let reports: Vec<InstanceReport> = server.join().unwrap().unwrap();
         assert_eq!(reports[0].stats.ok(), clients.ok);
         assert_eq!(reports[0].stats.requests(), clients.ok + clients.refused);
@@ -542,8 +573,9 @@ fn measure(label: &str, counters: Counters, discoveries: usize, posing: bool) ->
     })
 }
 
-/// Asks pose solves of the instance one after the other until `stop` is set, counting them.
-fn pose_until(ns: &Namespace, posed: &AtomicU64, stop: &AtomicBool) {
+/// One pose solve, then `poses` more once `go` is set, one after the other (each answer
+/// counted in `posed`); then waits for `stop` (given up if `stop` comes first).
+fn pose(ns: &Namespace, poses: usize, (posed, go, stop): (&AtomicU64, &AtomicBool, &AtomicBool)) {
     let options = ClientOptions {
         timeout: Duration::from_secs(5),
         wait: WaitStrategy::default(),
@@ -555,14 +587,23 @@ fn pose_until(ns: &Namespace, posed: &AtomicU64, stop: &AtomicBool) {
     let target = chain.forward_kinematics(&Q, &mut ikd_model::ChainData::new(chain));
     let p = target.position;
     let req = ikd_client::pose_request([p.x, p.y, p.z], target.rotation_rows(), None).unwrap();
-    while !stop.load(Ordering::Relaxed) {
-        match client.ik(&req) {
-            Ok(resp) => assert_eq!(resp.status, status::OK),
-            // The server shut down while a solve was queued.
-            Err(_) if stop.load(Ordering::Relaxed) => return,
-            Err(e) => panic!("pose solve: {e}"),
-        }
+    let solve = |client: &mut Client| {
+        let resp = client.ik(&req).unwrap();
+        assert_eq!((resp.status, resp.converged), (status::OK, 1));
         posed.fetch_add(1, Ordering::SeqCst);
+    };
+    solve(&mut client);
+    while !go.load(Ordering::SeqCst) {
+        if stop.load(Ordering::Relaxed) {
+            return;
+        }
+        std::thread::sleep(Duration::from_micros(100));
+    }
+    for _ in 0..poses {
+        solve(&mut client);
+    }
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(1));
     }
 }
 
@@ -573,13 +614,15 @@ fn pose_until(ns: &Namespace, posed: &AtomicU64, stop: &AtomicBool) {
 fn a_step_allocates_nothing_in_the_server_or_the_client() {
     static SERVER: Counter = Counter::new();
     static CONTROL: Counter = Counter::new();
+    static POSE: Counter = Counter::new();
     static CLIENT: Counter = Counter::new();
     let counters = Counters {
         server: &SERVER,
         control: &CONTROL,
+        pose: &POSE,
         client: &CLIENT,
     };
-    let window = measure("ikdalloc", counters, 0, false);
+    let window = measure("ikdalloc", counters, 0, 0);
     assert_eq!(
         window.server,
         0,
@@ -618,13 +661,15 @@ const ICEORYX2_ALLOCATIONS_PER_REQUEST: u64 = 2;
 fn discovery_costs_the_server_only_iceoryx2s_allocations() {
     static SERVER: Counter = Counter::new();
     static CONTROL: Counter = Counter::new();
+    static POSE: Counter = Counter::new();
     static CLIENT: Counter = Counter::new();
     let counters = Counters {
         server: &SERVER,
         control: &CONTROL,
+        pose: &POSE,
         client: &CLIENT,
     };
-    let window = measure("ikdallocd", counters, DISCOVERIES, false);
+    let window = measure("ikdallocd", counters, DISCOVERIES, 0);
     assert_eq!(
         window.server,
         0,
@@ -643,24 +688,31 @@ fn discovery_costs_the_server_only_iceoryx2s_allocations() {
     );
 }
 
-/// Pose solves beside the steps cost the serving thread and the control thread nothing: they
-/// arrive on a service only the pose threads listen to, and are solved there.
+/// Pose solves in the window of the pose test, asked one after the other while the steps run.
+const POSES: usize = 20;
+
+/// Pose solves beside the steps cost the serving thread and the control thread nothing (they
+/// arrive on a service only the pose threads listen to, and are solved there), and the pose
+/// threads exactly iceoryx2's two allocations per request: nothing per solve of ikd's own (the
+/// workers keep a workspace per instance), never fewer (then iceoryx2 stopped allocating).
 #[test]
 fn pose_solves_cost_the_serving_thread_nothing() {
     static SERVER: Counter = Counter::new();
     static CONTROL: Counter = Counter::new();
+    static POSE: Counter = Counter::new();
     static CLIENT: Counter = Counter::new();
     let counters = Counters {
         server: &SERVER,
         control: &CONTROL,
+        pose: &POSE,
         client: &CLIENT,
     };
-    let window = measure("ikdallocp", counters, 0, true);
+    let window = measure("ikdallocp", counters, 0, POSES);
     assert_eq!(
         window.server,
         0,
         "the server thread allocated {} times while answering {MEASURED_STEPS} steps with \
-         pose solves running; {}",
+         {POSES} pose solves meanwhile; {}",
         window.server,
         SERVER.report()
     );
@@ -670,5 +722,12 @@ fn pose_solves_cost_the_serving_thread_nothing() {
         "the control thread allocated {} times while pose solves ran; {}",
         window.control,
         CONTROL.report()
+    );
+    assert_eq!(
+        window.pose,
+        ICEORYX2_ALLOCATIONS_PER_REQUEST * POSES as u64,
+        "the pose threads allocated {} times for {POSES} pose solves; {}",
+        window.pose,
+        POSE.report()
     );
 }
