@@ -34,8 +34,9 @@ START_TIMEOUT = 30.0
 #: The TR400 start of the paper's experiment and its commanded step, one 100 Hz period.
 TR400_Q0 = [0.0, -0.1, 0.1, -0.1, math.pi / 2 - 0.4]
 TR400_DX = [0.0, 0.0, 0.0, 0.07 * 0.01, 0.17 * 0.01]
-#: Instances every module's server runs: two arms on one profile, and the six-joint robot.
-INSTANCES = {"tr400": "tr400", "left": "tr400", "irb": "irb2000"}
+#: Instances every module's server runs: two arms on one profile, the six-joint robot and a
+#: redundant seven-joint arm.
+INSTANCES = {"tr400": "tr400", "left": "tr400", "irb": "irb2000", "panda": "panda"}
 
 _ids = itertools.count()
 

@@ -18,6 +18,8 @@ TOL = 1e-12
 TR400_Q_NEAR = [0.1, -0.2, 0.3, -0.2, math.pi / 2 - 0.05]
 IRB_Q = [0.2, -0.3, 0.4, 0.5, 0.6, -0.7]
 IRB_DX = [0.001, -0.002, 0.0015, 0.002, -0.001, 0.003]
+PANDA_Q = [0.1, -0.3, 0.2, -2.2, 0.1, 2.0, 0.8]
+PANDA_POSTURE = [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0]
 
 # (instance, q, dx, step() keyword overrides, the same as `ikd solve` flags)
 CASES = [
@@ -45,9 +47,35 @@ CASES = [
     ("tr400", TR400_Q0, [0.05, 0.0, 0.0, 0.3, 0.2], {"dt": 0.005}, ["--dt", "0.005"]),
     ("irb", IRB_Q, IRB_DX, {}, []),
     ("irb", IRB_Q, IRB_DX, {"mode": "wdls", "w_min": 0.2}, ["--mode", "wdls", "--w-min", "0.2"]),
+    # The redundant arm: joint weights and both null-space objectives.
+    ("panda", PANDA_Q, IRB_DX, {}, []),
+    (
+        "panda",
+        PANDA_Q,
+        IRB_DX,
+        {"joint_weights": [1, 1, 1, 1, 0.5, 0.5, 0.5], "limit_avoidance": 2.0},
+        ["--joint-weights", "1,1,1,1,0.5,0.5,0.5", "--limit-avoidance", "2"],
+    ),
+    (
+        "panda",
+        PANDA_Q,
+        IRB_DX,
+        {"posture": PANDA_POSTURE, "posture_gain": 3.0},
+        ["--posture", ",".join(map(str, PANDA_POSTURE)), "--posture-gain", "3"],
+    ),
 ]
 
-VECTORS = ["dq", "singular_values", "weights", "achieved_dx", "task_error", "degenerate_direction"]
+VECTORS = [
+    "dq",
+    "singular_values",
+    "weights",
+    "achieved_dx",
+    "task_error",
+    "degenerate_direction",
+    "dq_task",
+    "dq_null",
+    "joint_weights",
+]
 
 
 def assert_close(ours, reference, what):
@@ -88,6 +116,8 @@ def test_the_cases_cover_the_interesting_paths(server):
         assert not client.step(TR400_Q0, TR400_DX).in_singular_region
         assert client.step(TR400_Q_NEAR, TR400_DX).in_singular_region
         assert client.step(TR400_Q0, [0.05, 0.0, 0.0, 0.3, 0.2], dt=0.005).scaled
+    with server.client("panda") as client:
+        assert max(abs(x) for x in client.step(PANDA_Q, IRB_DX, limit_avoidance=2.0).dq_null) > 0
 
 
 def test_weighted_rows_follow_the_region_law(server):

@@ -9,7 +9,8 @@
 
 use ikd_model::{Axis, Component, Frame, Motion, Pose};
 use ikd_solver::{
-    Mode, Overrides, PoseOptions, PoseReport, PoseStop, StepReport, MAX_JOINTS, MAX_TASK_ROWS,
+    Mode, Overrides, PoseOptions, PoseReport, PoseStop, Posture, StepReport, MAX_JOINTS,
+    MAX_TASK_ROWS,
 };
 use ikd_wire::codes::{flags, mode, overrides as bit, status, stop};
 use ikd_wire::{PoseRequest, PoseResponse, StepRequest, StepResponse};
@@ -73,6 +74,19 @@ pub fn encode_overrides(o: &Overrides, req: &mut StepRequest) {
             .fold(0, |acc, (r, _)| acc | 1 << r);
         req.overrides |= bit::WEIGHTED;
     }
+    if let Some(w) = o.joint_weights {
+        req.joint_weights = w;
+        req.overrides |= bit::JOINT_WEIGHTS;
+    }
+    if let Some(k) = o.limit_avoidance {
+        req.limit_avoidance = k;
+        req.overrides |= bit::LIMIT_AVOIDANCE;
+    }
+    if let Some(p) = o.posture {
+        req.posture = p.q_rest;
+        req.posture_gain = p.gain;
+        req.overrides |= bit::POSTURE;
+    }
 }
 
 /// The overrides `req` asks for of an instance whose task has `rows` rows, with `mode` its
@@ -80,11 +94,21 @@ pub fn encode_overrides(o: &Overrides, req: &mut StepRequest) {
 /// mode before a wrong joint count or task size (`docs/protocol.md`), so a server decodes it
 /// first. Weights beyond `rows` read as 1; the override bits and the weighted mask are read
 /// as they are, so a server refuses undefined bits and rows beyond the task before this.
-pub fn decode_overrides(req: &StepRequest, mode: Option<Mode>, rows: usize) -> Overrides {
+/// Joint weights beyond `joints` read as 1 and posture entries as 0.
+pub fn decode_overrides(
+    req: &StepRequest,
+    mode: Option<Mode>,
+    rows: usize,
+    joints: usize,
+) -> Overrides {
     let has = |b: u32| req.overrides & b != 0;
     let value = |b: u32, v: f64| has(b).then_some(v);
     let mut weights = [1.0; MAX_TASK_ROWS];
     weights[..rows].copy_from_slice(&req.weights[..rows]);
+    let mut joint_weights = [1.0; MAX_JOINTS];
+    joint_weights[..joints].copy_from_slice(&req.joint_weights[..joints]);
+    let mut q_rest = [0.0; MAX_JOINTS];
+    q_rest[..joints].copy_from_slice(&req.posture[..joints]);
     let mut weighted = [false; MAX_TASK_ROWS];
     for (r, w) in weighted.iter_mut().enumerate() {
         *w = req.weighted_mask & (1 << r) != 0;
@@ -97,9 +121,12 @@ pub fn decode_overrides(req: &StepRequest, mode: Option<Mode>, rows: usize) -> O
         w_min: value(bit::W_MIN, req.w_min),
         weights: has(bit::WEIGHTS).then_some(weights),
         weighted: has(bit::WEIGHTED).then_some(weighted),
-        joint_weights: None,
-        limit_avoidance: None,
-        posture: None,
+        joint_weights: has(bit::JOINT_WEIGHTS).then_some(joint_weights),
+        limit_avoidance: value(bit::LIMIT_AVOIDANCE, req.limit_avoidance),
+        posture: has(bit::POSTURE).then_some(Posture {
+            q_rest,
+            gain: req.posture_gain,
+        }),
     }
 }
 
@@ -127,6 +154,9 @@ pub fn fill_response(report: &StepReport, resp: &mut StepResponse) {
     resp.achieved_dx = report.achieved_dx;
     resp.task_error = report.task_error;
     resp.degenerate_direction = report.degenerate_direction;
+    resp.dq_task = report.dq_task;
+    resp.dq_null = report.dq_null;
+    resp.joint_weights = report.joint_weights;
     resp.detail = [0; ikd_wire::DETAIL_LEN];
 }
 
@@ -137,9 +167,9 @@ pub fn report_from_response(resp: &StepResponse) -> StepReport {
         joints: (resp.n_joints as usize).min(MAX_JOINTS),
         rows: (resp.n_rows as usize).min(MAX_TASK_ROWS),
         dq: resp.dq,
-        dq_task: resp.dq,
-        dq_null: [0.0; MAX_JOINTS],
-        joint_weights: [1.0; MAX_JOINTS],
+        dq_task: resp.dq_task,
+        dq_null: resp.dq_null,
+        joint_weights: resp.joint_weights,
         singular_values: resp.singular_values,
         lambda: resp.lambda,
         weights: resp.weights,

@@ -155,7 +155,7 @@ pub fn check(req: &StepRequest, solver: &Solver, default_dt: f64) -> Result<Chec
         // 0 asks for the profile's period; a negative or non-finite dt goes on to the solver,
         // which refuses it.
         dt: if req.dt == 0.0 { default_dt } else { req.dt },
-        overrides: decode_overrides(req, mode, m),
+        overrides: decode_overrides(req, mode, m, n),
     })
 }
 

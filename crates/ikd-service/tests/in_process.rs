@@ -103,6 +103,48 @@ fn overrides_reach_the_solver() {
     assert_eq!(resp.lambda, 0.05);
 }
 
+/// The redundancy overrides (joint weights, limit avoidance, posture) reach the solver, and
+/// the answer's task and null-space parts are the in-process step's.
+#[test]
+fn redundancy_overrides_reach_the_solver() {
+    let ns = namespace();
+    let mut config = config(&ns, &[]);
+    let robot = support::profile("panda");
+    config.instances.push(InstanceSpec {
+        name: "arm".to_string(),
+        robot: Arc::clone(&robot),
+    });
+    let _server = Running::start(config);
+    let q = [0.1, -0.3, 0.2, -2.2, 0.1, 2.0, 0.8];
+    let dx = [0.001, -0.002, 0.0015, 0.002, -0.001, 0.003];
+    let mut weights = [1.0; ikd_solver::MAX_JOINTS];
+    weights[4..7].fill(0.5);
+    let mut q_rest = [0.0; ikd_solver::MAX_JOINTS];
+    q_rest[3] = -1.5;
+    let o = Overrides {
+        joint_weights: Some(weights),
+        limit_avoidance: Some(2.0),
+        posture: Some(ikd_solver::Posture { q_rest, gain: 3.0 }),
+        ..Default::default()
+    };
+    let mut req = step_request(&q, &dx).unwrap();
+    ikd_codec::encode_overrides(&o, &mut req);
+    let mut client = Client::connect("arm", options(&ns, WaitStrategy::default())).unwrap();
+    let resp = client.step(&req).unwrap();
+    let settings = o.apply(robot.defaults()).unwrap();
+    let input = StepInput {
+        q: &q,
+        dx: &dx,
+        dt: robot.dt(),
+    };
+    let mut ws = robot.solver().workspace();
+    let expected = *robot.solver().step(&mut ws, &input, &settings).unwrap();
+    let report = ikd_codec::report_from_response(&resp);
+    assert_eq!(report, expected);
+    assert!(report.dq_null().iter().any(|&x| x != 0.0));
+    assert_eq!(report.joint_weights()[4], 0.5);
+}
+
 #[test]
 fn refusals_carry_their_status_and_the_server_keeps_serving() {
     let ns = namespace();

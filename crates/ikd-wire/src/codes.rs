@@ -107,8 +107,22 @@ pub mod overrides {
     pub const WEIGHTS: u32 = 1 << 4;
     /// Task rows whose weight follows the region law: `weighted_mask` (bit r = row r).
     pub const WEIGHTED: u32 = 1 << 5;
+    /// Joint weights `joint_weights[..n_joints]` (how readily each joint moves).
+    pub const JOINT_WEIGHTS: u32 = 1 << 6;
+    /// Null-space limit avoidance with gain `limit_avoidance` (0 turns the profile's off).
+    pub const LIMIT_AVOIDANCE: u32 = 1 << 7;
+    /// Null-space pull towards `posture[..n_joints]` with gain `posture_gain`.
+    pub const POSTURE: u32 = 1 << 8;
     /// Every bit this version defines; any other bit is refused.
-    pub const ALL: u32 = LAMBDA | LAMBDA_MAX | EPSILON | W_MIN | WEIGHTS | WEIGHTED;
+    pub const ALL: u32 = LAMBDA
+        | LAMBDA_MAX
+        | EPSILON
+        | W_MIN
+        | WEIGHTS
+        | WEIGHTED
+        | JOINT_WEIGHTS
+        | LIMIT_AVOIDANCE
+        | POSTURE;
 }
 
 /// Bits of `StepResponse::flags`.

@@ -43,6 +43,14 @@ pub struct StepRequest {
     pub dx: [f64; MAX_TASK_ROWS],
     /// Current joint positions.
     pub q: [f64; MAX_JOINTS],
+    /// With the JOINT_WEIGHTS bit: how readily each joint moves (> 0).
+    pub joint_weights: [f64; MAX_JOINTS],
+    /// With the POSTURE bit: the posture q_rest the null space pulls towards.
+    pub posture: [f64; MAX_JOINTS],
+    /// With the LIMIT_AVOIDANCE bit: the gain (1/s, ≥ 0) of null-space limit avoidance.
+    pub limit_avoidance: f64,
+    /// With the POSTURE bit: the gain (1/s, ≥ 0) of the pull towards `posture`.
+    pub posture_gain: f64,
 }
 
 /// The result of one step: every field of the solver's step report, plus status and timing.
@@ -91,6 +99,12 @@ pub struct StepResponse {
     pub task_error: [f64; MAX_TASK_ROWS],
     /// Output singular vector of the smallest singular value (m entries).
     pub degenerate_direction: [f64; MAX_TASK_ROWS],
+    /// δq's task part and null-space part before the range clip (n entries each):
+    /// dq = dq_task + dq_null unless the CLIPPED flag is set.
+    pub dq_task: [f64; MAX_JOINTS],
+    pub dq_null: [f64; MAX_JOINTS],
+    /// The joint weights used (n entries; 1 without any).
+    pub joint_weights: [f64; MAX_JOINTS],
     /// Why the request was refused: UTF-8, NUL-terminated, empty when OK.
     pub detail: [u8; DETAIL_LEN],
 }
@@ -117,6 +131,10 @@ impl StepRequest {
             weights: [0.0; MAX_TASK_ROWS],
             dx: [0.0; MAX_TASK_ROWS],
             q: [0.0; MAX_JOINTS],
+            joint_weights: [0.0; MAX_JOINTS],
+            posture: [0.0; MAX_JOINTS],
+            limit_avoidance: 0.0,
+            posture_gain: 0.0,
         }
     }
 }
@@ -144,6 +162,9 @@ impl StepResponse {
             achieved_dx: [0.0; MAX_TASK_ROWS],
             task_error: [0.0; MAX_TASK_ROWS],
             degenerate_direction: [0.0; MAX_TASK_ROWS],
+            dq_task: [0.0; MAX_JOINTS],
+            dq_null: [0.0; MAX_JOINTS],
+            joint_weights: [0.0; MAX_JOINTS],
             detail: [0; DETAIL_LEN],
         }
     }

@@ -91,7 +91,11 @@ fn rust_layouts() -> BTreeMap<&'static str, Layout> {
                     w_min,
                     weights,
                     dx,
-                    q
+                    q,
+                    joint_weights,
+                    posture,
+                    limit_avoidance,
+                    posture_gain
                 }),
             ),
         ),
@@ -119,6 +123,9 @@ fn rust_layouts() -> BTreeMap<&'static str, Layout> {
                     achieved_dx,
                     task_error,
                     degenerate_direction,
+                    dq_task,
+                    dq_null,
+                    joint_weights,
                     detail
                 }),
             ),
@@ -387,6 +394,9 @@ fn the_code_tables_match_the_constants() {
             (overrides::W_MIN, "W_MIN"),
             (overrides::WEIGHTS, "WEIGHTS"),
             (overrides::WEIGHTED, "WEIGHTED"),
+            (overrides::JOINT_WEIGHTS, "JOINT_WEIGHTS"),
+            (overrides::LIMIT_AVOIDANCE, "LIMIT_AVOIDANCE"),
+            (overrides::POSTURE, "POSTURE"),
         ]),
         named(&[
             (wake::NONE, "NONE"),
@@ -419,7 +429,10 @@ fn the_code_tables_match_the_constants() {
         | overrides::EPSILON
         | overrides::W_MIN
         | overrides::WEIGHTS
-        | overrides::WEIGHTED;
+        | overrides::WEIGHTED
+        | overrides::JOINT_WEIGHTS
+        | overrides::LIMIT_AVOIDANCE
+        | overrides::POSTURE;
     assert_eq!(overrides::ALL, all_bits);
 }
 

@@ -165,6 +165,10 @@ class Client:
         w_min: float | None = None,
         weights: Sequence[float] | None = None,
         weighted: Iterable[int | str] | None = None,
+        joint_weights: Sequence[float] | None = None,
+        limit_avoidance: float | None = None,
+        posture: Sequence[float] | None = None,
+        posture_gain: float = 1.0,
     ) -> StepResult:
         """One weighted DLS step at joint positions ``q`` for the task increment ``dx``
         (= ẋ·δt, in the instance's task components, see ``describe().task``).
@@ -173,7 +177,11 @@ class Client:
         (``"pinv"``, ``"dls"``, ``"wdls"``), ``dt`` (control period, s), ``lambda_`` (fixed
         damping), ``lambda_max`` (region damping), ``epsilon`` (singular-region size),
         ``w_min`` (region weighting), ``weights`` (fixed task weights, one per row) and
-        ``weighted`` (rows, by index or label, whose weight follows the region law).
+        ``weighted`` (rows, by index or label, whose weight follows the region law). On a
+        redundant arm: ``joint_weights`` (how readily each joint moves, one per joint),
+        ``limit_avoidance`` (null-space gain, 1/s) and ``posture`` (a q the null space pulls
+        towards, with ``posture_gain``, 1/s); the result's ``dq_task`` and ``dq_null`` are the
+        two parts of ``dq``.
 
         Raises the ``RefusedError`` subclass of the server's status for a refused request
         (or, when this call had to connect, a refused attach: ``TooManyClientsError``,
@@ -192,6 +200,10 @@ class Client:
             w_min=w_min,
             weights=weights,
             weighted=weighted,
+            joint_weights=joint_weights,
+            limit_avoidance=limit_avoidance,
+            posture=posture,
+            posture_gain=posture_gain,
         )
         response = self.call(request)
         if response.status != wire.STATUS_OK:

@@ -19,7 +19,17 @@ _WEIGHTED_MASK_BITS = 32
 #: A mode by name (``"pinv"``, ``"dls"``, ``"wdls"``, ``"default"``) or by wire code.
 ModeArg = Union[str, int, None]
 
-_LAMBDA, _LAMBDA_MAX, _EPSILON, _W_MIN, _WEIGHTS, _WEIGHTED = (int(b) for b in wire.Override)
+(
+    _LAMBDA,
+    _LAMBDA_MAX,
+    _EPSILON,
+    _W_MIN,
+    _WEIGHTS,
+    _WEIGHTED,
+    _JOINT_WEIGHTS,
+    _LIMIT_AVOIDANCE,
+    _POSTURE,
+) = (int(b) for b in wire.Override)
 
 
 def _fill(field, values: Sequence[float], what: str) -> int:
@@ -72,8 +82,12 @@ def encode(
     w_min: float | None = None,
     weights: Sequence[float] | None = None,
     weighted: Iterable[int | str] | None = None,
+    joint_weights: Sequence[float] | None = None,
+    limit_avoidance: float | None = None,
+    posture: Sequence[float] | None = None,
+    posture_gain: float = 1.0,
 ) -> wire.StepRequest:
-    """A version-2 request; a ``None`` override keeps the instance profile's setting.
+    """A step request; a ``None`` override keeps the instance profile's setting.
 
     ``task`` returns the instance's task labels; it is called only when ``weighted`` names a
     row by label, so that a plain step never costs a discovery round trip.
@@ -106,6 +120,16 @@ def encode(
     if weighted is not None:
         bits |= _WEIGHTED
         req.weighted_mask = _weighted_mask(weighted, task)
+    if joint_weights is not None:
+        bits |= _JOINT_WEIGHTS
+        _fill(req.joint_weights, joint_weights, "joint_weights")
+    if limit_avoidance is not None:
+        bits |= _LIMIT_AVOIDANCE
+        req.limit_avoidance = limit_avoidance
+    if posture is not None:
+        bits |= _POSTURE
+        _fill(req.posture, posture, "posture")
+        req.posture_gain = posture_gain
     req.overrides = bits
     return req
 

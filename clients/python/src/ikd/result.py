@@ -37,13 +37,16 @@ _RESULT_VECTORS = tuple(
         "achieved_dx",
         "task_error",
         "degenerate_direction",
+        "dq_task",
+        "dq_null",
+        "joint_weights",
     )
 )
 
 
 def _vectors(r: wire.StepResponse, lengths: tuple[int, ...]) -> list[Any]:
     """The result vectors of a response, each cut to its used length. With numpy they are
-    views into one private copy of the response (one copy instead of six)."""
+    views into one private copy of the response (one copy instead of nine)."""
     if _np is None:
         return [getattr(r, name)[:n] for (name, _), n in zip(_RESULT_VECTORS, lengths)]
     doubles = _np.frombuffer(wire.StepResponse.from_buffer_copy(r), dtype=_np.float64)
@@ -66,6 +69,11 @@ class StepResult:
     task_error: Any
     #: Output singular vector of the smallest singular value (m entries, largest entry > 0).
     degenerate_direction: Any
+    #: δq's task part and null-space part before the range clip (n entries each;
+    #: dq = dq_task + dq_null unless ``clipped``), and the joint weights used.
+    dq_task: Any
+    dq_null: Any
+    joint_weights: Any
     #: The damping λ used (``lambda`` is a Python keyword).
     lambda_: float
     #: The estimate σ̂ of the smallest singular value.
@@ -92,8 +100,8 @@ class StepResult:
     def from_wire(cls, r: wire.StepResponse) -> StepResult:
         n, m = min(r.n_joints, wire.MAX_JOINTS), min(r.n_rows, wire.MAX_TASK_ROWS)
         flags, clipped = r.flags, r.clipped_joints
-        dq, singular_values, weights, achieved, error, degenerate = _vectors(
-            r, (n, min(m, n), m, m, m, m)
+        (dq, singular_values, weights, achieved, error, degenerate, task, null, joint_weights) = (
+            _vectors(r, (n, min(m, n), m, m, m, m, n, n, n))
         )
         return cls(
             dq,
@@ -102,6 +110,9 @@ class StepResult:
             achieved,
             error,
             degenerate,
+            task,
+            null,
+            joint_weights,
             getattr(r, "lambda"),
             r.sigma_hat,
             r.condition_number,

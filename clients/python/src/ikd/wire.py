@@ -71,6 +71,9 @@ class Override(enum.IntFlag):
     W_MIN = 8
     WEIGHTS = 16
     WEIGHTED = 32
+    JOINT_WEIGHTS = 64
+    LIMIT_AVOIDANCE = 128
+    POSTURE = 256
 
 
 class Wake(enum.IntEnum):
@@ -174,6 +177,10 @@ class StepRequest(_Payload):
         ("weights", _f64 * MAX_TASK_ROWS),
         ("dx", _f64 * MAX_TASK_ROWS),
         ("q", _f64 * MAX_JOINTS),
+        ("joint_weights", _f64 * MAX_JOINTS),
+        ("posture", _f64 * MAX_JOINTS),
+        ("limit_avoidance", _f64),
+        ("posture_gain", _f64),
     ]
 
 
@@ -199,6 +206,9 @@ class StepResponse(_Payload):
         ("achieved_dx", _f64 * MAX_TASK_ROWS),
         ("task_error", _f64 * MAX_TASK_ROWS),
         ("degenerate_direction", _f64 * MAX_TASK_ROWS),
+        ("dq_task", _f64 * MAX_JOINTS),
+        ("dq_null", _f64 * MAX_JOINTS),
+        ("joint_weights", _f64 * MAX_JOINTS),
         ("detail", _u8 * DETAIL_LEN),
     ]
 

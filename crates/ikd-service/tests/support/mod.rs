@@ -10,11 +10,14 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 pub fn tr400() -> Arc<Robot> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../robots/tr400/profile.toml"
-    );
-    Arc::new(Robot::from_profile(Path::new(path)).unwrap())
+    profile("tr400")
+}
+
+/// The shipped profile `name` (robots/<name>).
+pub fn profile(name: &str) -> Arc<Robot> {
+    let robots = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
+    let path = robots.join(name).join("profile.toml");
+    Arc::new(Robot::from_profile(&path).unwrap())
 }
 
 /// A server serving on a thread of its own (named `serving`, which tests that tell threads
