@@ -381,23 +381,14 @@ impl Builder<'_> {
         limits: &JointLimits,
         section: &RedundancySection,
     ) -> Result<Redundancy, ProfileError> {
-        let per_joint =
-            |key: &str, values: &BTreeMap<String, f64>, mut vector: [f64; MAX_JOINTS]| {
-                for (joint, &value) in values {
-                    let index = chain
-                        .variables()
-                        .iter()
-                        .position(|v| &v.name == joint)
-                        .ok_or_else(|| {
-                            self.bad(
-                                &format!("redundancy.{key}.{joint}"),
-                                "no such joint on the chain",
-                            )
-                        })?;
-                    vector[index] = value;
-                }
-                Ok(vector)
-            };
+        let per_joint = |key: &str, values: &BTreeMap<String, f64>, vector| {
+            by_joint_name(chain, values, vector).map_err(|joint| {
+                self.bad(
+                    &format!("redundancy.{key}.{joint}"),
+                    "no such joint on the chain",
+                )
+            })
+        };
         let joint_weights = section
             .joint_weights
             .as_ref()
@@ -408,18 +399,10 @@ impl Builder<'_> {
                 return Err(self.bad("redundancy.posture_gain", "needs a posture"))
             }
             None => None,
-            Some(values) => {
-                let mut middle = [0.0; MAX_JOINTS];
-                for (m, limit) in middle.iter_mut().zip(limits.joints()) {
-                    *m = limit
-                        .position
-                        .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
-                }
-                Some(Posture {
-                    q_rest: per_joint("posture", values, middle)?,
-                    gain: section.posture_gain.unwrap_or(1.0),
-                })
-            }
+            Some(values) => Some(Posture {
+                q_rest: per_joint("posture", values, mid_range(limits))?,
+                gain: section.posture_gain.unwrap_or(1.0),
+            }),
         };
         Ok(Redundancy {
             joint_weights,
@@ -477,4 +460,35 @@ fn toml_message(text: &str, error: &toml::de::Error) -> String {
         .take(MOST_QUOTED)
         .collect();
     format!("line {line}, column {column} (`{source}`): {message}")
+}
+
+/// `values` keyed by joint name written into `vector` at the joints' indices on `chain`; the
+/// error is the first name that is no joint of the chain. Profiles and scenarios both key
+/// per-joint settings by name, so that they read without counting joints.
+pub fn by_joint_name<'a>(
+    chain: &Chain,
+    values: &'a BTreeMap<String, f64>,
+    mut vector: [f64; MAX_JOINTS],
+) -> Result<[f64; MAX_JOINTS], &'a str> {
+    for (joint, &value) in values {
+        let index = chain
+            .variables()
+            .iter()
+            .position(|v| &v.name == joint)
+            .ok_or(joint.as_str())?;
+        vector[index] = value;
+    }
+    Ok(vector)
+}
+
+/// The middle of each joint's range (0 for a joint without one, e.g. a continuous joint):
+/// where a posture target leaves the joints it does not name.
+pub fn mid_range(limits: &JointLimits) -> [f64; MAX_JOINTS] {
+    let mut middle = [0.0; MAX_JOINTS];
+    for (m, limit) in middle.iter_mut().zip(limits.joints()) {
+        *m = limit
+            .position
+            .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
+    }
+    middle
 }
