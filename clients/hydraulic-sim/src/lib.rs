@@ -33,12 +33,12 @@ pub use error::SimError;
 pub use ipc::Ipc;
 pub use output::{read_summaries, REPORT_FILE, SUMMARY_FILE};
 pub use probe::ToolPose;
-pub use report::{paper_text_table, text_table};
+pub use report::{limits_text_table, paper_text_table, text_table};
 pub use runner::{fly_case, CaseLog, Sample, StepStatus};
 pub use scenario::{Case, Figures, Maneuver, Published, PublishedValue, Scenario};
 pub use servo::ServoParams;
 pub use source::{InProcess, SourceError, StepCall, StepOutcome, StepSource};
-pub use summary::{Breakdown, CaseRun, Comparison, Coupling, Summary};
+pub use summary::{Breakdown, CaseRun, Comparison, Coupling, LimitMargin, Summary};
 
 use std::path::{Path, PathBuf};
 

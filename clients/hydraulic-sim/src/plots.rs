@@ -1,6 +1,7 @@
 //! SVG plots of a run: the paper's figure 2 (a base-frame coordinate of the tool against its
 //! reference for the weighted cases) and figure 3 (a joint through the singularity, all
-//! cases), and per case the joint speeds and the singular-region quantities σ̂, λ, w.
+//! cases), and per case the joint speeds, the singular-region quantities σ̂, λ, w and the
+//! joints against their ranges.
 //!
 //! Every figure is described as a [`Chart`] (pure data, testable) and drawn by one function,
 //! in the style every ikd figure shares (`ikd-plot`).
@@ -160,6 +161,41 @@ fn joint_speed_chart(scenario: &Scenario, run: &CaseRun) -> Chart {
     }
 }
 
+/// Every joint that has a range, as the fraction of it, (q − lower)/(upper − lower), with
+/// the bounds 0 and 1 dashed: how close the run took each joint to its limits.
+fn joint_range_chart(scenario: &Scenario, log: &CaseLog) -> Chart {
+    let joints = scenario.robot.solver().limits().joints();
+    let duration = log.case.maneuver.duration;
+    let mut lines: Vec<Line> = scenario
+        .robot
+        .chain()
+        .variables()
+        .iter()
+        .zip(joints)
+        .enumerate()
+        .filter_map(|(j, (v, l))| {
+            let (lower, upper) = l.position?;
+            Some(Line {
+                name: Some(v.name.clone()),
+                points: series(log, |s| (s.q[j] - lower) / (upper - lower)),
+                color: color(j),
+                stroke: Stroke::Solid,
+            })
+        })
+        .collect();
+    lines.extend([0.0, 1.0].map(|y| level(duration, None, y, BLACK)));
+    Chart {
+        title: format!(
+            "{}: joints in their ranges (dashed: the limits)",
+            log.case.label
+        ),
+        y_label: "(q − lower) / (upper − lower)".into(),
+        lines,
+        y_range: Some((-0.05, 1.05)),
+        events: Vec::new(),
+    }
+}
+
 /// The singular-region quantities: σ̂ against ε, the damping λ and the variable weights.
 fn region_chart(scenario: &Scenario, log: &CaseLog) -> Chart {
     let mut lines = vec![
@@ -286,6 +322,7 @@ pub fn write_case(
     let charts = [
         ("joint_speeds.svg", joint_speed_chart(scenario, run)),
         ("region.svg", region_chart(scenario, log)),
+        ("joint_ranges.svg", joint_range_chart(scenario, log)),
     ];
     let mut written = Vec::new();
     for (name, chart) in &charts {

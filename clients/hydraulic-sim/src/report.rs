@@ -90,12 +90,25 @@ fn paper_rows(summaries: &[Summary]) -> Vec<Vec<String>> {
 /// The published figures beside the run's as aligned plain text (empty when the scenario
 /// gives none).
 pub fn paper_text_table(summaries: &[Summary]) -> String {
-    let rows = paper_rows(summaries);
+    headed_text(&PAPER_HEADER, paper_rows(summaries))
+}
+
+/// `rows` under `head` as aligned plain text; empty without rows.
+fn headed_text(head: &[&str], rows: Vec<Vec<String>>) -> String {
     if rows.is_empty() {
         return String::new();
     }
-    let head = PAPER_HEADER.map(String::from).to_vec();
+    let head = head.iter().map(|h| h.to_string()).collect();
     aligned(&[vec![head], rows].concat())
+}
+
+/// `rows` under `head` as a markdown table.
+fn headed_markdown(head: &[&str], rows: &[Vec<String>]) -> String {
+    let mut md = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
+    for r in rows {
+        let _ = writeln!(md, "| {} |", r.join(" | "));
+    }
+    md
 }
 
 /// The case table as aligned plain text.
@@ -125,11 +138,9 @@ fn aligned(rows: &[Vec<String>]) -> String {
 
 fn markdown_table(scenario: &Scenario, summaries: &[Summary]) -> String {
     let head = header(scenario);
-    let mut text = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
-    for s in summaries {
-        let _ = writeln!(text, "| {} |", row(scenario, s).join(" | "));
-    }
-    text
+    let head: Vec<&str> = head.iter().map(String::as_str).collect();
+    let rows: Vec<Vec<String>> = summaries.iter().map(|s| row(scenario, s)).collect();
+    headed_markdown(&head, &rows)
 }
 
 /// `## Paper vs ikd`: the published figures beside the run's, and what α is.
@@ -138,17 +149,10 @@ fn paper_section(scenario: &Scenario, summaries: &[Summary]) -> String {
     if rows.is_empty() {
         return String::new();
     }
-    let mut md = String::from("## Paper vs ikd\n\n");
-    let _ = writeln!(
-        md,
-        "| {} |\n|{}",
-        PAPER_HEADER.join(" | "),
-        "---|".repeat(PAPER_HEADER.len())
+    let mut md = format!(
+        "## Paper vs ikd\n\n{}\n",
+        headed_markdown(&PAPER_HEADER, &rows)
     );
-    for r in &rows {
-        let _ = writeln!(md, "| {} |", r.join(" | "));
-    }
-    md.push('\n');
     if let Some(row) = scenario.coupling_row {
         let component = &scenario.robot.solver().task().components()[row];
         let _ = writeln!(
@@ -163,6 +167,74 @@ fn paper_section(scenario: &Scenario, summaries: &[Summary]) -> String {
         );
     }
     md
+}
+
+const LIMITS_HEADER: [&str; 7] = [
+    "case",
+    "limit hits (clipped steps)",
+    "closest to a limit",
+    "rms task err",
+    "max task err",
+    "hits vs baseline",
+    "rms err / baseline",
+];
+
+/// The joint-limit table, one row per case, set against the scenario's `baseline` case
+/// (no rows when the scenario names none).
+fn limits_rows(scenario: &Scenario, summaries: &[Summary]) -> Vec<Vec<String>> {
+    let Some(base) = scenario
+        .baseline
+        .as_ref()
+        .and_then(|b| summaries.iter().find(|s| &s.case == b))
+    else {
+        return Vec::new();
+    };
+    summaries
+        .iter()
+        .map(|s| {
+            let closest = s.min_limit_margin.as_ref().map_or_else(
+                || "—".to_string(),
+                |m| {
+                    format!(
+                        "{:.2} % of {}'s range at t = {:.2} s",
+                        100.0 * m.margin,
+                        m.joint,
+                        m.t
+                    )
+                },
+            );
+            vec![
+                s.case.clone(),
+                s.clipped_steps.to_string(),
+                closest,
+                format!("{:.3e}", s.rms_task_error),
+                format!("{:.3e}", s.max_task_error),
+                format!("{} vs {}", s.clipped_steps, base.clipped_steps),
+                format!("{:.3}", s.rms_task_error / base.rms_task_error),
+            ]
+        })
+        .collect()
+}
+
+/// The joint-limit comparison as aligned plain text (empty when the scenario names no
+/// baseline).
+pub fn limits_text_table(scenario: &Scenario, summaries: &[Summary]) -> String {
+    headed_text(&LIMITS_HEADER, limits_rows(scenario, summaries))
+}
+
+/// `## Joint limits`: every case's limit hits and task error against the baseline's.
+fn limits_section(scenario: &Scenario, summaries: &[Summary]) -> String {
+    let rows = limits_rows(scenario, summaries);
+    let Some(baseline) = scenario.baseline.as_ref().filter(|_| !rows.is_empty()) else {
+        return String::new();
+    };
+    format!(
+        "## Joint limits\n\n{}\nA limit hit is a period whose δq the solver clipped to keep a \
+         joint in range. The task error is |∫(ẋ − J q̇) dt| over all components (m and rad \
+         together, as the step's least squares weighs them with W = I), its RMS and maximum \
+         over the run; the last two columns set each case against `{baseline}`.\n\n",
+        headed_markdown(&LIMITS_HEADER, &rows)
+    )
 }
 
 /// Where the figures of a run are, relative to the output folder.
@@ -237,6 +309,7 @@ pub fn markdown(
     }
     md.push('\n');
     md.push_str(&paper_section(scenario, summaries));
+    md.push_str(&limits_section(scenario, summaries));
     md.push_str("## Figures\n\n");
     for f in figures.scenario {
         let _ = writeln!(md, "![{f}]({f})\n");

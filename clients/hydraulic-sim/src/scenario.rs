@@ -8,9 +8,11 @@ use crate::SimError;
 use ikd_model::Component;
 use ikd_profile::Robot;
 use ikd_solver::{
-    LambdaRule, Mode, Overrides, SolveError, StepSettings, WeightRule, MAX_TASK_ROWS,
+    LambdaRule, Mode, Overrides, Posture, SolveError, StepSettings, WeightRule, MAX_JOINTS,
+    MAX_TASK_ROWS,
 };
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Deserialize)]
@@ -33,6 +35,9 @@ struct ScenarioFile {
     figures: FiguresSection,
     /// What the source publishes about this run, compared with it in the report.
     paper: Option<PaperSection>,
+    /// The case the others are compared with on joint limits and task error (limit hits,
+    /// error ratio), e.g. plain DLS against the null-space objectives.
+    baseline: Option<String>,
 }
 
 /// `[paper]`: settings of the comparison with the published numbers; each case's own values
@@ -45,7 +50,8 @@ struct PaperSection {
 }
 
 /// What a case asks of the solver, as [`ikd_solver::Overrides`] of the robot's defaults.
-/// Components are named as in the profile's `task` (`"lin y base"`).
+/// Components are named as in the profile's `task` (`"lin y base"`); the redundancy keys are
+/// those of the profile's `[redundancy]` section.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SolutionSection {
@@ -56,6 +62,26 @@ struct SolutionSection {
     w_min: Option<f64>,
     weights: Option<Vec<f64>>,
     weighted: Option<Vec<String>>,
+    /// How readily each joint moves (joints a table does not name: 1).
+    joint_weights: Option<PerJoint>,
+    /// Gain (1/s) of joint-limit avoidance in the null space.
+    limit_avoidance: Option<f64>,
+    /// A posture the null space pulls towards (joints a table does not name: mid-range).
+    posture: Option<PerJoint>,
+    /// Gain (1/s) of the pull towards `posture` (default 1).
+    posture_gain: Option<f64>,
+}
+
+/// A value per joint: a list in chain order, or a table keyed by joint name as the profile's
+/// `[redundancy]` section has it.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a list with one number per joint, or a table of numbers keyed by joint name"
+)]
+enum PerJoint {
+    List(Vec<f64>),
+    Named(BTreeMap<String, f64>),
 }
 
 impl SolutionSection {
@@ -69,6 +95,10 @@ impl SolutionSection {
             w_min: self.w_min.or(base.w_min),
             weights: self.weights.or_else(|| base.weights.clone()),
             weighted: self.weighted.or_else(|| base.weighted.clone()),
+            joint_weights: self.joint_weights.or_else(|| base.joint_weights.clone()),
+            limit_avoidance: self.limit_avoidance.or(base.limit_avoidance),
+            posture: self.posture.or_else(|| base.posture.clone()),
+            posture_gain: self.posture_gain.or(base.posture_gain),
         }
     }
 }
@@ -207,6 +237,8 @@ pub struct Scenario {
     /// The task row α is measured on (`[paper] coupling`), when the scenario compares with a
     /// publication.
     pub coupling_row: Option<usize>,
+    /// The case the others' limit hits and task errors are set against (`baseline`).
+    pub baseline: Option<String>,
 }
 
 /// The names of the scenarios in `dir` (`*.toml`), sorted.
@@ -310,6 +342,13 @@ impl Checker<'_> {
             .paper
             .map(|p| self.task_row(&p.coupling, "paper.coupling"))
             .transpose()?;
+        if let Some(unknown) = file
+            .baseline
+            .as_ref()
+            .filter(|b| !cases.iter().any(|c| &c.name == *b))
+        {
+            return Err(self.bad("baseline", format!("no case '{unknown}'")));
+        }
         for (i, c) in cases.iter().enumerate() {
             let Some(paper) = &c.paper else { continue };
             if paper.alpha.is_some() && coupling_row.is_none() {
@@ -330,6 +369,7 @@ impl Checker<'_> {
             cases,
             figures,
             coupling_row,
+            baseline: file.baseline,
         })
     }
 
@@ -511,7 +551,17 @@ impl Checker<'_> {
                 s.validate(task.rows(), self.robot.chain().dof())
                     .map(|()| s)
             })
-            .map_err(|e| self.bad(&key("solution"), e.to_string()))?;
+            .map_err(|e| {
+                // The solver names the setting as the scenario's key does.
+                let at = match &e {
+                    SolveError::NonFinite { what, .. } => key(&format!("solution.{what}")),
+                    SolveError::InvalidSetting { setting, .. } => {
+                        key(&format!("solution.{setting}"))
+                    }
+                    _ => key("solution"),
+                };
+                self.bad(&at, e.to_string())
+            })?;
         let maneuver = self.maneuver(c.maneuver, shared_maneuver, &format!("case[{index}]"))?;
         if let Some(p) = &c.paper {
             self.published(p, &key("paper"))?;
@@ -562,6 +612,25 @@ impl Checker<'_> {
                 Some(mask)
             }
         };
+        let joint_weights = s
+            .joint_weights
+            .as_ref()
+            .map(|w| self.per_joint(w, [1.0; MAX_JOINTS], &format!("{key}.joint_weights")))
+            .transpose()?;
+        let posture = match &s.posture {
+            None if s.posture_gain.is_some() => {
+                return Err(self.bad(&format!("{key}.posture_gain"), "needs a posture"))
+            }
+            None => None,
+            Some(p) => Some(Posture {
+                q_rest: self.per_joint(
+                    p,
+                    ikd_profile::mid_range(self.robot.solver().limits()),
+                    &format!("{key}.posture"),
+                )?,
+                gain: s.posture_gain.unwrap_or(1.0),
+            }),
+        };
         Ok(Overrides {
             mode,
             lambda: s.lambda,
@@ -570,8 +639,38 @@ impl Checker<'_> {
             w_min: s.w_min,
             weights,
             weighted,
-            ..Overrides::default()
+            joint_weights,
+            limit_avoidance: s.limit_avoidance,
+            posture,
         })
+    }
+
+    /// A per-joint value as the solver takes it: `fill` where a table names no joint.
+    fn per_joint(
+        &self,
+        value: &PerJoint,
+        fill: [f64; MAX_JOINTS],
+        key: &str,
+    ) -> Result<[f64; MAX_JOINTS], SimError> {
+        let chain = self.robot.chain();
+        match value {
+            PerJoint::List(list) if list.len() != chain.dof() => Err(self.bad(
+                key,
+                format!(
+                    "has {} entries, {} has {} joints",
+                    list.len(),
+                    self.robot.name(),
+                    chain.dof()
+                ),
+            )),
+            PerJoint::List(list) => {
+                let mut vector = fill;
+                vector[..list.len()].copy_from_slice(list);
+                Ok(vector)
+            }
+            PerJoint::Named(table) => ikd_profile::by_joint_name(chain, table, fill)
+                .map_err(|joint| self.bad(key, format!("no joint '{joint}' on the chain"))),
+        }
     }
 
     fn figures(&self, f: FiguresSection, cases: &[Case]) -> Result<Figures, SimError> {

@@ -34,6 +34,15 @@ pub struct Coupling {
     pub weights: Vec<f64>,
 }
 
+/// The closest a joint came to either end of its range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LimitMargin {
+    pub joint: String,
+    /// Distance to the nearer bound as a fraction of the range (0: on the bound).
+    pub margin: f64,
+    pub t: f64,
+}
+
 /// One published figure of a case beside the run's own.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
@@ -65,6 +74,11 @@ pub struct Summary {
     pub drive_speed_limits: Vec<f64>,
     /// Largest |accumulated task error| per task component (m or rad).
     pub max_abs_task_error: BTreeMap<String, f64>,
+    /// RMS over the run of |e|, e the accumulated task error vector (all components, m and
+    /// rad together: the norm the step's least squares minimises with W = I).
+    pub rms_task_error: f64,
+    /// Largest |e| over the run.
+    pub max_task_error: f64,
     /// Largest deviation of the tool's base-frame y from its reference (the start value when
     /// ẏ₀ is not commanded, as in the paper's TR400 run), in metres.
     pub max_y0_error: f64,
@@ -76,7 +90,10 @@ pub struct Summary {
     pub limit_hits: usize,
     /// Periods in which the solver scaled δq down to its speed limits, or clipped it to range.
     pub scaled_steps: usize,
+    /// Periods whose δq the solver clipped to keep a joint in range: the IK's limit hits.
     pub clipped_steps: usize,
+    /// The closest approach of any joint to its range's ends (`None`: no joint has a range).
+    pub min_limit_margin: Option<LimitMargin>,
     pub broke_down: bool,
     pub breakdown: Option<Breakdown>,
     /// Continuity: the largest change of the step's joint rate δq/δt between two consecutive
@@ -174,6 +191,29 @@ fn first_breakdown(scenario: &Scenario, samples: &[Sample]) -> Option<Breakdown>
             reason,
         })
     })
+}
+
+/// The smallest distance of a joint to its nearer bound, in fractions of its range.
+fn min_limit_margin(scenario: &Scenario, samples: &[Sample]) -> Option<LimitMargin> {
+    let joints = scenario.robot.solver().limits().joints();
+    let variables = scenario.robot.chain().variables();
+    samples
+        .iter()
+        .flat_map(|s| {
+            s.q.iter()
+                .zip(joints)
+                .enumerate()
+                .filter_map(|(j, (q, l))| {
+                    let (lower, upper) = l.position?;
+                    Some((((q - lower).min(upper - q)) / (upper - lower), j, s.t))
+                })
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(margin, j, t)| LimitMargin {
+            joint: variables[j].name.clone(),
+            margin,
+            t,
+        })
 }
 
 /// The largest |deviation| of the tool's base-frame y and when it occurred.
@@ -319,6 +359,13 @@ impl Summary {
             .count();
 
         let (max_y0_error, max_y0_error_time) = max_y0_deviation(samples);
+        let error_norms: Vec<f64> = samples
+            .iter()
+            .map(|s| s.task_error.iter().map(|e| e * e).sum::<f64>().sqrt())
+            .collect();
+        let rms_task_error = (error_norms.iter().map(|e| e * e).sum::<f64>()
+            / error_norms.len().max(1) as f64)
+            .sqrt();
         let mut summary = Self {
             case: log.case.name.clone(),
             label: log.case.label.clone(),
@@ -335,12 +382,15 @@ impl Summary {
             ),
             drive_speed_limits: limits.clone(),
             max_abs_task_error,
+            rms_task_error,
+            max_task_error: max_abs(error_norms.into_iter()),
             max_y0_error,
             max_y0_error_time,
             max_position_error: max_abs(samples.iter().map(|s| deviation(s).norm())),
             limit_hits: samples.last().map_or(0, |s| s.limit_hits),
             scaled_steps: samples.iter().filter(|s| s.velocity_scale < 1.0).count(),
             clipped_steps: samples.iter().filter(|s| s.clipped).count(),
+            min_limit_margin: min_limit_margin(scenario, samples),
             broke_down: breakdown.is_some(),
             breakdown,
             max_step_rate_jump: max_jump(samples.iter().map(|s| &s.step_rate)),

@@ -6,7 +6,8 @@ use super::call::ConnectArgs;
 use crate::Global;
 use anyhow::Context;
 use ikd_hydraulic_sim::{
-    paper_text_table, run_scenario, text_table, InProcess, Ipc, Scenario, StepSource, Summary,
+    limits_text_table, paper_text_table, run_scenario, text_table, InProcess, Ipc, Scenario,
+    StepSource, Summary,
 };
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -112,6 +113,10 @@ pub fn print_results(
     let paper = paper_text_table(summaries);
     if !paper.is_empty() {
         out!("\npaper vs ikd\n{paper}")?;
+    }
+    let limits = limits_text_table(scenario, summaries);
+    if !limits.is_empty() {
+        out!("\njoint limits\n{limits}")?;
     }
     outln!("\nreport   {}", report.display())?;
     outln!(

@@ -1,0 +1,55 @@
+//! `ikd demo` with the Panda teleoperation scenario over the real service: plain DLS runs a
+//! joint into its limit, joint-limit avoidance (a request override carried over the wire)
+//! flies the same command with no limit hit and a task error no worse than plain DLS's.
+
+use ikd_hydraulic_sim::Summary;
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn limit_avoidance_flies_the_teleoperation_without_the_limit_hits_of_plain_dls() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("demo-panda");
+    let _ = std::fs::remove_dir_all(&out);
+    let run = Command::new(env!("CARGO_BIN_EXE_ikd"))
+        .args(["--json", "demo", "--scenario", "panda-teleop", "--out"])
+        .arg(&out)
+        .arg("--robots")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let cases: Vec<Summary> = serde_json::from_value(v["cases"].clone()).unwrap();
+    let find = |name: &str| cases.iter().find(|s| s.case == name).unwrap();
+    let plain = find("plain");
+    assert!(plain.clipped_steps > 0, "plain DLS never reached a limit");
+    for case in ["limit-avoidance", "posture"] {
+        let s = find(case);
+        assert_eq!(s.clipped_steps, 0, "{case}: {:?}", s.min_limit_margin);
+        assert!(
+            s.rms_task_error <= 1.05 * plain.rms_task_error
+                && s.max_task_error <= 1.05 * plain.max_task_error,
+            "{case}: task error rms {} max {}, plain DLS {} {}",
+            s.rms_task_error,
+            s.max_task_error,
+            plain.rms_task_error,
+            plain.max_task_error
+        );
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Joint limits"),
+        "the comparison is reported"
+    );
+    for s in &cases {
+        assert!(
+            out.join(&s.case).join("joint_ranges.svg").is_file(),
+            "{}",
+            s.case
+        );
+    }
+}
