@@ -1,6 +1,8 @@
 //! `ikd demo` with the Panda teleoperation scenario over the real service: plain DLS runs a
 //! joint into its limit, joint-limit avoidance (a request override carried over the wire)
-//! flies the same command with no limit hit and a task error no worse than plain DLS's.
+//! flies the same command with no limit hit and a task error no worse than plain DLS's. The
+//! scenario is cut to 32 s, where plain DLS has been on joint 2's bound since 26.6 s: the
+//! minute of the demo writes 120 MB of 1 kHz logs.
 
 use ikd_hydraulic_sim::Summary;
 use std::path::PathBuf;
@@ -8,13 +10,24 @@ use std::process::Command;
 
 #[test]
 fn limit_avoidance_flies_the_teleoperation_without_the_limit_hits_of_plain_dls() {
-    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("demo-panda");
+    let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let text =
+        std::fs::read_to_string(repo.join("clients/hydraulic-sim/scenarios/panda-teleop.toml"))
+            .unwrap();
+    let cut = text.replace("duration = 60.0", "duration = 32.0");
+    assert_ne!(cut, text, "the cut applies");
+    let scenario = tmp.join("panda-teleop-32s.toml");
+    std::fs::write(&scenario, cut).unwrap();
+    let out = tmp.join("demo-panda");
     let _ = std::fs::remove_dir_all(&out);
     let run = Command::new(env!("CARGO_BIN_EXE_ikd"))
-        .args(["--json", "demo", "--scenario", "panda-teleop", "--out"])
+        .args(["--json", "demo", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
         .arg(&out)
         .arg("--robots")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots"))
+        .arg(repo.join("robots"))
         .output()
         .unwrap();
     assert!(
