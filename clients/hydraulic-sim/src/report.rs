@@ -171,11 +171,11 @@ fn paper_section(scenario: &Scenario, summaries: &[Summary]) -> String {
 
 const LIMITS_HEADER: [&str; 7] = [
     "case",
-    "limit hits (clipped steps)",
+    "clipped steps",
     "closest to a limit",
     "rms task err",
     "max task err",
-    "hits vs baseline",
+    "clipped vs baseline",
     "rms err / baseline",
 ];
 
@@ -229,8 +229,9 @@ fn limits_section(scenario: &Scenario, summaries: &[Summary]) -> String {
         return String::new();
     };
     format!(
-        "## Joint limits\n\n{}\nA limit hit is a period whose δq the solver clipped to keep a \
-         joint in range. The task error is |∫(ẋ − J q̇) dt| over all components (m and rad \
+        "## Joint limits\n\n{}\nClipped steps are the IK's limit hits: periods whose δq the \
+         solver clipped to keep a joint in range (*limit hits* above count the drives' end-stop \
+         contacts). The task error is |∫(ẋ − J q̇) dt| over all components (m and rad \
          together, as the step's least squares weighs them with W = I), its RMS and maximum \
          over the run; the last two columns set each case against `{baseline}`.\n\n",
         headed_markdown(&LIMITS_HEADER, &rows)

@@ -718,14 +718,15 @@ impl Checker<'_> {
 }
 
 impl Case {
-    /// The solution in one line, e.g. `wdls: W = diag(w on lin y base), w_min 0.1; λmax 0.15, ε 0.2`.
+    /// The solution in one line, e.g. `wdls: W = diag(w on lin y base), w_min 0.1; λmax 0.15, ε 0.2`,
+    /// with the joint weights and null-space objectives when there are any.
     pub fn solution_text(&self, task: &ikd_model::Task) -> String {
         let s = &self.settings;
         let damping = match s.lambda {
             LambdaRule::Fixed(l) => format!("λ {l}"),
             LambdaRule::Region { lambda_max } => format!("λmax {lambda_max}, ε {}", s.epsilon),
         };
-        match s.mode {
+        let step = match s.mode {
             Mode::Pinv => "pinv (resolved rate, λ = 0)".into(),
             Mode::Dls => format!("dls, W = I; {damping}"),
             Mode::Wdls => {
@@ -744,6 +745,19 @@ impl Case {
                 };
                 format!("wdls, {weighting}; {damping}")
             }
+        };
+        let r = &s.redundancy;
+        let n = self.maneuver.start_q.len();
+        let mut parts = vec![step];
+        if let Some(w) = r.joint_weights {
+            parts.push(format!("joint weights {:?}", &w[..n]));
         }
+        if r.limit_avoidance > 0.0 {
+            parts.push(format!("limit avoidance {} 1/s", r.limit_avoidance));
+        }
+        if let Some(p) = r.posture {
+            parts.push(format!("posture {:?} at {} 1/s", &p.q_rest[..n], p.gain));
+        }
+        parts.join("; ")
     }
 }

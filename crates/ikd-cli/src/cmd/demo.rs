@@ -16,7 +16,8 @@ use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A built-in scenario (tr400-paper, irb2000-singularities) or a scenario TOML file.
+    /// A built-in scenario (tr400-paper, irb2000-singularities, panda-teleop) or a scenario TOML
+    /// file.
     #[arg(long, default_value = DEFAULT_SCENARIO)]
     scenario: String,
     /// Folder for the outputs (one sub-folder per case, the figures and report.md).
