@@ -57,12 +57,8 @@ fn null_space_objectives_keep_every_joint_off_its_bounds() {
 
 #[test]
 fn redundancy_keys_are_checked_when_the_scenario_loads() {
-    let text = std::fs::read_to_string(
-        Scenario::locate("panda-teleop", &common::scenarios_dir()).unwrap(),
-    )
-    .unwrap();
+    let text = common::text("panda-teleop");
     let posture = "posture = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785]";
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     for (name, edited, needle) in [
         (
             "short-posture",
@@ -104,23 +100,20 @@ fn redundancy_keys_are_checked_when_the_scenario_loads() {
         ),
     ] {
         assert_ne!(edited, text, "{name}: the edit applies");
-        let path = dir.join(format!("panda-teleop-{name}.toml"));
-        std::fs::write(&path, edited).unwrap();
-        let e = Scenario::load(&path, std::path::Path::new(common::ROBOTS)).unwrap_err();
+        let e = common::load_text(&format!("panda-teleop-{name}"), &edited).unwrap_err();
         assert!(e.to_string().contains(needle), "{name}: {e}");
     }
 }
 
 #[test]
 fn a_table_names_joints_and_leaves_the_others_at_their_defaults() {
-    let (scenario, _) = flown();
-    let text = std::fs::read_to_string(&scenario.path).unwrap().replace(
+    let text = common::text("panda-teleop");
+    let edited = text.replace(
         "posture = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785]",
         "posture = { panda_joint4 = -2.2 }, joint_weights = { panda_joint1 = 0.5 }",
     );
-    let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("panda-table.toml");
-    std::fs::write(&path, text).unwrap();
-    let loaded = Scenario::load(&path, std::path::Path::new(common::ROBOTS)).unwrap();
+    assert_ne!(edited, text);
+    let loaded = common::load_text("panda-table", &edited).unwrap();
     let o = &loaded.cases[2].overrides;
     let rest = o.posture.unwrap().q_rest;
     // Unnamed joints rest mid-range: panda_joint6's range is [-0.0175, 3.7525].

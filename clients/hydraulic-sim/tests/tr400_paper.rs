@@ -172,14 +172,10 @@ fn the_weightings_turn_alpha_at_the_crossing_as_the_paper_says() {
 /// model it costs two of the paper's qualitative results: why robots/tr400 stops at 0.14.
 #[test]
 fn the_papers_alpha_costs_two_of_its_qualitative_results() {
-    let text =
-        std::fs::read_to_string(Scenario::locate("tr400-paper", &common::scenarios_dir()).unwrap())
-            .unwrap();
+    let text = common::text("tr400-paper");
     let edited = text.replace("robot = \"tr400\"", "robot = \"tr400-alpha\"");
     assert_ne!(edited, text);
-    let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tr400-alpha.toml");
-    std::fs::write(&path, edited).unwrap();
-    let scenario = Scenario::load(&path, std::path::Path::new(common::ROBOTS)).unwrap();
+    let scenario = common::load_text("tr400-alpha", &edited).unwrap();
     let (_, runs) = common::fly_loaded(scenario);
     let s = |case| &common::find(&runs, case).summary;
     let a = |case| s(case).coupling.as_ref().unwrap().alpha;
@@ -270,10 +266,7 @@ fn the_paper_comparison_is_computed_from_the_run() {
 
 #[test]
 fn published_values_are_checked_when_the_scenario_loads() {
-    let text =
-        std::fs::read_to_string(Scenario::locate("tr400-paper", &common::scenarios_dir()).unwrap())
-            .unwrap();
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let text = common::text("tr400-paper");
     for (name, edited, needle) in [
         (
             "no-coupling",
@@ -297,9 +290,7 @@ fn published_values_are_checked_when_the_scenario_loads() {
         ),
     ] {
         assert_ne!(edited, text, "{name}: the edit applies");
-        let path = dir.join(format!("tr400-paper-{name}.toml"));
-        std::fs::write(&path, edited).unwrap();
-        let e = Scenario::load(&path, std::path::Path::new(common::ROBOTS)).unwrap_err();
+        let e = common::load_text(&format!("tr400-paper-{name}"), &edited).unwrap_err();
         assert!(e.to_string().contains(needle), "{name}: {e}");
     }
 }

@@ -4,39 +4,21 @@
 //! scenario is cut to 32 s, where plain DLS has been on joint 2's bound since 26.6 s: the
 //! minute of the demo writes 120 MB of 1 kHz logs.
 
-use ikd_hydraulic_sim::Summary;
 use std::path::PathBuf;
-use std::process::Command;
+
+mod demo_support;
 
 #[test]
 fn limit_avoidance_flies_the_teleoperation_without_the_limit_hits_of_plain_dls() {
-    let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-    let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let text =
-        std::fs::read_to_string(repo.join("clients/hydraulic-sim/scenarios/panda-teleop.toml"))
-            .unwrap();
+    let text = std::fs::read_to_string(
+        demo_support::repo().join("clients/hydraulic-sim/scenarios/panda-teleop.toml"),
+    )
+    .unwrap();
     let cut = text.replace("duration = 60.0", "duration = 32.0");
     assert_ne!(cut, text, "the cut applies");
-    let scenario = tmp.join("panda-teleop-32s.toml");
+    let scenario = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("panda-teleop-32s.toml");
     std::fs::write(&scenario, cut).unwrap();
-    let out = tmp.join("demo-panda");
-    let _ = std::fs::remove_dir_all(&out);
-    let run = Command::new(env!("CARGO_BIN_EXE_ikd"))
-        .args(["--json", "demo", "--scenario"])
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&out)
-        .arg("--robots")
-        .arg(repo.join("robots"))
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
-    let cases: Vec<Summary> = serde_json::from_value(v["cases"].clone()).unwrap();
+    let (out, cases) = demo_support::demo(&scenario, "demo-panda");
     let find = |name: &str| cases.iter().find(|s| s.case == name).unwrap();
     let plain = find("plain");
     assert!(plain.clipped_steps > 0, "plain DLS never reached a limit");

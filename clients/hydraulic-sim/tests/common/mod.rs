@@ -1,7 +1,7 @@
 //! Flies a built-in scenario in-process. Each test binary uses a part of it.
 #![allow(dead_code)]
 
-use ikd_hydraulic_sim::{fly_case, CaseRun, InProcess, Scenario};
+use ikd_hydraulic_sim::{fly_case, CaseRun, InProcess, Scenario, SimError};
 use std::path::Path;
 
 pub const ROBOTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots");
@@ -9,6 +9,19 @@ pub const ROBOTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots");
 /// The simulator's scenarios in the source tree.
 pub fn scenarios_dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+/// The text of the scenario `name`.
+pub fn text(name: &str) -> String {
+    std::fs::read_to_string(Scenario::locate(name, &scenarios_dir()).unwrap()).unwrap()
+}
+
+/// Loads a scenario from `text`, written as `<file>.toml` under the test's temporary folder
+/// (an edited copy of a built-in one).
+pub fn load_text(file: &str, text: &str) -> Result<Scenario, SimError> {
+    let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{file}.toml"));
+    std::fs::write(&path, text).unwrap();
+    Scenario::load(&path, Path::new(ROBOTS))
 }
 
 pub fn load(name: &str) -> Scenario {
