@@ -36,10 +36,35 @@ struct Chart {
 }
 
 fn series(log: &CaseLog, f: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
-    log.samples
-        .iter()
-        .map(|s| (s.t, f(s)))
-        .filter(|p| p.1.is_finite())
+    thin(
+        log.samples
+            .iter()
+            .map(|s| (s.t, f(s)))
+            .filter(|p| p.1.is_finite())
+            .collect(),
+    )
+}
+
+/// A line of more points than two per pixel column of the figure is cut into that many runs
+/// and each run drawn by its lowest and highest point, in time order: the line looks the same
+/// (every peak kept) without megabytes of SVG for a minute at 1 kHz.
+fn thin(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let columns = ikd_plot::WIDTH as usize;
+    if points.len() <= 2 * columns {
+        return points;
+    }
+    points
+        .chunks(points.len().div_ceil(columns))
+        .flat_map(|run| {
+            let by_value = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
+            let lowest = *run.iter().min_by(by_value).expect("a run has points");
+            let highest = *run.iter().max_by(by_value).expect("a run has points");
+            if lowest.0 <= highest.0 {
+                [lowest, highest]
+            } else {
+                [highest, lowest]
+            }
+        })
         .collect()
 }
 
@@ -330,4 +355,26 @@ pub fn write_case(
         written.push(Path::new(&log.case.name).join(name));
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::thin;
+
+    #[test]
+    fn a_long_line_is_thinned_to_its_extremes_per_column() {
+        let short: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, 0.0)).collect();
+        assert_eq!(thin(short.clone()), short);
+        // A minute at 1 kHz with one spike: two points per column, the spike kept.
+        let mut long: Vec<(f64, f64)> = (0..60_000).map(|i| (i as f64 * 1e-3, 0.0)).collect();
+        long[31_234].1 = 5.0;
+        let thinned = thin(long);
+        assert!(
+            thinned.len() <= 2 * ikd_plot::WIDTH as usize,
+            "{}",
+            thinned.len()
+        );
+        assert!(thinned.contains(&(31.234, 5.0)));
+        assert!(thinned.windows(2).all(|w| w[0].0 <= w[1].0), "time order");
+    }
 }

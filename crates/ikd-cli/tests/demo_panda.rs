@@ -2,7 +2,7 @@
 //! joint into its limit, joint-limit avoidance (a request override carried over the wire)
 //! flies the same command with no limit hit and a task error no worse than plain DLS's. The
 //! scenario is cut to 32 s, where plain DLS has been on joint 2's bound since 26.6 s: the
-//! minute of the demo writes 120 MB of 1 kHz logs.
+//! demo's minute writes a 33 MB time series per case at 1 kHz.
 
 use std::path::PathBuf;
 
