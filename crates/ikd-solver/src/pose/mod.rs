@@ -16,8 +16,9 @@
 //! 5. δq is scaled uniformly to at most [`MAX_JOINT_STEP`] per joint, then clipped into the
 //!    ranges; continuous joints are wrapped into (−π, π].
 //!
-//! An attempt that has not halved its error in [`STALL_WINDOW`] iterations, or has run
-//! `max_iterations`, is abandoned for a restart at uniform random joint positions, until
+//! An attempt whose error has not fallen below [`STALL_RATIO`] times what it was
+//! [`STALL_WINDOW`] accepted iterations before, or that has run `max_iterations`, is abandoned
+//! for a restart at uniform random joint positions, until
 //! the time budget or `max_restarts` is spent. The random sequence is seeded from the request
 //! (target and seed), so the same request gives the same answer; only a search the budget cuts
 //! short depends on the machine's speed.
@@ -36,8 +37,15 @@ pub const MAX_HALVINGS: u32 = 3;
 pub const MAX_JOINT_STEP: f64 = 1.0;
 /// Largest change of one joint in one iteration by the null-space objectives (rad or m).
 pub const MAX_NULL_STEP: f64 = 0.1;
-/// Iterations an attempt has to halve its error in before it is abandoned.
-pub const STALL_WINDOW: u32 = 10;
+/// Accepted iterations over which an attempt has to reduce its error by [`STALL_RATIO`], or
+/// be abandoned. Most abandoned attempts sit in a local minimum of the error (0.1–1), where
+/// the steps keep being accepted but gain almost nothing: a short window gives them up after
+/// a few iterations instead of the ten or twenty a longer one spends. A converging attempt
+/// gains far more than the ratio in this many accepted iterations, quadratically at the end.
+pub const STALL_WINDOW: u32 = 3;
+/// The largest error, relative to the error [`STALL_WINDOW`] accepted iterations before, of
+/// an attempt that is still making progress.
+pub const STALL_RATIO: f64 = 0.9;
 
 /// What a pose solve may spend and must reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -317,8 +325,11 @@ impl Solver {
         let mut last_norm = f64::INFINITY;
         let mut halvings = 0;
         let mut fraction = 1.0;
-        let mut window = (0, f64::INFINITY);
-        for iteration in 0..options.max_iterations {
+        // The errors of the last STALL_WINDOW accepted iterations, the oldest at
+        // `accepted % STALL_WINDOW` (none yet: infinite).
+        let mut window = [f64::INFINITY; STALL_WINDOW as usize];
+        let mut accepted = 0;
+        for _ in 0..options.max_iterations {
             if deadline.is_some_and(|d| Instant::now() >= d) {
                 return Ok(Attempt::TimedOut);
             }
@@ -341,14 +352,12 @@ impl Solver {
                 continue;
             }
             halvings = 0;
-            if iteration >= window.0 + STALL_WINDOW {
-                if norm > 0.5 * window.1 {
-                    return Ok(Attempt::Abandoned);
-                }
-                window = (iteration, norm);
-            } else if window.1 == f64::INFINITY {
-                window = (iteration, norm);
+            let oldest = &mut window[accepted % window.len()];
+            if norm > STALL_RATIO * *oldest {
+                return Ok(Attempt::Abandoned);
             }
+            *oldest = norm;
+            accepted += 1;
             last_norm = norm;
             ws.error_norm = norm;
             ws.accepted[..n].copy_from_slice(&ws.current[..n]);
