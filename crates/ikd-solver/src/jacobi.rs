@@ -122,6 +122,12 @@ impl Jacobi {
         on_kernel!(self, kernel => kernel.seed(u, v))
     }
 
+    /// Starts the next solve from Q = I, a start that depends on nothing: the solve's result
+    /// then depends on its matrix alone, as faer's does.
+    pub(crate) fn seed_identity(&mut self) {
+        on_kernel!(self, kernel => kernel.seed_identity())
+    }
+
     /// Takes the warm start from another instance of the same shape: the vectors of a matrix
     /// close to the next one.
     pub(crate) fn seed_from(&mut self, other: &Jacobi) {
@@ -274,6 +280,17 @@ impl<const L: usize> Kernel<L> {
         for (j, column) in self.q_mut().iter_mut().enumerate().take(k) {
             for (i, x) in column.iter_mut().enumerate().take(k) {
                 *x = small[(i, j)];
+            }
+        }
+        self.has_previous = false;
+    }
+
+    fn seed_identity(&mut self) {
+        let k = self.k;
+        for (j, column) in self.q_mut().iter_mut().enumerate() {
+            *column = [0.0; MAX_SHORT];
+            if j < k {
+                column[j] = 1.0;
             }
         }
         self.has_previous = false;

@@ -97,6 +97,14 @@ impl Workspace {
         self.svds.reweighted.start_cold();
         self.svds.reweighted_recent = false;
     }
+    /// Forgets the previous steps' decompositions like [`Workspace::start_cold`], the next
+    /// step's starting the Jacobi SVD from nothing ([`Svd::start_from_identity`]) instead of
+    /// running faer: what follows still depends on its own inputs alone.
+    pub fn start_from_identity(&mut self) {
+        self.svds.base.start_from_identity();
+        self.svds.reweighted.start_from_identity();
+        self.svds.reweighted_recent = false;
+    }
     /// How the steps' decompositions went (both W₀J and W(σ̂)J), e.g. how often the warm
     /// start fell back to faer.
     pub fn svd_stats(&self) -> SvdStats {

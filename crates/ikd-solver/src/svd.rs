@@ -1,5 +1,6 @@
 //! A reusable, allocation-free thin SVD of an m×n matrix: faer's bidiagonal SVD, or the
-//! warm-started Jacobi SVD of [`crate::jacobi`] with faer as its cold start and fallback.
+//! warm-started Jacobi SVD of [`crate::jacobi`] with faer as its cold start and fallback (or
+//! started from Q = I, for a result that depends on its matrix alone at Jacobi's speed).
 
 use crate::jacobi::{Build, Jacobi, Outcome};
 use dyn_stack::{MemBuffer, MemStack};
@@ -12,6 +13,9 @@ use faer::{Col, ColRef, Mat, MatRef, Par};
 /// needs 5–7, so most jumps still converge within the bound, to the same accuracy, and faster
 /// than faer. The bound caps what a hopeless start costs before the fallback.
 const MAX_SWEEPS: u32 = 6;
+/// Sweep bound of a start from Q = I ([`Svd::start_from_identity`]), which has no
+/// information to start from.
+const MAX_IDENTITY_SWEEPS: u32 = 12;
 
 /// How [`Svd::compute`] decomposes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -33,7 +37,8 @@ pub struct SvdStats {
     /// Decompositions by faer with no warm start tried (the method is Faer, or there was no
     /// previous decomposition to start from).
     pub cold: u64,
-    /// Decompositions by the warm-started Jacobi SVD.
+    /// Decompositions by the Jacobi SVD, warm-started or from Q = I
+    /// ([`Svd::start_from_identity`]).
     pub warm: u64,
     /// Warm starts abandoned for faer: not converged within the sweep bound.
     pub fallbacks: u64,
@@ -67,6 +72,8 @@ pub struct Svd {
     /// Whether `jacobi` holds the vectors of a previous decomposition of this matrix (always
     /// false without a kernel).
     warm_ready: bool,
+    /// Whether the warm start in `jacobi` is Q = I ([`Svd::start_from_identity`]).
+    from_identity: bool,
     /// Whether the factors of the last matrix given are known (the last compute succeeded).
     factors_valid: bool,
     /// Whether those factors are in `jacobi` (the last decomposition was warm) rather than in
@@ -105,6 +112,7 @@ impl Svd {
             method,
             jacobi: Jacobi::new(rows, cols),
             warm_ready: false,
+            from_identity: false,
             factors_valid: false,
             in_kernel: false,
             stats: SvdStats::default(),
@@ -126,7 +134,23 @@ impl Svd {
     /// depends on its matrix alone.
     pub fn start_cold(&mut self) {
         self.warm_ready = false;
+        self.from_identity = false;
         self.factors_valid = false;
+    }
+
+    /// Forgets the previous decomposition, like [`Svd::start_cold`], but the next warm
+    /// decomposition runs Jacobi from Q = I instead of faer: its result too depends on its
+    /// matrix alone, and from no start at all the kernel converges in 5–6 sweeps at robot
+    /// Jacobians, about 4× faster than faer at these sizes. faer if it does not converge within
+    /// its sweep bound; with the faer method, or a shape without a kernel, the same as
+    /// [`Svd::start_cold`].
+    pub fn start_from_identity(&mut self) {
+        self.start_cold();
+        if let (SvdMethod::Warm, Some(jacobi)) = (self.method, self.jacobi.as_mut()) {
+            jacobi.seed_identity();
+            self.warm_ready = true;
+            self.from_identity = true;
+        }
     }
 
     pub fn stats(&self) -> SvdStats {
@@ -160,7 +184,12 @@ impl Svd {
                     return Ok(());
                 }
                 if self.warm_ready {
-                    match jacobi.solve(MAX_SWEEPS) {
+                    let bound = match self.from_identity {
+                        true => MAX_IDENTITY_SWEEPS,
+                        false => MAX_SWEEPS,
+                    };
+                    self.from_identity = false;
+                    match jacobi.solve(bound) {
                         Outcome::Converged(sweeps) => {
                             self.in_kernel = true;
                             self.stats.warm += 1;
@@ -210,6 +239,7 @@ impl Svd {
             }
             mine.seed_from(theirs);
             self.warm_ready = true;
+            self.from_identity = false;
         }
     }
 

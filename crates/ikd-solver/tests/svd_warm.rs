@@ -338,6 +338,42 @@ fn jumps_are_exact_and_fall_back_when_the_sweep_bound_is_reached() {
 }
 
 #[test]
+fn a_start_from_identity_is_exact_and_depends_on_the_matrix_alone() {
+    let mut rng = rng(18);
+    for (m, n) in shapes() {
+        for mut warm in warm_svds(m, n) {
+            let mut faer = Svd::new(m, n, SvdMethod::Faer);
+            let first = random_matrix(m, n, &mut rng);
+            let mut answers = Vec::new();
+            // The same matrix after two unrelated histories: the same factors, bit for bit.
+            for step in 0..2 {
+                let other = random_matrix(m, n, &mut rng);
+                warm.compute(other.as_ref()).unwrap();
+                warm.start_from_identity();
+                let before = warm.stats();
+                compare(
+                    &mut warm,
+                    &mut faer,
+                    first.as_ref(),
+                    &format!("{m}×{n} from I, {step}"),
+                );
+                // By Jacobi, within its sweep bound.
+                let after = warm.stats();
+                let context = format!("{m}×{n}: {before:?} → {after:?}");
+                assert_eq!(after.warm, before.warm + 1, "{context}");
+                assert_eq!(after.fallbacks, before.fallbacks, "{context}");
+                answers.push((
+                    warm.u().to_owned(),
+                    warm.s().to_owned(),
+                    warm.v().to_owned(),
+                ));
+            }
+            assert_eq!(answers[0], answers[1], "{m}×{n}");
+        }
+    }
+}
+
+#[test]
 fn extreme_scales() {
     let mut rng = rng(16);
     for (m, n) in [(6, 6), (6, 7), (7, 6)] {

@@ -20,8 +20,9 @@
 //! [`STALL_WINDOW`] accepted iterations before, or that has run `max_iterations`, is abandoned
 //! for a restart at uniform random joint positions, until
 //! the time budget or `max_restarts` is spent. The random sequence is seeded from the request
-//! (target and seed), so the same request gives the same answer; only a search the budget cuts
-//! short depends on the machine's speed.
+//! (target and seed), and each attempt starts its Jacobi SVD from Q = I instead of from the
+//! decompositions before it ([`Workspace::start_from_identity`]), so the same request gives
+//! the same answer; only a search the budget cuts short depends on the machine's speed.
 
 mod random;
 
@@ -286,9 +287,6 @@ impl Solver {
             None => self.write_middle_of_ranges(&mut ws.current[..n]),
         }
         let mut random = SplitMix64::from_words(request_words(&target, request.seed));
-        // The warm SVD starts from the last decomposition: a solve must not depend on the
-        // solves before it.
-        ws.step.start_cold();
         ws.report.iterations = 0;
         ws.report.restarts = 0;
         ws.report.position_error = f64::INFINITY;
@@ -322,6 +320,9 @@ impl Solver {
         deadline: Option<Instant>,
     ) -> Result<Attempt, SolveError> {
         let n = self.joints();
+        // The warm SVD would start from the last decomposition: a solve must not depend on the
+        // solves before it, and the last attempt's q is unrelated to this one's.
+        ws.step.start_from_identity();
         let mut last_norm = f64::INFINITY;
         let mut halvings = 0;
         let mut fraction = 1.0;
