@@ -6,7 +6,7 @@
 //!    task's components is the step's δx, and its linear and angular norms are the position
 //!    and rotation errors: below the tolerance, the attempt has converged;
 //! 2. if the error grew since the last accepted q, go back and take half the last δq
-//!    (at most [`MAX_HALVINGS`] times in a row): the step-size control;
+//!    (at most [`MAX_HALVINGS`] halvings in a row): the step-size control;
 //! 3. otherwise accept q and step: the SVD of W₀J, σ̂, the singular-region λ and W, δq in
 //!    SVD form, as in a served step; so iterations cross singular configurations damped
 //!    instead of taking the pseudo-inverse's huge steps;
@@ -32,8 +32,11 @@ use random::SplitMix64;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
-/// Most halvings of one step before a worse q is accepted anyway (1/8 of the step).
-pub const MAX_HALVINGS: u32 = 3;
+/// Most halvings of one step before a worse q is accepted anyway (half the step). Each
+/// halving is an iteration (FK and J at the trial q); where half the step does not reduce the
+/// error either, further halvings mostly cost iterations, and the next step, taken from the
+/// accepted q, is the better correction.
+pub const MAX_HALVINGS: u32 = 1;
 /// Largest change of one joint in one iteration (rad or m), or half its range if smaller.
 pub const MAX_JOINT_STEP: f64 = 1.0;
 /// Largest change of one joint in one iteration by the null-space objectives (rad or m).
