@@ -91,15 +91,16 @@ impl Workspace {
         self.svds.reweighted.set_method(method);
     }
     /// Forgets the previous steps' decompositions: the next step starts cold (faer), so that
-    /// what follows depends on its own inputs alone (pose IK's determinism).
+    /// what follows depends on its own inputs alone.
     pub fn start_cold(&mut self) {
         self.svds.base.start_cold();
         self.svds.reweighted.start_cold();
         self.svds.reweighted_recent = false;
     }
-    /// Forgets the previous steps' decompositions like [`Workspace::start_cold`], the next
-    /// step's starting the Jacobi SVD from nothing ([`Svd::start_from_identity`]) instead of
-    /// running faer: what follows still depends on its own inputs alone.
+    /// Forgets the previous steps' decompositions like [`Workspace::start_cold`], but the next
+    /// step starts the Jacobi SVD from nothing ([`Svd::start_from_identity`]) instead of
+    /// running faer: what follows depends on its own inputs alone, at Jacobi's cost (pose IK's
+    /// determinism).
     pub fn start_from_identity(&mut self) {
         self.svds.base.start_from_identity();
         self.svds.reweighted.start_from_identity();
