@@ -23,8 +23,9 @@
 //! not leave the others' pose requests waiting while workers idle.
 //!
 //! Each worker keeps a `PoseWorkspace` per instance, made when it starts: a solve then
-//! allocates nothing (and starts cold, so the same request gives the same answer bit for bit,
-//! an in-process solve's, whatever was solved before). iceoryx2's request-response allocates
+//! allocates nothing (and starts its SVD from Q = I, not from the solves before, so the same
+//! request gives the same answer bit for bit, an in-process solve's, whatever was solved
+//! before). iceoryx2's request-response allocates
 //! twice per exchange (upstream issue #101: the intake's receive, the worker's loan), on these
 //! threads only; the serving thread allocates nothing for pose requests and never sees them
 //! (`tests/server_hot_path_alloc.rs` counts both).
