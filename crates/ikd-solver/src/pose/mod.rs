@@ -6,7 +6,7 @@
 //!    task's components is the step's δx, and its linear and angular norms are the position
 //!    and rotation errors: below the tolerance, the attempt has converged;
 //! 2. if the error grew since the last accepted q, go back and take half the last δq
-//!    (at most [`MAX_HALVINGS`] times in a row): the step-size control;
+//!    (at most [`MAX_HALVINGS`] halvings in a row): the step-size control;
 //! 3. otherwise accept q and step: the SVD of W₀J, σ̂, the singular-region λ and W, δq in
 //!    SVD form, as in a served step; so iterations cross singular configurations damped
 //!    instead of taking the pseudo-inverse's huge steps;
@@ -16,11 +16,13 @@
 //! 5. δq is scaled uniformly to at most [`MAX_JOINT_STEP`] per joint, then clipped into the
 //!    ranges; continuous joints are wrapped into (−π, π].
 //!
-//! An attempt that has not halved its error in [`STALL_WINDOW`] iterations, or has run
-//! `max_iterations`, is abandoned for a restart at uniform random joint positions, until
+//! An attempt whose error has not fallen below [`STALL_RATIO`] times what it was
+//! [`STALL_WINDOW`] accepted iterations before, or that has run `max_iterations`, is abandoned
+//! for a restart at uniform random joint positions, until
 //! the time budget or `max_restarts` is spent. The random sequence is seeded from the request
-//! (target and seed), so the same request gives the same answer; only a search the budget cuts
-//! short depends on the machine's speed.
+//! (target and seed), and each attempt starts its Jacobi SVD from Q = I instead of from the
+//! decompositions before it ([`Workspace::start_from_identity`]), so the same request gives
+//! the same answer; only a search the budget cuts short depends on the machine's speed.
 
 mod random;
 
@@ -30,14 +32,24 @@ use random::SplitMix64;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
-/// Most halvings of one step before a worse q is accepted anyway (1/8 of the step).
-pub const MAX_HALVINGS: u32 = 3;
+/// Most halvings of one step before a worse q is accepted anyway (half the step). Each
+/// halving is an iteration (FK and J at the trial q); where half the step does not reduce the
+/// error either, further halvings mostly cost iterations, and the next step, taken from the
+/// accepted q, is the better correction.
+pub const MAX_HALVINGS: u32 = 1;
 /// Largest change of one joint in one iteration (rad or m), or half its range if smaller.
 pub const MAX_JOINT_STEP: f64 = 1.0;
 /// Largest change of one joint in one iteration by the null-space objectives (rad or m).
 pub const MAX_NULL_STEP: f64 = 0.1;
-/// Iterations an attempt has to halve its error in before it is abandoned.
-pub const STALL_WINDOW: u32 = 10;
+/// Accepted iterations over which an attempt has to reduce its error by [`STALL_RATIO`], or
+/// be abandoned. Most abandoned attempts sit in a local minimum of the error (0.1–1), where
+/// the steps keep being accepted but gain almost nothing: a short window gives them up after
+/// a few iterations instead of the ten or twenty a longer one spends. A converging attempt
+/// gains far more than the ratio in this many accepted iterations, quadratically at the end.
+pub const STALL_WINDOW: u32 = 3;
+/// The largest error, relative to the error [`STALL_WINDOW`] accepted iterations before, of
+/// an attempt that is still making progress.
+pub const STALL_RATIO: f64 = 0.9;
 
 /// What a pose solve may spend and must reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,9 +290,6 @@ impl Solver {
             None => self.write_middle_of_ranges(&mut ws.current[..n]),
         }
         let mut random = SplitMix64::from_words(request_words(&target, request.seed));
-        // The warm SVD starts from the last decomposition: a solve must not depend on the
-        // solves before it.
-        ws.step.start_cold();
         ws.report.iterations = 0;
         ws.report.restarts = 0;
         ws.report.position_error = f64::INFINITY;
@@ -314,11 +323,17 @@ impl Solver {
         deadline: Option<Instant>,
     ) -> Result<Attempt, SolveError> {
         let n = self.joints();
+        // The warm SVD would start from the last decomposition: a solve must not depend on the
+        // solves before it, and the last attempt's q is unrelated to this one's.
+        ws.step.start_from_identity();
         let mut last_norm = f64::INFINITY;
         let mut halvings = 0;
         let mut fraction = 1.0;
-        let mut window = (0, f64::INFINITY);
-        for iteration in 0..options.max_iterations {
+        // The errors of the last STALL_WINDOW accepted iterations, the oldest at
+        // `accepted % STALL_WINDOW` (none yet: infinite).
+        let mut window = [f64::INFINITY; STALL_WINDOW as usize];
+        let mut accepted = 0;
+        for _ in 0..options.max_iterations {
             if deadline.is_some_and(|d| Instant::now() >= d) {
                 return Ok(Attempt::TimedOut);
             }
@@ -341,14 +356,12 @@ impl Solver {
                 continue;
             }
             halvings = 0;
-            if iteration >= window.0 + STALL_WINDOW {
-                if norm > 0.5 * window.1 {
-                    return Ok(Attempt::Abandoned);
-                }
-                window = (iteration, norm);
-            } else if window.1 == f64::INFINITY {
-                window = (iteration, norm);
+            let oldest = &mut window[accepted % window.len()];
+            if norm > STALL_RATIO * *oldest {
+                return Ok(Attempt::Abandoned);
             }
+            *oldest = norm;
+            accepted += 1;
             last_norm = norm;
             ws.error_norm = norm;
             ws.accepted[..n].copy_from_slice(&ws.current[..n]);
