@@ -305,7 +305,8 @@ impl Solver {
                 }
                 Attempt::Abandoned => {
                     ws.report.restarts += 1;
-                    self.random_q(&mut random, &mut ws.current[..n]);
+                    let margin = restart_margin(settings);
+                    self.random_q(&mut random, margin, &mut ws.current[..n]);
                 }
             }
         };
@@ -496,14 +497,35 @@ impl Solver {
         }
     }
 
-    /// Uniform random joint positions within the ranges; (−π, π] for a continuous joint.
-    fn random_q(&self, random: &mut SplitMix64, q: &mut [f64]) {
+    /// Uniform random joint positions within the ranges, `margin` (a fraction of each range)
+    /// away from either bound; (−π, π] for a continuous joint.
+    fn random_q(&self, random: &mut SplitMix64, margin: f64, q: &mut [f64]) {
         for (q, limit) in q.iter_mut().zip(self.limits().joints()) {
-            let (lower, upper) = limit.position.unwrap_or((-PI, PI));
+            let (lower, upper) = match limit.position {
+                Some((lower, upper)) => {
+                    let inset = margin * (upper - lower);
+                    (lower + inset, upper - inset)
+                }
+                None => (-PI, PI),
+            };
             *q = (lower + random.unit() * (upper - lower)).clamp(lower, upper);
         }
     }
 }
+
+/// How far from the bounds restarts are drawn, as a fraction of each range: with limit
+/// avoidance on, restarts prefer configurations away from the limits (the middle 80 %, where
+/// the barrier's gradient is under 3 per half-range); otherwise the whole range.
+fn restart_margin(settings: &StepSettings) -> f64 {
+    if settings.redundancy.limit_avoidance > 0.0 {
+        RESTART_MARGIN
+    } else {
+        0.0
+    }
+}
+
+/// The restarts' margin from each bound with limit avoidance on.
+pub const RESTART_MARGIN: f64 = 0.1;
 
 /// Joints at a bound (within round-off) whose δq points further out (bit j).
 fn pushing_out_of_range(limits: &JointLimits, q: &[f64], dq: &[f64]) -> u32 {
@@ -545,6 +567,36 @@ fn request_words<'a>(target: &'a Pose, seed: Option<&'a [f64]>) -> impl Iterator
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn restarts_keep_their_margin_from_the_bounds() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/irb2000/irb2000.urdf"
+        );
+        let chain = ikd_model::load_chain(std::path::Path::new(path), &Default::default()).unwrap();
+        let limits = JointLimits::from_chain(&chain);
+        let solver = Solver::new(chain, ikd_model::Task::full_base(), limits.clone()).unwrap();
+        let mut random = SplitMix64::from_words([3]);
+        let mut q = [0.0; 6];
+        for margin in [0.0, RESTART_MARGIN] {
+            let mut lowest = f64::INFINITY;
+            for _ in 0..2000 {
+                solver.random_q(&mut random, margin, &mut q);
+                for (x, l) in q.iter().zip(limits.joints()) {
+                    let (lo, hi) = l.position.unwrap();
+                    let offset = (x - lo).min(hi - x) / (hi - lo);
+                    assert!(
+                        offset >= margin - 1e-12,
+                        "{x} in [{lo}, {hi}], margin {margin}"
+                    );
+                    lowest = lowest.min(offset);
+                }
+            }
+            // The whole allowed interval is used: its edge is approached.
+            assert!(lowest < margin + 0.001, "{lowest}");
+        }
+    }
 
     #[test]
     fn wrap_lands_in_the_half_open_interval() {
