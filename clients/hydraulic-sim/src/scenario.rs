@@ -625,7 +625,7 @@ impl Checker<'_> {
             Some(p) => Some(Posture {
                 q_rest: self.per_joint(
                     p,
-                    ikd_profile::mid_range(self.robot.solver().limits()),
+                    self.robot.solver().limits().middle(),
                     &format!("{key}.posture"),
                 )?,
                 gain: s.posture_gain.unwrap_or(1.0),

@@ -11,7 +11,7 @@ use crate::stages::StagedStep;
 use crate::stats::{ratio, Summary};
 use crate::trajectory::{self, Scenario, Step, Sweep};
 use ikd_profile::Robot;
-use ikd_solver::{Posture, StepInput, StepSettings, SvdMethod, Workspace, MAX_JOINTS};
+use ikd_solver::{Posture, StepInput, StepSettings, SvdMethod, Workspace};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -117,8 +117,7 @@ fn step_with(
 /// towards the middle of the ranges, gain 1 each (their cost does not depend on the gains).
 fn null_space_settings(robot: &Robot) -> StepSettings {
     let solver = robot.solver();
-    let mut q_rest = [0.0; MAX_JOINTS];
-    q_rest[..solver.joints()].copy_from_slice(&solver.middle_of_ranges());
+    let q_rest = solver.limits().middle();
     let mut settings = *robot.defaults();
     settings.redundancy.limit_avoidance = 1.0;
     settings.redundancy.posture = Some(Posture { q_rest, gain: 1.0 });

@@ -9,4 +9,4 @@ mod robot;
 
 pub use error::ProfileError;
 pub use file::{LimitOverride, ProfileFile, SolverSection};
-pub use robot::{by_joint_name, discover, mid_range, Robot, RobotSource, PROFILE_FILE};
+pub use robot::{by_joint_name, discover, Robot, RobotSource, PROFILE_FILE};

@@ -400,7 +400,7 @@ impl Builder<'_> {
             }
             None => None,
             Some(values) => Some(Posture {
-                q_rest: per_joint("posture", values, mid_range(limits))?,
+                q_rest: per_joint("posture", values, limits.middle())?,
                 gain: section.posture_gain.unwrap_or(1.0),
             }),
         };
@@ -479,16 +479,4 @@ pub fn by_joint_name<'a>(
         vector[index] = value;
     }
     Ok(vector)
-}
-
-/// The middle of each joint's range (0 for a joint without one, e.g. a continuous joint):
-/// where a posture target leaves the joints it does not name.
-pub fn mid_range(limits: &JointLimits) -> [f64; MAX_JOINTS] {
-    let mut middle = [0.0; MAX_JOINTS];
-    for (m, limit) in middle.iter_mut().zip(limits.joints()) {
-        *m = limit
-            .position
-            .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
-    }
-    middle
 }

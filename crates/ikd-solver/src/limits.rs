@@ -1,4 +1,4 @@
-use crate::SolveError;
+use crate::{SolveError, MAX_JOINTS};
 use ikd_model::Chain;
 
 /// Position range and speed limit of one joint variable.
@@ -44,6 +44,19 @@ impl JointLimits {
 
     pub fn joints_mut(&mut self) -> &mut [JointLimit] {
         &mut self.joints
+    }
+
+    /// The middle of each joint's range (0 for a joint without one, a continuous joint), the
+    /// first n entries; the rest 0. Pose IK's default seed, and where a posture leaves the
+    /// joints it does not name.
+    pub fn middle(&self) -> [f64; MAX_JOINTS] {
+        let mut middle = [0.0; MAX_JOINTS];
+        for (m, limit) in middle.iter_mut().zip(&self.joints) {
+            *m = limit
+                .position
+                .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
+        }
+        middle
     }
 
     /// Refuses a q outside a joint's range (by more than a 1e-9 slack). The error gives the

@@ -164,11 +164,10 @@ impl Solve<'_> {
         };
         let mut settings = self.settings;
         if self.near_seed {
-            let start = match seed {
-                Some(seed) => seed.to_vec(),
-                None => solver.middle_of_ranges(),
-            };
-            settings.redundancy.posture = Some(posture(&start, solver.joints(), "the seed")?);
+            let n = solver.joints();
+            let middle = solver.limits().middle();
+            let start = seed.unwrap_or(&middle[..n]);
+            settings.redundancy.posture = Some(posture(start, n, "the seed")?);
         }
         match solver.solve_pose(&mut self.workspace, &request, &settings) {
             Ok(report) => Ok(*report),

@@ -287,7 +287,7 @@ impl Solver {
         let n = self.joints();
         match request.seed {
             Some(seed) => ws.current[..n].copy_from_slice(seed),
-            None => self.write_middle_of_ranges(&mut ws.current[..n]),
+            None => ws.current[..n].copy_from_slice(&self.limits().middle()[..n]),
         }
         let mut random = SplitMix64::from_words(request_words(&target, request.seed));
         ws.report.iterations = 0;
@@ -410,9 +410,6 @@ impl Solver {
                 ws.step.task_jacobian.col_as_slice_mut(j).fill(0.0);
             }
             self.solve_for_error(ws, settings)?;
-            for j in (0..n).filter(|j| locked & (1 << j) != 0) {
-                ws.step.report.dq[j] = 0.0;
-            }
         }
         let dq = &mut ws.dq[..n];
         // The null-space part is limited on its own, to MAX_NULL_STEP and to the error's norm:
@@ -479,21 +476,6 @@ impl Solver {
             if ws.wrappable & (1 << j) != 0 {
                 *q = wrap(*q);
             }
-        }
-    }
-
-    /// The middle of each joint's range (0 for a continuous joint): pose IK's default seed.
-    pub fn middle_of_ranges(&self) -> Vec<f64> {
-        let mut q = vec![0.0; self.joints()];
-        self.write_middle_of_ranges(&mut q);
-        q
-    }
-
-    fn write_middle_of_ranges(&self, q: &mut [f64]) {
-        for (q, limit) in q.iter_mut().zip(self.limits().joints()) {
-            *q = limit
-                .position
-                .map_or(0.0, |(lower, upper)| 0.5 * (lower + upper));
         }
     }
 
