@@ -156,7 +156,7 @@ pub fn run(job: &Job) -> anyhow::Result<Outcome> {
             job.instances.len()
         );
     }
-    let robot = robots::load(&job.robot, &job.robots_dir)?;
+    let robot = robots::load(&job.robot, &job.robots_dir, &Default::default())?;
     let path = trajectory::build(&robot, Scenario::Path, PATH_STEPS)?.steps;
     let requests = path
         .iter()

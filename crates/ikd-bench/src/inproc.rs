@@ -4,7 +4,9 @@
 //! configuration before moving to the next, so noise from the shared cores lands on all of
 //! them alike and the ratios compare like with like.
 
+use crate::floor::{self, CholeskyFloor};
 use crate::interrupt;
+use crate::kdl::{self, KdlPeer};
 use crate::peer::{self, Peer};
 use crate::progress;
 use crate::stages::StagedStep;
@@ -47,6 +49,10 @@ pub struct Agreement {
     pub dq_max_rel: f64,
     /// Largest ‖δq_staged − δq_step‖∞: the stages called one by one do what the step does.
     pub staged_dq_max_abs: f64,
+    /// Largest ‖δq_ikd − δq_KDL‖∞ / max(‖δq_ikd‖∞, 1e-9) over the configurations outside the
+    /// singular region where ikd's step was not limited: both are then the pseudo-inverse
+    /// step (KDL damps only singular values below ε, ikd all of them, inside the region).
+    pub kdl_dq_max_rel_outside_region: Option<f64>,
 }
 
 /// How the warm-started SVD of the default step fared (from `Workspace::svd_stats`).
@@ -62,6 +68,8 @@ pub struct WarmStart {
 #[derive(Debug, Clone, Serialize)]
 pub struct StepResult {
     pub robot: String,
+    /// Whether the robot is an arm of the real-robot corpus (example-robot-data).
+    pub corpus: bool,
     pub scenario: Scenario,
     /// Task rows m × joints n.
     pub shape: String,
@@ -79,6 +87,18 @@ pub struct StepResult {
     pub speedup_vs_peer: Option<f64>,
     /// Peer Jacobian median / ikd stage-1 median.
     pub jacobian_speedup_vs_peer: Option<f64>,
+    /// The step's p99 over its median.
+    pub p99_over_median: Option<f64>,
+    /// The Cholesky floor's step (see `floor`).
+    pub floor_step: Summary,
+    /// ikd's step median over the floor's (≥ 1: how far above the floor the exact step is).
+    pub step_over_floor: Option<f64>,
+    /// KDL's `ChainIkSolverVel_wdls` step, where this build and this robot have one.
+    pub kdl_step: Option<Summary>,
+    /// KDL median / ikd median (> 1: ikd is faster).
+    pub speedup_vs_kdl: Option<f64>,
+    /// Why there is no KDL column for this robot.
+    pub kdl_missing: Option<String>,
     pub step: Summary,
     /// `Solver::step` with faer's SVD every step (`SvdMethod::Faer`).
     pub step_faer_svd: Summary,
@@ -141,10 +161,12 @@ struct Subjects<'r> {
     null_space: Workspace,
     null_space_settings: StepSettings,
     peer: &'r Peer,
+    floor: CholeskyFloor<'r>,
+    kdl: Option<KdlPeer>,
 }
 
 impl<'r> Subjects<'r> {
-    fn new(robot: &'r Robot, peer: &'r Peer) -> Self {
+    fn new(robot: &'r Robot, peer: &'r Peer, kdl: Option<KdlPeer>) -> Self {
         let solver = robot.solver();
         let mut faer = solver.workspace();
         faer.set_svd_method(SvdMethod::Faer);
@@ -156,6 +178,8 @@ impl<'r> Subjects<'r> {
             null_space: solver.workspace(),
             null_space_settings: null_space_settings(robot),
             peer,
+            floor: CholeskyFloor::new(robot),
+            kdl,
         }
     }
 
@@ -165,6 +189,7 @@ impl<'r> Subjects<'r> {
             jacobian_max_abs: 0.0,
             dq_max_rel: 0.0,
             staged_dq_max_abs: 0.0,
+            kdl_dq_max_rel_outside_region: None,
         };
         let mut in_region = 0usize;
         let dt = self.robot.dt();
@@ -189,6 +214,13 @@ impl<'r> Subjects<'r> {
             a.dq_max_rel = a
                 .dq_max_rel
                 .max(max_abs_diff(dq.iter().copied(), peer_dq.into_iter()) / scale);
+            let plain = !(report.in_singular_region || report.scaled || report.clipped);
+            if let (true, Some(kdl)) = (plain, self.kdl.as_mut()) {
+                let difference =
+                    max_abs_diff(dq.iter().copied(), kdl.step(&s.q, &s.dx)?.iter().copied());
+                let worst = a.kdl_dq_max_rel_outside_region.get_or_insert(0.0);
+                *worst = worst.max(difference / scale);
+            }
             let peer_j = self.peer.jacobian(&s.q)?;
             let ikd_j = self.warm.geometric_jacobian();
             let ikd_entries = (0..ikd_j.ncols()).flat_map(|c| (0..6).map(move |r| ikd_j[(r, c)]));
@@ -211,6 +243,8 @@ struct Samples {
     step_null_space: Vec<u64>,
     peer_step: Vec<u64>,
     peer_jacobian: Vec<u64>,
+    floor: Vec<u64>,
+    kdl: Vec<u64>,
 }
 
 impl Samples {
@@ -225,6 +259,8 @@ impl Samples {
             step_null_space: v(),
             peer_step: v(),
             peer_jacobian: v(),
+            floor: v(),
+            kdl: v(),
         }
     }
 }
@@ -254,28 +290,45 @@ fn measure(subjects: &mut Subjects<'_>, steps: &[Step], passes: usize) -> anyhow
             let start = Instant::now();
             std::hint::black_box(subjects.peer.jacobian(&s.q)?);
             out.peer_jacobian.push(since(start));
+            let start = Instant::now();
+            std::hint::black_box(subjects.floor.step(&s.q, &s.dx, dt));
+            out.floor.push(since(start));
+            if let Some(kdl) = subjects.kdl.as_mut() {
+                let start = Instant::now();
+                std::hint::black_box(kdl.step(&s.q, &s.dx)?);
+                out.kdl.push(since(start));
+            }
         }
     }
     Ok(out)
 }
 
-/// Runs one robot through both scenarios.
-pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResult>> {
+/// Runs one robot through both scenarios; its rows are named `label`, and `corpus` says
+/// whether it is an arm of the real-robot corpus.
+pub fn run_robot(
+    robot: &Robot,
+    label: &str,
+    corpus: bool,
+    options: Options,
+) -> anyhow::Result<Vec<StepResult>> {
     let peer = Peer::new(robot)?;
     let shape = format!("{}x{}", robot.solver().rows(), robot.solver().joints());
     let mut results = Vec::new();
     for scenario in Scenario::ALL {
         interrupt::check()?;
         progress(format!(
-            "in-process: {} {} ({shape}), {} steps x {} passes",
-            robot.name(),
+            "in-process: {label} {} ({shape}), {} steps x {} passes",
             scenario.as_str(),
             options.steps,
             options.passes
         ));
         let trajectory = trajectory::build(robot, scenario, options.steps)?;
         let steps = trajectory.steps;
-        let mut subjects = Subjects::new(robot, &peer);
+        let (kdl, kdl_missing) = match KdlPeer::new(robot) {
+            Ok(kdl) => (Some(kdl), None),
+            Err(why) => (None, Some(why)),
+        };
+        let mut subjects = Subjects::new(robot, &peer, kdl);
         let (agreement, in_region_fraction) = subjects.check(&steps)?;
         let before = subjects.warm.svd_stats();
         let mut samples = measure(&mut subjects, &steps, options.passes)?;
@@ -286,8 +339,14 @@ pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResu
         let jacobian = Summary::of(&mut samples.jacobian);
         let peer_jacobian = Summary::of(&mut samples.peer_jacobian);
         let step_null_space = Summary::of(&mut samples.step_null_space);
+        let floor_step = Summary::of(&mut samples.floor);
+        let kdl_step = subjects
+            .kdl
+            .is_some()
+            .then(|| Summary::of(&mut samples.kdl));
         results.push(StepResult {
-            robot: robot.name().to_string(),
+            robot: label.to_string(),
+            corpus,
             scenario,
             shape: shape.clone(),
             configurations: steps.len(),
@@ -298,6 +357,12 @@ pub fn run_robot(robot: &Robot, options: Options) -> anyhow::Result<Vec<StepResu
             peer_median_ns: peer_step.p50_ns,
             speedup_vs_peer: ratio(peer_step.p50_ns, step.p50_ns),
             jacobian_speedup_vs_peer: ratio(peer_jacobian.p50_ns, jacobian.p50_ns),
+            p99_over_median: ratio(step.p99_ns, step.p50_ns),
+            step_over_floor: ratio(step.p50_ns, floor_step.p50_ns),
+            floor_step,
+            speedup_vs_kdl: kdl_step.as_ref().and_then(|k| ratio(k.p50_ns, step.p50_ns)),
+            kdl_step,
+            kdl_missing,
             step,
             step_faer_svd: Summary::of(&mut samples.step_faer),
             null_space_cost: ratio(step_null_space.p50_ns, step.p50_ns),
@@ -330,5 +395,7 @@ pub fn methods() -> serde_json::Value {
         "ikd_stages": "the solver's stages that Solver::step runs, called in its order on a workspace of their own, input check untimed: Solver::evaluate | Solver::decompose + Solver::decompose_reweighted | Solver::policy + solve + limit + report",
         "peer_step": peer::STEP_METHOD,
         "peer_jacobian": peer::JACOBIAN_METHOD,
+        "cholesky_floor": floor::METHOD,
+        "kdl_step": kdl::METHOD,
     })
 }

@@ -1,5 +1,5 @@
-//! The ikd benchmark suite (`ikd bench`): the in-process step by stage against a peer (openrr's
-//! `k`), round trips over iceoryx2 from separate client processes, many robots served by
+//! The ikd benchmark suite (`ikd bench`): the in-process step by stage against peers (openrr's
+//! `k`, Orocos KDL with the `kdl` feature) and a Cholesky floor, round trips over iceoryx2 from separate client processes, many robots served by
 //! one server, and pose IK on random reachable targets against k's IK solver. Results go to
 //! a JSON file, a markdown table and SVG plots; `docs/performance.md` explains every number.
 //!
@@ -8,10 +8,12 @@
 
 pub mod churn;
 pub mod client_role;
+mod floor;
 pub mod ik;
 pub mod inproc;
 mod interrupt;
 pub mod ipc;
+mod kdl;
 pub mod machine;
 pub mod multi;
 mod peer;

@@ -41,6 +41,12 @@ impl Results {
         if !self.step.is_empty() {
             out.push_str(&step_table(self));
         }
+        if let Some(why) = &self.step_corpus_skipped {
+            let _ = writeln!(
+                out,
+                "In-process: the corpus arms were not stepped: {why}.\n"
+            );
+        }
         if !self.ik.rows.is_empty() || self.ik.corpus_skipped.is_some() {
             out.push_str(&ik_table(self));
         }
@@ -326,6 +332,42 @@ fn targets_table(r: &Results) -> String {
     out
 }
 
+/// The exact step against the peers measured in the same run and against the Cholesky floor:
+/// the ratios that carry from one host to another where absolute times do not.
+fn ratio_table(r: &Results) -> String {
+    let mut out = String::from(
+        "\n#### The step against its peers and the floor, medians of the same run\n\n\
+         | robot | path | step p50 (µs) | p99 / p50 | Cholesky floor p50 (µs) | step / floor | k p50 (µs) | k / step | KDL wdls p50 (µs) | KDL / step |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut missing = Vec::new();
+    for s in &r.step {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.robot,
+            s.scenario.as_str(),
+            us(s.median_ns),
+            times(s.p99_over_median),
+            us(s.floor_step.p50_ns),
+            times(s.step_over_floor),
+            us(s.peer_median_ns),
+            times(s.speedup_vs_peer),
+            s.kdl_step.as_ref().map_or("–".into(), |k| us(k.p50_ns)),
+            times(s.speedup_vs_kdl),
+        );
+        if let Some(why) = &s.kdl_missing {
+            if !missing.iter().any(|(robot, _)| *robot == s.robot) {
+                missing.push((s.robot.clone(), why.clone()));
+            }
+        }
+    }
+    for (robot, why) in missing {
+        let _ = writeln!(out, "\nNo KDL column for {robot}: {why}.");
+    }
+    out
+}
+
 fn step_table(r: &Results) -> String {
     let mut out = String::from(
         "### In-process step (µs)\n\n\
@@ -354,11 +396,12 @@ fn step_table(r: &Results) -> String {
             times(s.jacobian_speedup_vs_peer),
         );
     }
+    out.push_str(&ratio_table(r));
     out.push_str("\nAgreement with the peer (untimed pass over every configuration):\n\n");
     for s in &r.step {
         let _ = writeln!(
             out,
-            "- {} {}{}: max |J_ikd − J_k| = {:.1e}, max relative δq difference = {:.1e}, staged vs step δq = {:.1e}; warm starts {} (fallbacks {}, cold {}, {:.2} sweeps each)",
+            "- {} {}{}: max |J_ikd − J_k| = {:.1e}, max relative δq difference = {:.1e}, staged vs step δq = {:.1e}{}; warm starts {} (fallbacks {}, cold {}, {:.2} sweeps each)",
             s.robot,
             s.scenario.as_str(),
             s.sweep
@@ -367,6 +410,11 @@ fn step_table(r: &Results) -> String {
             s.agreement.jacobian_max_abs,
             s.agreement.dq_max_rel,
             s.agreement.staged_dq_max_abs,
+            s.agreement
+                .kdl_dq_max_rel_outside_region
+                .map_or(String::new(), |d| format!(
+                    ", KDL's δq outside the region: max relative difference {d:.1e}"
+                )),
             s.warm_start.warm,
             s.warm_start.fallbacks,
             s.warm_start.cold,

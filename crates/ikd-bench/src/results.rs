@@ -23,6 +23,8 @@ pub struct Results {
     /// What each timed quantity contains.
     pub methods: serde_json::Value,
     pub step: Vec<StepResult>,
+    /// Why the in-process section, asked to, did not step the corpus arms.
+    pub step_corpus_skipped: Option<String>,
     pub ipc: Vec<IpcResult>,
     /// Many robots, staggered ticks (the targets' case).
     pub multi: Vec<MultiResult>,

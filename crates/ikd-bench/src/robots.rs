@@ -6,18 +6,18 @@ use ikd_model::ChainSpec;
 use ikd_profile::{Robot, PROFILE_FILE};
 use std::path::Path;
 
-/// `spec` is a profile name under `robots_dir` (or anything [`Robot::resolve`] takes). A
-/// robot folder that has a URDF but no profile yet (`<dir>/<name>/<name>.urdf`) is loaded as
-/// a bare URDF with the default settings, so the suite runs before every profile exists.
-pub fn load(spec: &str, robots_dir: &Path) -> anyhow::Result<Robot> {
+/// `spec` is a profile name under `robots_dir` (or anything [`Robot::resolve`] takes, a URDF
+/// file with the chain between `chain`'s ends among them). A robot folder that has a URDF but
+/// no profile yet (`<dir>/<name>/<name>.urdf`) is loaded as a bare URDF with the default
+/// settings, so the suite runs before every profile exists.
+pub fn load(spec: &str, robots_dir: &Path, chain: &ChainSpec) -> anyhow::Result<Robot> {
     let folder = robots_dir.join(spec);
     let bare_urdf = folder.join(format!("{spec}.urdf"));
     if !folder.join(PROFILE_FILE).is_file() && bare_urdf.is_file() {
-        return Robot::from_urdf(&bare_urdf, &ChainSpec::default())
+        return Robot::from_urdf(&bare_urdf, chain)
             .with_context(|| format!("loading {}", bare_urdf.display()));
     }
-    Robot::resolve(spec, robots_dir, &ChainSpec::default())
-        .with_context(|| format!("loading robot '{spec}'"))
+    Robot::resolve(spec, robots_dir, chain).with_context(|| format!("loading robot '{spec}'"))
 }
 
 /// The middle of each range: where a solve without a seed starts.

@@ -7,6 +7,7 @@ use crate::results::Results;
 use crate::served::{self, Launcher};
 use crate::{ik, inproc, ipc, multi, plots, progress, python, report, robots, targets};
 use anyhow::{bail, Context};
+use ikd_model::ChainSpec;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -48,6 +49,12 @@ pub struct Options {
     pub robots_dir: PathBuf,
     /// Robots for the in-process section (profile names or URDF paths).
     pub robots: Vec<String>,
+    /// The chain ends of the robots given as URDF files (default: the URDF's root and its
+    /// one leaf).
+    pub chain: ChainSpec,
+    /// Whether the in-process section also steps the corpus arms of
+    /// [`ik::arms::STEP_ARMS`] (found as the IK section finds the corpus).
+    pub corpus_arms: bool,
     /// The robot the IPC and many-robot sections serve.
     pub served_robot: String,
     pub out_dir: PathBuf,
@@ -137,11 +144,26 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
     std::fs::create_dir_all(&options.out_dir)
         .with_context(|| format!("creating {}", options.out_dir.display()))?;
     let plan = Plan::new(options.quick, options.duration);
-    let mut step = Vec::new();
+    let (mut step, mut step_corpus_skipped) = (Vec::new(), None);
     if options.sections.inproc {
         for spec in &options.robots {
-            let robot = robots::load(spec, &options.robots_dir)?;
-            step.extend(inproc::run_robot(&robot, plan.inproc)?);
+            let robot = robots::load(spec, &options.robots_dir, &options.chain)?;
+            step.extend(inproc::run_robot(&robot, robot.name(), false, plan.inproc)?);
+        }
+        if options.corpus_arms {
+            match ik::arms::locate_corpus(&options.robots_dir, options.corpus.as_deref()) {
+                Ok(dir) => {
+                    for label in ik::arms::STEP_ARMS {
+                        let arm = ik::arms::by_label(label).context("a corpus arm of ARMS")?;
+                        let robot = arm.load(&options.robots_dir, Some(&dir))?;
+                        step.extend(inproc::run_robot(&robot, label, true, plan.inproc)?);
+                    }
+                }
+                Err(why) => {
+                    progress(format!("in-process: the corpus arms are skipped: {why}"));
+                    step_corpus_skipped = Some(why);
+                }
+            }
         }
     }
     let ik = match options.sections.ik {
@@ -165,7 +187,11 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
     };
     let multi_placements: Vec<Placement> = placements.iter().copied().chain(realtime).collect();
     if options.sections.ipc || options.sections.multi || options.sections.python {
-        let robot = robots::load(&options.served_robot, &options.robots_dir)?;
+        let robot = robots::load(
+            &options.served_robot,
+            &options.robots_dir,
+            &ChainSpec::default(),
+        )?;
         let launcher = Launcher {
             exe: options.exe.clone(),
             robots_dir: options.robots_dir.clone(),
@@ -208,6 +234,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         }),
         targets: targets::evaluate(&step, &ipc, &multi, &ik.rows),
         step,
+        step_corpus_skipped,
         ipc,
         multi,
         multi_aligned,

@@ -33,10 +33,43 @@ fn us(ns: u64) -> String {
     format!("{:.2} µs", ns as f64 / 1e3)
 }
 
-/// The IRB 2000's in-process step along the smooth path (the realistic workload).
-fn irb_path(step: &[StepResult]) -> Option<&StepResult> {
+/// The rows the step targets are judged on: the smooth path of the IRB 2000 and of every
+/// arm from the real-robot corpus measured (the realistic workload).
+fn path_rows(step: &[StepResult]) -> Vec<&StepResult> {
     step.iter()
-        .find(|s| s.robot == "irb2000" && s.scenario == Scenario::Path)
+        .filter(|s| s.scenario == Scenario::Path && (s.robot == "irb2000" || s.corpus))
+        .collect()
+}
+
+/// The worst of `rows` by `ratio` (the least, for a target that wants more; `higher` false
+/// for one that wants less), as "value (robot)", and whether every row meets `limit`. `None`
+/// when no row has the ratio.
+fn worst_ratio(
+    rows: &[&StepResult],
+    ratio: impl Fn(&StepResult) -> Option<f64>,
+    higher: bool,
+    limit: f64,
+) -> Option<(String, bool)> {
+    let measured: Vec<(f64, &str)> = rows
+        .iter()
+        .filter_map(|s| ratio(s).map(|r| (r, s.robot.as_str())))
+        .collect();
+    let worst = measured.iter().min_by(|a, b| match higher {
+        true => a.0.total_cmp(&b.0),
+        false => b.0.total_cmp(&a.0),
+    })?;
+    let all = measured
+        .iter()
+        .all(|(r, _)| if higher { *r >= limit } else { *r <= limit });
+    let missing = rows.len() - measured.len();
+    let note = match missing {
+        0 => String::new(),
+        n => format!("; {n} robot(s) not measured"),
+    };
+    Some((
+        format!("{:.2}× ({}){note}", worst.0, worst.1),
+        all && missing == 0,
+    ))
 }
 
 /// The row of `rows` with the least `key` (the worst, for a target that wants more), as
@@ -114,23 +147,27 @@ pub fn evaluate(
     multi: &[MultiResult],
     ik: &[IkResult],
 ) -> Vec<Target> {
-    let irb = irb_path(step);
+    let rows = path_rows(step);
     let mut targets = vec![
         target(
-            "IRB 2000 in-process step, median",
-            "≤ 1.0 µs",
-            irb.map(|s| (us(s.median_ns), s.median_ns <= 1_000)),
-        ),
-        target(
-            "IRB 2000 in-process step, p99",
-            "≤ 2 µs",
-            irb.map(|s| (us(s.p99_ns), s.p99_ns <= 2_000)),
-        ),
-        target(
-            "IRB 2000 step vs peer (k)",
+            "Exact step vs KDL's ChainIkSolverVel_wdls, medians, along paths",
             "≥ 5× faster",
-            irb.and_then(|s| s.speedup_vs_peer)
-                .map(|r| (format!("{r:.1}×"), r >= 5.0)),
+            worst_ratio(&rows, |s| s.speedup_vs_kdl, true, 5.0),
+        ),
+        target(
+            "Exact step vs the k peer, medians, along paths",
+            "≥ 5× faster",
+            worst_ratio(&rows, |s| s.speedup_vs_peer, true, 5.0),
+        ),
+        target(
+            "Exact step vs the Cholesky floor step, medians, along paths",
+            "≤ 5×",
+            worst_ratio(&rows, |s| s.step_over_floor, false, 5.0),
+        ),
+        target(
+            "Exact step p99 / median, along paths",
+            "≤ 1.6×",
+            worst_ratio(&rows, |s| s.p99_over_median, false, 1.6),
         ),
     ];
     let hybrid = ipc

@@ -109,6 +109,15 @@ pub const ARMS: [Arm; 9] = [
     },
 ];
 
+/// The corpus arms the in-process section steps beside the profiles: a real 6-joint and a
+/// real 7-joint arm.
+pub const STEP_ARMS: [&str; 2] = ["UR5", "Panda"];
+
+/// The arm of [`ARMS`] with this label.
+pub fn by_label(label: &str) -> Option<&'static Arm> {
+    ARMS.iter().find(|a| a.label == label)
+}
+
 impl Arm {
     pub fn in_corpus(&self) -> bool {
         matches!(self.source, Source::Corpus { .. })
@@ -126,7 +135,7 @@ impl Arm {
     /// settings), a profile with its task and settings.
     pub fn load(&self, robots_dir: &Path, corpus: Option<&Path>) -> anyhow::Result<Robot> {
         match self.source {
-            Source::Profile(name) => robots::load(name, robots_dir),
+            Source::Profile(name) => robots::load(name, robots_dir, &ChainSpec::default()),
             Source::Corpus { urdf, base, tip } => {
                 let dir = corpus.context("the corpus is not at hand")?;
                 let spec = ChainSpec {

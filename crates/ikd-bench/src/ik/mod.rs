@@ -5,7 +5,7 @@
 //! `verify` before it counts. A target's time is the whole solve, a failure's included: the
 //! mean over targets is TRAC-IK's figure, and the ratio of the two means is the comparison.
 
-mod arms;
+pub(crate) mod arms;
 mod peer;
 mod verify;
 

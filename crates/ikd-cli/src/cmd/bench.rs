@@ -17,9 +17,15 @@ pub struct Args {
     #[arg(long, value_name = "DIR", default_value = "out/bench")]
     out: PathBuf,
     /// Robots to step in-process (profile names or URDF files; repeatable); default: tr400,
-    /// irb2000 and the 7-DOF test arm.
+    /// irb2000, the 7-DOF test arm and, from the real-robot corpus, UR5 and Panda.
     #[arg(long, value_name = "ROBOT")]
     robot: Vec<String>,
+    /// The base link of the chain of each --robot given as a URDF file.
+    #[arg(long, value_name = "LINK")]
+    base: Option<String>,
+    /// The tip link of the chain of each --robot given as a URDF file.
+    #[arg(long, value_name = "LINK")]
+    tip: Option<String>,
     /// The robot the IPC and many-robot runs serve.
     #[arg(long, value_name = "ROBOT", default_value = "irb2000")]
     served_robot: String,
@@ -62,6 +68,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     let corpus = args
         .corpus
         .or_else(|| std::env::var_os("IKD_ROBOT_CORPUS").map(PathBuf::from));
+    let corpus_arms = args.robot.is_empty();
     let robots = if args.robot.is_empty() {
         suite::default_robots(&robots_dir)
     } else {
@@ -71,6 +78,11 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         quick: args.quick,
         robots_dir,
         robots,
+        chain: ikd_model::ChainSpec {
+            base: args.base,
+            tip: args.tip,
+        },
+        corpus_arms,
         served_robot: args.served_robot,
         out_dir: args.out,
         sections: Sections::parse(&only)?,
