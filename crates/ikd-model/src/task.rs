@@ -113,7 +113,22 @@ impl std::fmt::Display for Component {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Task {
     components: Vec<Component>,
+    /// Whether `components` is [`FULL_BASE`] (the task Jacobian is then the geometric one).
+    full_base: bool,
 }
+
+/// The full twist `[vx vy vz wx wy wz]` in base axes, in the geometric Jacobian's row order.
+const FULL_BASE: [Component; 6] = {
+    use {Axis::*, Frame::Base, Motion::*};
+    [
+        Component::new(Linear, X, Base),
+        Component::new(Linear, Y, Base),
+        Component::new(Linear, Z, Base),
+        Component::new(Angular, X, Base),
+        Component::new(Angular, Y, Base),
+        Component::new(Angular, Z, Base),
+    ]
+};
 
 impl Task {
     /// A task of 1 to 6 distinct components.
@@ -129,17 +144,19 @@ impl Task {
                 return Err(ModelError::Task(format!("component '{c}' is listed twice")));
             }
         }
-        Ok(Self { components })
+        let full_base = components == FULL_BASE;
+        Ok(Self {
+            components,
+            full_base,
+        })
     }
 
     /// The full twist `[vx vy vz wx wy wz]` in base axes.
     pub fn full_base() -> Self {
-        use {Axis::*, Frame::Base, Motion::*};
-        let components = [Linear, Angular]
-            .into_iter()
-            .flat_map(|m| [X, Y, Z].map(|a| Component::new(m, a, Base)))
-            .collect();
-        Self { components }
+        Self {
+            components: FULL_BASE.to_vec(),
+            full_base: true,
+        }
     }
 
     pub fn components(&self) -> &[Component] {
@@ -153,24 +170,45 @@ impl Task {
 
     /// Fills the m×n task Jacobian from the 6×n base-axes geometric Jacobian and the tip
     /// rotation (base ← tip): each column is [`Task::project_twist`] of a geometric column.
-    /// Column by column, as both matrices are stored: each geometric column is read once.
+    /// Each row is the dot product of a geometric column with a fixed 6-vector (a unit vector
+    /// for a base row, a tool axis in its block for a tool row), formed once per call, so that
+    /// the columns are plain arithmetic with no per-entry dispatch; the full base twist is a
+    /// copy.
     pub fn task_jacobian(
         &self,
         geometric: faer::MatRef<'_, f64>,
         tip_rotation: &Matrix3<f64>,
         mut out: faer::MatMut<'_, f64>,
     ) {
-        debug_assert_eq!(geometric.nrows(), 6);
-        debug_assert_eq!(out.nrows(), self.rows());
-        debug_assert_eq!(out.ncols(), geometric.ncols());
-        for (j, source) in geometric.col_iter().enumerate() {
+        assert_eq!(geometric.nrows(), 6);
+        assert_eq!(out.nrows(), self.rows());
+        assert_eq!(out.ncols(), geometric.ncols());
+        let mut selectors = [[0.0; 6]; MAX_TASK_ROWS];
+        for (selector, c) in selectors.iter_mut().zip(&self.components) {
+            let block = c.block();
+            match c.frame {
+                Frame::Base => selector[block + c.axis_index()] = 1.0,
+                Frame::Tool => {
+                    let axis = tip_rotation.column(c.axis_index());
+                    selector[block..block + 3].copy_from_slice(&[axis[0], axis[1], axis[2]]);
+                }
+            }
+        }
+        for j in 0..geometric.ncols() {
             let mut twist = [0.0; 6];
-            twist
-                .iter_mut()
-                .zip(source.iter())
-                .for_each(|(t, g)| *t = *g);
-            for (entry, c) in out.as_mut().col_mut(j).iter_mut().zip(&self.components) {
-                *entry = c.of_twist(&twist, tip_rotation);
+            for (t, g) in twist.iter_mut().zip(geometric.col(j).iter()) {
+                *t = *g;
+            }
+            let column = out.as_mut().col_mut(j).try_as_col_major_mut();
+            let column = column
+                .expect("an owned matrix has contiguous columns")
+                .as_slice_mut();
+            if self.full_base {
+                column.copy_from_slice(&twist);
+                continue;
+            }
+            for (entry, selector) in column.iter_mut().zip(&selectors) {
+                *entry = selector.iter().zip(&twist).map(|(s, t)| s * t).sum();
             }
         }
     }

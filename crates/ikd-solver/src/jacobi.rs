@@ -156,6 +156,17 @@ impl Jacobi {
         on_kernel!(self, kernel => kernel.factors())
     }
 
+    /// Column `i` of U and of V of the last converged solve, as slices of the kernel's arrays
+    /// (without building a matrix view, which costs more than the column at this size).
+    #[inline]
+    pub(crate) fn u_column(&self, i: usize) -> &[f64] {
+        on_kernel!(self, kernel => kernel.column(i, kernel.transposed))
+    }
+    #[inline]
+    pub(crate) fn v_column(&self, i: usize) -> &[f64] {
+        on_kernel!(self, kernel => kernel.column(i, !kernel.transposed))
+    }
+
     /// The singular values of the last converged solve.
     pub(crate) fn singular_values(&self) -> &[f64] {
         on_kernel!(self, kernel => &kernel.norms[..kernel.k])
@@ -296,6 +307,15 @@ impl<const L: usize> Kernel<L> {
         self.has_previous = false;
     }
 
+    /// Column `i` of Q (`of_q`) or of P.
+    #[inline]
+    fn column(&self, i: usize, of_q: bool) -> &[f64] {
+        match of_q {
+            true => &self.q()[i][..self.k],
+            false => &self.b[i][..self.rows],
+        }
+    }
+
     /// (U, V) of the last solve, as views of P and Q.
     fn factors(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
         let p = MatRef::from_column_major_slice_with_stride(
@@ -421,7 +441,11 @@ impl<const L: usize> Kernel<L> {
                 axpy::<FMA, L>(*qij, g, b);
             }
         }
-        let Some(sweeps) = self.sweep_until_orthogonal::<FMA>(max_sweeps, negligible) else {
+        let swept = match k == MAX_SHORT {
+            true => self.sweep_until_orthogonal::<FMA, true>(max_sweeps, negligible),
+            false => self.sweep_until_orthogonal::<FMA, false>(max_sweeps, negligible),
+        };
+        let Some(sweeps) = swept else {
             self.has_previous = false;
             return Outcome::Unconverged;
         };
@@ -528,12 +552,17 @@ impl<const L: usize> Kernel<L> {
     /// (Each pair's angle and rotation in one pass was no faster at the median and put ≈ 1 % of
     /// `ikd bench`'s IRB 2000 steps at 2.2 µs: the step's p99 went from 1.3–1.9 to 2.1–2.2 µs on a 2-vCPU Xeon VM, 2026-12-15.)
     #[inline(always)]
-    fn sweep_until_orthogonal<const FMA: bool>(
+    fn sweep_until_orthogonal<const FMA: bool, const FULL: bool>(
         &mut self,
         max_sweeps: u32,
         negligible: f64,
     ) -> Option<u32> {
-        let k = self.k;
+        let k = if FULL { MAX_SHORT } else { self.k };
+        let table = self.rounds;
+        let rounds: &[[(usize, usize); MAX_ROUND]] = match FULL {
+            true => &FULL_ROUNDS,
+            false => &table[..self.round_count],
+        };
         // Squared, compared with γ²/(αβ): no square roots on the test.
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
         for sweep in 1..=max_sweeps {
@@ -542,7 +571,7 @@ impl<const L: usize> Kernel<L> {
                 *norm = dot::<FMA, L>(b, b);
             }
             let mut rotated = false;
-            for round in &self.rounds[..self.round_count] {
+            for round in rounds {
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
                     *gamma = dot::<FMA, L>(&self.b[i], &self.b[j]);
@@ -669,26 +698,53 @@ fn power_of_two_scale(largest: f64) -> (f64, f64) {
 /// Returns the rounds and their number; each round is padded to `MAX_ROUND` pairs with
 /// `(MAX_SHORT − 1, MAX_SHORT − 1)`, a column beyond k (so only for k < `MAX_SHORT`), which is
 /// zero and never rotated.
-fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize) {
+const fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize) {
     let players = k.next_multiple_of(2);
     let mut circle = [0; MAX_SHORT];
-    for (p, c) in circle.iter_mut().enumerate() {
-        *c = p;
+    let mut p = 0;
+    while p < MAX_SHORT {
+        circle[p] = p;
+        p += 1;
     }
     let mut rounds = [[(MAX_SHORT - 1, MAX_SHORT - 1); MAX_ROUND]; MAX_SHORT];
-    for round in rounds.iter_mut().take(players.saturating_sub(1)) {
+    let round_count = players.saturating_sub(1);
+    let mut r = 0;
+    while r < round_count {
         let mut count = 0;
-        for p in 0..players / 2 {
+        let mut p = 0;
+        while p < players / 2 {
             let (a, b) = (circle[p], circle[players - 1 - p]);
             if a < k && b < k {
-                round[count] = (a.min(b), a.max(b));
+                rounds[r][count] = if a < b { (a, b) } else { (b, a) };
                 count += 1;
             }
+            p += 1;
         }
-        circle[1..players].rotate_right(1);
+        // The circle method: the first player stays, the others move one seat on.
+        let last = circle[players - 1];
+        let mut seat = players - 1;
+        while seat > 1 {
+            circle[seat] = circle[seat - 1];
+            seat -= 1;
+        }
+        circle[1] = last;
+        r += 1;
     }
-    (rounds, players.saturating_sub(1))
+    (rounds, round_count)
 }
+
+/// The rounds of a full k = `MAX_SHORT` sweep, as constants: every 6-row task's kernel runs
+/// them, with the column indices known at compile time (no bounds checks, fixed offsets).
+const FULL_ROUNDS: [[(usize, usize); MAX_ROUND]; MAX_SHORT - 1] = {
+    let (rounds, _) = round_robin(MAX_SHORT);
+    let mut full = [[(0, 0); MAX_ROUND]; MAX_SHORT - 1];
+    let mut r = 0;
+    while r < MAX_SHORT - 1 {
+        full[r] = rounds[r];
+        r += 1;
+    }
+    full
+};
 
 /// Columns `i < j` of `columns`, both mutable.
 #[inline(always)]
@@ -698,15 +754,115 @@ fn pair_mut<T>(columns: &mut [T], i: usize, j: usize) -> (&mut T, &mut T) {
 }
 
 /// Dot product with two accumulators (N is even), so that the additions do not wait on each
-/// other; N is a constant, so the loop unrolls.
+/// other; N is a constant, so the loop unrolls. The FMA build takes [`fused::dot`] instead.
 #[inline(always)]
 fn dot<const FMA: bool, const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if FMA {
+        // SAFETY: `FMA` is true only in the kernel compiled for AVX2 and FMA
+        // (`Kernel::solve_fma`), which runs only on CPUs that have both (`Build::detect`).
+        return unsafe { fused::dot(x, y) };
+    }
     let mut acc = [0.0; 2];
     for (a, b) in x.chunks_exact(2).zip(y.chunks_exact(2)) {
         acc[0] = mul_add::<FMA>(a[0], b[0], acc[0]);
         acc[1] = mul_add::<FMA>(a[1], b[1], acc[1]);
     }
     acc[0] + acc[1]
+}
+
+/// The FMA build's vector operations in explicit 4-wide and 2-wide registers. The compiler
+/// does not vectorise the portable dot product's reduction by itself (its order is fixed),
+/// and at these lengths its scalar loads and adds were a third of the kernel's instructions;
+/// here lanes sum entries i ≡ l (mod 4), then pairwise: another rounding order than the
+/// portable build's, as accurate (every sum still has at most N terms). `axpy` and `rotate`
+/// are the portable operations with the multiply–adds fused, lane for lane.
+#[cfg(target_arch = "x86_64")]
+mod fused {
+    use std::arch::x86_64::*;
+
+    #[inline]
+    #[target_feature(enable = "avx,avx2,fma")]
+    pub(super) fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
+        const { assert!(N.is_multiple_of(2)) };
+        let (x, y) = (x.as_ptr(), y.as_ptr());
+        let mut i = 0;
+        let mut wide = _mm256_setzero_pd();
+        while i + 4 <= N {
+            // SAFETY: i + 4 ≤ N: four entries of each array.
+            let (a, b) = unsafe { (_mm256_loadu_pd(x.add(i)), _mm256_loadu_pd(y.add(i))) };
+            wide = _mm256_fmadd_pd(a, b, wide);
+            i += 4;
+        }
+        let mut narrow = _mm_add_pd(_mm256_castpd256_pd128(wide), _mm256_extractf128_pd(wide, 1));
+        if i + 2 <= N {
+            // SAFETY: i + 2 ≤ N: two entries of each array.
+            let (a, b) = unsafe { (_mm_loadu_pd(x.add(i)), _mm_loadu_pd(y.add(i))) };
+            narrow = _mm_fmadd_pd(a, b, narrow);
+        }
+        _mm_cvtsd_f64(_mm_add_sd(narrow, _mm_unpackhi_pd(narrow, narrow)))
+    }
+
+    /// `y ← fma(a, x, y)`, entry by entry.
+    #[inline]
+    #[target_feature(enable = "avx,avx2,fma")]
+    pub(super) fn axpy<const N: usize>(a: f64, x: &[f64; N], y: &mut [f64; N]) {
+        const { assert!(N.is_multiple_of(2)) };
+        let (x, y) = (x.as_ptr(), y.as_mut_ptr());
+        let mut i = 0;
+        while i + 4 <= N {
+            // SAFETY: i + 4 ≤ N: four entries of each array.
+            unsafe {
+                let r = _mm256_fmadd_pd(
+                    _mm256_set1_pd(a),
+                    _mm256_loadu_pd(x.add(i)),
+                    _mm256_loadu_pd(y.add(i)),
+                );
+                _mm256_storeu_pd(y.add(i), r);
+            }
+            i += 4;
+        }
+        if i + 2 <= N {
+            // SAFETY: i + 2 ≤ N: two entries of each array.
+            unsafe {
+                let r = _mm_fmadd_pd(
+                    _mm_set1_pd(a),
+                    _mm_loadu_pd(x.add(i)),
+                    _mm_loadu_pd(y.add(i)),
+                );
+                _mm_storeu_pd(y.add(i), r);
+            }
+        }
+    }
+
+    /// `(x, y) ← (fma(c, x, −s y), fma(s, x, c y))`, entry by entry: the portable build's
+    /// `rotate` with its multiply–adds fused.
+    #[inline]
+    #[target_feature(enable = "avx,avx2,fma")]
+    pub(super) fn rotate<const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
+        const { assert!(N.is_multiple_of(2)) };
+        let (x, y) = (x.as_mut_ptr(), y.as_mut_ptr());
+        let mut i = 0;
+        while i + 4 <= N {
+            // SAFETY: i + 4 ≤ N: four entries of each array.
+            unsafe {
+                let (a, b) = (_mm256_loadu_pd(x.add(i)), _mm256_loadu_pd(y.add(i)));
+                let (c, s) = (_mm256_set1_pd(c), _mm256_set1_pd(s));
+                _mm256_storeu_pd(x.add(i), _mm256_fmsub_pd(c, a, _mm256_mul_pd(s, b)));
+                _mm256_storeu_pd(y.add(i), _mm256_fmadd_pd(s, a, _mm256_mul_pd(c, b)));
+            }
+            i += 4;
+        }
+        if i + 2 <= N {
+            // SAFETY: i + 2 ≤ N: two entries of each array.
+            unsafe {
+                let (a, b) = (_mm_loadu_pd(x.add(i)), _mm_loadu_pd(y.add(i)));
+                let (c, s) = (_mm_set1_pd(c), _mm_set1_pd(s));
+                _mm_storeu_pd(x.add(i), _mm_fmsub_pd(c, a, _mm_mul_pd(s, b)));
+                _mm_storeu_pd(y.add(i), _mm_fmadd_pd(s, a, _mm_mul_pd(c, b)));
+            }
+        }
+    }
 }
 
 /// `a b + c`: fused (one rounding) in the FMA build, two roundings otherwise. With `FMA` it
@@ -721,17 +877,29 @@ fn mul_add<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// `y ← y + a x`.
+/// `y ← y + a x`. The FMA build takes [`fused::axpy`] (the same operations, in registers
+/// it chooses).
 #[inline(always)]
 fn axpy<const FMA: bool, const N: usize>(a: f64, x: &[f64; N], y: &mut [f64; N]) {
+    #[cfg(target_arch = "x86_64")]
+    if FMA {
+        // SAFETY: as in `dot`.
+        return unsafe { fused::axpy(a, x, y) };
+    }
     y.iter_mut()
         .zip(x)
         .for_each(|(yi, xi)| *yi = mul_add::<FMA>(a, *xi, *yi));
 }
 
-/// `(x, y) ← (c x − s y, s x + c y)`.
+/// `(x, y) ← (c x − s y, s x + c y)`. The FMA build takes [`fused::rotate`] (the same
+/// operations, so the same bits, in registers it chooses).
 #[inline(always)]
 fn rotate<const FMA: bool, const N: usize>(x: &mut [f64; N], y: &mut [f64; N], c: f64, s: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if FMA {
+        // SAFETY: as in `dot`.
+        return unsafe { fused::rotate(x, y, c, s) };
+    }
     for (xi, yi) in x.iter_mut().zip(y.iter_mut()) {
         let (a, b) = (*xi, *yi);
         *xi = mul_add::<FMA>(c, a, -(s * b));

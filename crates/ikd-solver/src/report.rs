@@ -104,7 +104,8 @@ impl StepReport {
     /// The first quantity of the report that is NaN or infinite, if any: finite input can
     /// still overflow inside a step (dx or W near f64's limit, a mimic joint whose
     /// multiplier · q overflows), and such a report must not pass for a result. The condition
-    /// number is not checked: +∞ is its value for a rank-deficient J̃.
+    /// number is not checked: +∞ is its value for a rank-deficient J̃. (x·0 is 0 for a finite x
+    /// and NaN otherwise, so a sum of them tells without a branch per value whether to look.)
     pub fn first_non_finite(&self) -> Option<&'static str> {
         let scalars = [
             ("lambda", self.lambda),
@@ -121,6 +122,11 @@ impl StepReport {
             ("task_error", self.task_error()),
             ("degenerate_direction", self.degenerate_direction()),
         ];
+        let finite = |values: &[f64]| values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0;
+        let every_scalar = scalars.iter().fold(0.0, |sum, (_, x)| sum + x * 0.0) == 0.0;
+        if every_scalar && arrays.iter().all(|(_, values)| finite(values)) {
+            return None;
+        }
         arrays
             .into_iter()
             .find(|(_, values)| !values.iter().all(|x| x.is_finite()))

@@ -325,6 +325,11 @@ pub(crate) fn finite(
 
 /// The first non-finite entry of `values`, named `what[i]`.
 pub(crate) fn all_finite(what: &'static str, values: &[f64]) -> Result<(), SolveError> {
+    // x·0 is 0 for a finite x and NaN otherwise: one sum, no branch per value, says whether
+    // to look for the first one.
+    if values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0 {
+        return Ok(());
+    }
     values
         .iter()
         .enumerate()

@@ -349,15 +349,17 @@ impl Solver {
         let dq = &mut report.dq_task;
         *dq = [0.0; MAX_JOINTS];
         // Column slices rather than indexing (one bounds check per column, not per entry).
-        let (u, s, v) = (svd.u(), svd.singular_values(), svd.v());
-        let gain = |sigma: f64| gain(sigma, s[0], policy.lambda, settings.rank_tolerance);
+        let s = svd.singular_values();
+        let (sigma_max, lambda) = (s[0], policy.lambda);
+        let wdx = &ws.weighted_dx[..m];
         for (i, &sigma) in s.iter().enumerate() {
-            let projection = dot(column(u, i), &ws.weighted_dx[..m]);
-            let coefficient = gain(sigma) * projection;
-            for (d, x) in dq[..n].iter_mut().zip(column(v, i)) {
+            let coefficient =
+                gain(sigma, sigma_max, lambda, settings.rank_tolerance) * dot(svd.u_column(i), wdx);
+            for (d, x) in dq[..n].iter_mut().zip(svd.v_column(i)) {
                 *d += coefficient * x;
             }
         }
+        let gain = |sigma: f64| gain(sigma, sigma_max, lambda, settings.rank_tolerance);
         if let Some(scale) = &ws.joint_scale {
             dq[..n].iter_mut().zip(scale).for_each(|(d, s)| *d *= s);
         }
@@ -372,7 +374,7 @@ impl Solver {
             // y − Σ (σ̃ᵢ gᵢ) (ṽᵢ · y) ṽᵢ: σ̃ᵢgᵢ is σ̃ᵢ²/(σ̃ᵢ² + λ²), or 1 and 0 for the
             // pseudo-inverse's kept and dropped singular values.
             for (i, &sigma) in s.iter().enumerate() {
-                let vi = column(v, i);
+                let vi = svd.v_column(i);
                 let coefficient = sigma * gain(sigma) * dot(vi, &y[..n]);
                 for (y, x) in y[..n].iter_mut().zip(vi) {
                     *y -= coefficient * x;
@@ -434,9 +436,9 @@ impl Solver {
         for ((error, a), dx) in report.task_error.iter_mut().zip(&*achieved).zip(input.dx) {
             *error = dx - a;
         }
-        let (u, s) = (svd.u(), svd.singular_values());
+        let s = svd.singular_values();
         report.singular_values[..k].copy_from_slice(s);
-        let degenerate = column(u, k - 1);
+        let degenerate = svd.u_column(k - 1);
         let largest = degenerate
             .iter()
             .fold(0.0f64, |l, &x| if x.abs() > l.abs() { x } else { l });
@@ -451,14 +453,6 @@ impl Solver {
         report.condition_number = s[0] / s[k - 1];
         report
     }
-}
-
-/// Column `i` of `m`, whose columns are contiguous (a `Mat`, or an [`Svd`]'s kernel view).
-fn column(m: faer::MatRef<'_, f64>, i: usize) -> &[f64] {
-    m.col(i)
-        .try_as_col_major()
-        .expect("the solver's matrices have contiguous columns")
-        .as_slice()
 }
 
 /// The SVD form's gain of a singular value: `σ/(σ² + λ²)`, or for λ = 0 the pseudo-inverse's

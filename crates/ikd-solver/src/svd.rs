@@ -262,6 +262,23 @@ impl Svd {
         }
     }
 
+    /// Column `i` of U (m entries), as a slice.
+    #[inline]
+    pub(crate) fn u_column(&self, i: usize) -> &[f64] {
+        match self.kernel() {
+            Some(jacobi) => jacobi.u_column(i),
+            None => self.u.col_as_slice(i),
+        }
+    }
+    /// Column `i` of V (n entries), as a slice.
+    #[inline]
+    pub(crate) fn v_column(&self, i: usize) -> &[f64] {
+        match self.kernel() {
+            Some(jacobi) => jacobi.v_column(i),
+            None => self.v.col_as_slice(i),
+        }
+    }
+
     /// The smallest singular value.
     pub fn smallest(&self) -> f64 {
         let s = self.singular_values();
@@ -281,6 +298,7 @@ impl Svd {
     }
 
     /// The kernel, if it holds the factors.
+    #[inline]
     fn kernel(&self) -> Option<&Jacobi> {
         self.jacobi.as_ref().filter(|_| self.in_kernel)
     }
