@@ -441,11 +441,7 @@ impl<const L: usize> Kernel<L> {
                 axpy::<FMA, L>(*qij, g, b);
             }
         }
-        let swept = match k == MAX_SHORT {
-            true => self.sweep_until_orthogonal::<FMA, true>(max_sweeps, negligible),
-            false => self.sweep_until_orthogonal::<FMA, false>(max_sweeps, negligible),
-        };
-        let Some(sweeps) = swept else {
+        let Some(sweeps) = self.sweep_until_orthogonal::<FMA>(max_sweeps, negligible) else {
             self.has_previous = false;
             return Outcome::Unconverged;
         };
@@ -552,17 +548,12 @@ impl<const L: usize> Kernel<L> {
     /// (Each pair's angle and rotation in one pass was no faster at the median and put ≈ 1 % of
     /// `ikd bench`'s IRB 2000 steps at 2.2 µs: the step's p99 went from 1.3–1.9 to 2.1–2.2 µs on a 2-vCPU Xeon VM, 2026-12-15.)
     #[inline(always)]
-    fn sweep_until_orthogonal<const FMA: bool, const FULL: bool>(
+    fn sweep_until_orthogonal<const FMA: bool>(
         &mut self,
         max_sweeps: u32,
         negligible: f64,
     ) -> Option<u32> {
-        let k = if FULL { MAX_SHORT } else { self.k };
-        let table = self.rounds;
-        let rounds: &[[(usize, usize); MAX_ROUND]] = match FULL {
-            true => &FULL_ROUNDS,
-            false => &table[..self.round_count],
-        };
+        let k = self.k;
         // Squared, compared with γ²/(αβ): no square roots on the test.
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
         for sweep in 1..=max_sweeps {
@@ -571,7 +562,7 @@ impl<const L: usize> Kernel<L> {
                 *norm = dot::<FMA, L>(b, b);
             }
             let mut rotated = false;
-            for round in rounds {
+            for round in &self.rounds[..self.round_count] {
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
                     *gamma = dot::<FMA, L>(&self.b[i], &self.b[j]);
@@ -698,53 +689,26 @@ fn power_of_two_scale(largest: f64) -> (f64, f64) {
 /// Returns the rounds and their number; each round is padded to `MAX_ROUND` pairs with
 /// `(MAX_SHORT − 1, MAX_SHORT − 1)`, a column beyond k (so only for k < `MAX_SHORT`), which is
 /// zero and never rotated.
-const fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize) {
+fn round_robin(k: usize) -> ([[(usize, usize); MAX_ROUND]; MAX_SHORT], usize) {
     let players = k.next_multiple_of(2);
     let mut circle = [0; MAX_SHORT];
-    let mut p = 0;
-    while p < MAX_SHORT {
-        circle[p] = p;
-        p += 1;
+    for (p, c) in circle.iter_mut().enumerate() {
+        *c = p;
     }
     let mut rounds = [[(MAX_SHORT - 1, MAX_SHORT - 1); MAX_ROUND]; MAX_SHORT];
-    let round_count = players.saturating_sub(1);
-    let mut r = 0;
-    while r < round_count {
+    for round in rounds.iter_mut().take(players.saturating_sub(1)) {
         let mut count = 0;
-        let mut p = 0;
-        while p < players / 2 {
+        for p in 0..players / 2 {
             let (a, b) = (circle[p], circle[players - 1 - p]);
             if a < k && b < k {
-                rounds[r][count] = if a < b { (a, b) } else { (b, a) };
+                round[count] = (a.min(b), a.max(b));
                 count += 1;
             }
-            p += 1;
         }
-        // The circle method: the first player stays, the others move one seat on.
-        let last = circle[players - 1];
-        let mut seat = players - 1;
-        while seat > 1 {
-            circle[seat] = circle[seat - 1];
-            seat -= 1;
-        }
-        circle[1] = last;
-        r += 1;
+        circle[1..players].rotate_right(1);
     }
-    (rounds, round_count)
+    (rounds, players.saturating_sub(1))
 }
-
-/// The rounds of a full k = `MAX_SHORT` sweep, as constants: every 6-row task's kernel runs
-/// them, with the column indices known at compile time (no bounds checks, fixed offsets).
-const FULL_ROUNDS: [[(usize, usize); MAX_ROUND]; MAX_SHORT - 1] = {
-    let (rounds, _) = round_robin(MAX_SHORT);
-    let mut full = [[(0, 0); MAX_ROUND]; MAX_SHORT - 1];
-    let mut r = 0;
-    while r < MAX_SHORT - 1 {
-        full[r] = rounds[r];
-        r += 1;
-    }
-    full
-};
 
 /// Columns `i < j` of `columns`, both mutable.
 #[inline(always)]
