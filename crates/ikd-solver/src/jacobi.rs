@@ -8,7 +8,8 @@
 //! takes 5–7 sweeps at these sizes; but the Q of the previous control step already nearly
 //! orthogonalises the columns of the current G (the singular vectors move by O(h) per step of
 //! length h), and extrapolating it by the last step's rotation leaves O(h²): the warm start
-//! then converges quadratically in one or two sweeps, plus the sweep that confirms convergence.
+//! then converges quadratically in two sweeps, the second of which is predicted to leave the
+//! columns orthogonal, so that no third sweep is needed to confirm it.
 //!
 //! The rotations keep what makes one-sided Jacobi accurate: every column keeps a small
 //! *relative* rounding error, the convergence test is a relative orthogonality test on
@@ -40,6 +41,11 @@ const MAX_SHORT: usize = crate::MAX_TASK_ROWS;
 /// Most pairs of columns in one round of a sweep (pairs that share no column).
 const MAX_ROUND: usize = MAX_SHORT / 2;
 
+/// A sweep is predicted to have converged ([`Kernel::sweep_until_orthogonal`]) when the
+/// squared bound on the coupling it left is below this fraction of the squared tolerance:
+/// the bound is 10× below the tolerance itself.
+const PREDICTION_MARGIN: f64 = 1e-2;
+
 /// Rotations stop when every pair of columns satisfies `|bᵢ·bⱼ| ≤ TOLERANCE · √L · ‖bᵢ‖‖bⱼ‖`:
 /// about the rounding error of a length-L dot product, so that a converged P is orthonormal
 /// to ~1e-15 while no sweep is spent chasing rounding noise.
@@ -62,9 +68,9 @@ const UNSCALED: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
 
 /// The last step's rotation R = Q_{k−1}ᵀ Q_k is repeated only if it came from a smooth step: the
 /// solve that produced Q_k took at most this many sweeps (quadratic convergence from a start
-/// off by ≲ 1e-2; a jump to a new configuration takes 5–7, and its R says nothing about the
+/// off by ≲ 1e-2; a jump to a new configuration takes 4–6, and its R says nothing about the
 /// next step)...
-const SMOOTH_SWEEPS: u32 = 4;
+const SMOOTH_SWEEPS: u32 = 3;
 
 /// ... and R has no diagonal entry below this (two singular values crossed and the sort
 /// swapped their vectors: that permutation does not repeat either).
@@ -535,9 +541,18 @@ impl<const L: usize> Kernel<L> {
     }
 
     /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q; columns
-    /// with ‖bⱼ‖² ≤ `negligible` are left alone. Returns the number of sweeps, the last of which
-    /// rotated nothing (so `norms` then holds the fresh ‖bⱼ‖² it tested with), or `None` if
-    /// `max_sweeps` did not suffice.
+    /// with ‖bⱼ‖² ≤ `negligible` are left alone. Returns the number of sweeps, or `None` if
+    /// `max_sweeps` did not suffice; `norms` then holds fresh ‖bⱼ‖².
+    ///
+    /// The last sweep is one that rotated nothing, or one after which the pairs are predicted
+    /// orthogonal to within the tolerance: Jacobi converges quadratically, and a sweep whose
+    /// rotations all have small angles leaves each pair's relative coupling |γ|/√(αβ)
+    /// perturbed only by the later rotations of its columns, each by at most
+    /// max(|tan θ|, r)·r, r the largest coupling the sweep met (a rotation of columns i, l
+    /// changes γᵢⱼ by −sin θ·γₗⱼ, and |tan θ| ≈ r·√(αᵢ/αₗ) when αₗ ≫ αᵢ). With 2(k − 1) such
+    /// rotations at most, the sweep stops when that bound is [`PREDICTION_MARGIN`] below the
+    /// tolerance: from a warm start, after the second sweep (couplings ~1e-10), instead of
+    /// running a third that would only confirm it. The tests against faer are the arbiter.
     ///
     /// A round at a time, in three passes: its dot products, its rotation angles, then the
     /// rotations. The pairs of a round share no column, so this is exactly the arithmetic of
@@ -558,10 +573,10 @@ impl<const L: usize> Kernel<L> {
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
-            for (norm, b) in self.norms.iter_mut().zip(&self.b).take(k) {
-                *norm = dot::<FMA, L>(b, b);
-            }
+            self.fresh_norms::<FMA>();
             let mut rotated = false;
+            // The largest γ²/(αβ) and tan²θ of the pairs rotated, for the prediction below.
+            let (mut coupling, mut turn) = (0.0f64, 0.0f64);
             for round in &self.rounds[..self.round_count] {
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
@@ -574,7 +589,10 @@ impl<const L: usize> Kernel<L> {
                     // A negligible column (or a zero one) has nothing to orthogonalise.
                     let orthogonal = gamma * gamma <= tolerance * alpha * beta;
                     if alpha > negligible && beta > negligible && !orthogonal {
-                        *angle = Some(rotation::<FMA>(beta - alpha, gamma));
+                        let (t, c) = rotation::<FMA>(beta - alpha, gamma);
+                        *angle = Some((t, c));
+                        coupling = coupling.max(gamma * gamma / (alpha * beta));
+                        turn = turn.max(t * t);
                     }
                 }
                 for ((angle, &gamma), &(i, j)) in angles.iter().zip(&gammas).zip(round) {
@@ -591,8 +609,22 @@ impl<const L: usize> Kernel<L> {
             if !rotated {
                 return Some(sweep);
             }
+            // Predicted converged: the sweep that would only confirm it is left out.
+            let left = ((2 * (k - 1)) as f64).powi(2) * turn.max(coupling) * coupling;
+            if left <= PREDICTION_MARGIN * tolerance {
+                self.fresh_norms::<FMA>();
+                return Some(sweep);
+            }
         }
         None
+    }
+
+    /// ‖bⱼ‖² of every column into `norms`.
+    #[inline(always)]
+    fn fresh_norms<const FMA: bool>(&mut self) {
+        for (norm, b) in self.norms.iter_mut().zip(&self.b).take(self.k) {
+            *norm = dot::<FMA, L>(b, b);
+        }
     }
 
     /// Orders σ nonincreasing, moving the columns of B and Q along. Selection sort: k ≤ 6 and,

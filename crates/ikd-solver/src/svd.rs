@@ -8,9 +8,8 @@ use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors, SvdError};
 use faer::{Col, ColRef, Mat, MatRef, Par};
 
 /// Sweep bound of a warm start. Along a control trajectory the warm start converges in two
-/// sweeps plus the one that confirms it (up to five on entering the singular region, where the
-/// weighting starts to move); from an unrelated start (a jump to a new configuration) Jacobi
-/// needs 5–7, so most jumps still converge within the bound, to the same accuracy, and faster
+/// sweeps (up to four on entering the singular region, where the weighting starts to move);
+/// from an unrelated start (a jump to a new configuration) Jacobi needs 4–6, so most jumps still converge within the bound, to the same accuracy, and faster
 /// than faer. The bound caps what a hopeless start costs before the fallback.
 const MAX_SWEEPS: u32 = 6;
 /// Sweep bound of a start from Q = I ([`Svd::start_from_identity`]), which has no
