@@ -162,15 +162,14 @@ impl Jacobi {
         on_kernel!(self, kernel => kernel.factors())
     }
 
-    /// Column `i` of U and of V of the last converged solve, as slices of the kernel's arrays
-    /// (without building a matrix view, which costs more than the column at this size).
+    /// The columns of U and of V of the last converged solve, in the kernel's arrays.
     #[inline]
-    pub(crate) fn u_column(&self, i: usize) -> &[f64] {
-        on_kernel!(self, kernel => kernel.column(i, kernel.transposed))
+    pub(crate) fn u_columns(&self) -> FlatColumns<'_> {
+        on_kernel!(self, kernel => kernel.columns(kernel.transposed))
     }
     #[inline]
-    pub(crate) fn v_column(&self, i: usize) -> &[f64] {
-        on_kernel!(self, kernel => kernel.column(i, !kernel.transposed))
+    pub(crate) fn v_columns(&self) -> FlatColumns<'_> {
+        on_kernel!(self, kernel => kernel.columns(!kernel.transposed))
     }
 
     /// The singular values of the last converged solve.
@@ -182,6 +181,21 @@ impl Jacobi {
     /// (the portable one always is): the tests check each build on its own.
     pub(crate) fn set_build(&mut self, build: Build) {
         on_kernel!(self, kernel => kernel.build = build)
+    }
+}
+
+/// Columns stored one after the other: column i is `data[i · stride ..][.. len]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FlatColumns<'a> {
+    data: &'a [f64],
+    stride: usize,
+    len: usize,
+}
+
+impl<'a> FlatColumns<'a> {
+    #[inline]
+    pub(crate) fn col(&self, i: usize) -> &'a [f64] {
+        &self.data[i * self.stride..][..self.len]
     }
 }
 
@@ -313,12 +327,20 @@ impl<const L: usize> Kernel<L> {
         self.has_previous = false;
     }
 
-    /// Column `i` of Q (`of_q`) or of P.
+    /// The columns of Q (`of_q`) or of P.
     #[inline]
-    fn column(&self, i: usize, of_q: bool) -> &[f64] {
+    fn columns(&self, of_q: bool) -> FlatColumns<'_> {
         match of_q {
-            true => &self.q()[i][..self.k],
-            false => &self.b[i][..self.rows],
+            true => FlatColumns {
+                data: self.q().as_flattened(),
+                stride: MAX_SHORT,
+                len: self.k,
+            },
+            false => FlatColumns {
+                data: self.b.as_flattened(),
+                stride: L,
+                len: self.rows,
+            },
         }
     }
 

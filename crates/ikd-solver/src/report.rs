@@ -1,3 +1,4 @@
+use crate::settings::every_finite;
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
 
 /// What one step computed. Fixed-size arrays (n ≤ 16, m ≤ 6) so a report is plain data that
@@ -104,8 +105,7 @@ impl StepReport {
     /// The first quantity of the report that is NaN or infinite, if any: finite input can
     /// still overflow inside a step (dx or W near f64's limit, a mimic joint whose
     /// multiplier · q overflows), and such a report must not pass for a result. The condition
-    /// number is not checked: +∞ is its value for a rank-deficient J̃. (x·0 is 0 for a finite x
-    /// and NaN otherwise, so a sum of them tells without a branch per value whether to look.)
+    /// number is not checked: +∞ is its value for a rank-deficient J̃.
     pub fn first_non_finite(&self) -> Option<&'static str> {
         let scalars = [
             ("lambda", self.lambda),
@@ -122,9 +122,19 @@ impl StepReport {
             ("task_error", self.task_error()),
             ("degenerate_direction", self.degenerate_direction()),
         ];
-        let finite = |values: &[f64]| values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0;
-        let every_scalar = scalars.iter().fold(0.0, |sum, (_, x)| sum + x * 0.0) == 0.0;
-        if every_scalar && arrays.iter().all(|(_, values)| finite(values)) {
+        // Whole arrays (the entries past n or m are 0 or 1, finite): fixed lengths, one test.
+        let whole: [&[f64]; 8] = [
+            &self.dq,
+            &self.dq_task,
+            &self.dq_null,
+            &self.singular_values,
+            &self.weights,
+            &self.achieved_dx,
+            &self.task_error,
+            &self.degenerate_direction,
+        ];
+        let scalar_values = [self.lambda, self.sigma_hat, self.velocity_scale];
+        if whole.iter().all(|values| every_finite(values)) && every_finite(&scalar_values) {
             return None;
         }
         arrays

@@ -323,11 +323,20 @@ pub(crate) fn finite(
     }
 }
 
+/// Whether every value is finite: an OR of one exponent test per value, no branch, so that
+/// the common case costs a few vector instructions and only a failure searches for the
+/// first offender.
+pub(crate) fn every_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let not_finite = values
+        .iter()
+        .fold(false, |any, x| any | (x.to_bits() & EXPONENT == EXPONENT));
+    !not_finite
+}
+
 /// The first non-finite entry of `values`, named `what[i]`.
 pub(crate) fn all_finite(what: &'static str, values: &[f64]) -> Result<(), SolveError> {
-    // x·0 is 0 for a finite x and NaN otherwise: one sum, no branch per value, says whether
-    // to look for the first one.
-    if values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0 {
+    if every_finite(values) {
         return Ok(());
     }
     values

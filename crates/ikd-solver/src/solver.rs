@@ -1,4 +1,4 @@
-use crate::settings::{all_finite, domain};
+use crate::settings::{all_finite, domain, every_finite};
 use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
     JointLimits, Overrides, Policy, SolveError, StepReport, StepSettings, MAX_JOINTS, MAX_TASK_ROWS,
@@ -349,13 +349,13 @@ impl Solver {
         let dq = &mut report.dq_task;
         *dq = [0.0; MAX_JOINTS];
         // Column slices rather than indexing (one bounds check per column, not per entry).
-        let s = svd.singular_values();
+        let (s, u, v) = (svd.singular_values(), svd.u_columns(), svd.v_columns());
         let (sigma_max, lambda) = (s[0], policy.lambda);
         let wdx = &ws.weighted_dx[..m];
         for (i, &sigma) in s.iter().enumerate() {
             let coefficient =
-                gain(sigma, sigma_max, lambda, settings.rank_tolerance) * dot(svd.u_column(i), wdx);
-            for (d, x) in dq[..n].iter_mut().zip(svd.v_column(i)) {
+                gain(sigma, sigma_max, lambda, settings.rank_tolerance) * dot(u.col(i), wdx);
+            for (d, x) in dq[..n].iter_mut().zip(v.col(i)) {
                 *d += coefficient * x;
             }
         }
@@ -374,7 +374,7 @@ impl Solver {
             // y − Σ (σ̃ᵢ gᵢ) (ṽᵢ · y) ṽᵢ: σ̃ᵢgᵢ is σ̃ᵢ²/(σ̃ᵢ² + λ²), or 1 and 0 for the
             // pseudo-inverse's kept and dropped singular values.
             for (i, &sigma) in s.iter().enumerate() {
-                let vi = svd.v_column(i);
+                let vi = v.col(i);
                 let coefficient = sigma * gain(sigma) * dot(vi, &y[..n]);
                 for (y, x) in y[..n].iter_mut().zip(vi) {
                     *y -= coefficient * x;
@@ -438,7 +438,7 @@ impl Solver {
         }
         let s = svd.singular_values();
         report.singular_values[..k].copy_from_slice(s);
-        let degenerate = svd.u_column(k - 1);
+        let degenerate = svd.u_columns().col(k - 1);
         let largest = degenerate
             .iter()
             .fold(0.0f64, |l, &x| if x.abs() > l.abs() { x } else { l });
@@ -505,6 +505,21 @@ fn weigh_and_decompose(
     weights: &[f64; MAX_TASK_ROWS],
     joint_scale: Option<&[f64; MAX_JOINTS]>,
 ) -> Result<(), SolveError> {
+    let m = task_jacobian.nrows();
+    if joint_scale.is_none() && weights[..m].iter().all(|&w| w == 1.0) {
+        // W = I: the task Jacobian itself, no copy (finite, since its norm cannot overflow
+        // the decomposition: the kernel scales large matrices exactly).
+        let finite =
+            (0..task_jacobian.ncols()).all(|j| every_finite(task_jacobian.col_as_slice(j)));
+        if !finite {
+            return Err(SolveError::Overflow {
+                what: "the task Jacobian",
+            });
+        }
+        return svd
+            .compute(task_jacobian.as_ref())
+            .map_err(|_| SolveError::SvdFailed);
+    }
     let mut squared_norm = 0.0;
     for j in 0..weighted.ncols() {
         let column = weighted.col_as_slice_mut(j);

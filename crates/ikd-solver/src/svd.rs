@@ -58,6 +58,30 @@ impl std::ops::Add for SvdStats {
     }
 }
 
+/// The columns of a factor, each a slice: the kernel's arrays, or faer's matrix. Taken once
+/// per stage, so that a column costs an offset, not a matrix view (which costs more than the
+/// column's arithmetic at these sizes).
+#[derive(Clone, Copy)]
+pub(crate) enum Columns<'a> {
+    /// Column i is `data[i · stride ..][.. len]`.
+    Flat(crate::jacobi::FlatColumns<'a>),
+    Owned(MatRef<'a, f64>),
+}
+
+impl<'a> Columns<'a> {
+    #[inline]
+    pub(crate) fn col(&self, i: usize) -> &'a [f64] {
+        match self {
+            Columns::Flat(flat) => flat.col(i),
+            Columns::Owned(m) => m
+                .col(i)
+                .try_as_col_major()
+                .expect("an owned matrix has contiguous columns")
+                .as_slice(),
+        }
+    }
+}
+
 /// Thin SVD `A = U diag(s) Vᵀ` with U m×k, V n×k orthonormal, k = min(m, n), s nonincreasing
 /// and nonnegative. All storage is sized in [`Svd::new`]; [`Svd::compute`] reuses it, so a
 /// decomposition allocates nothing.
@@ -261,20 +285,20 @@ impl Svd {
         }
     }
 
-    /// Column `i` of U (m entries), as a slice.
+    /// The columns of U (m entries each), as slices.
     #[inline]
-    pub(crate) fn u_column(&self, i: usize) -> &[f64] {
+    pub(crate) fn u_columns(&self) -> Columns<'_> {
         match self.kernel() {
-            Some(jacobi) => jacobi.u_column(i),
-            None => self.u.col_as_slice(i),
+            Some(jacobi) => Columns::Flat(jacobi.u_columns()),
+            None => Columns::Owned(self.u.as_ref()),
         }
     }
-    /// Column `i` of V (n entries), as a slice.
+    /// The columns of V (n entries each), as slices.
     #[inline]
-    pub(crate) fn v_column(&self, i: usize) -> &[f64] {
+    pub(crate) fn v_columns(&self) -> Columns<'_> {
         match self.kernel() {
-            Some(jacobi) => jacobi.v_column(i),
-            None => self.v.col_as_slice(i),
+            Some(jacobi) => Columns::Flat(jacobi.v_columns()),
+            None => Columns::Owned(self.v.as_ref()),
         }
     }
 
