@@ -87,7 +87,11 @@ pub struct StepResult {
     pub speedup_vs_peer: Option<f64>,
     /// Peer Jacobian median / ikd stage-1 median.
     pub jacobian_speedup_vs_peer: Option<f64>,
-    /// The step's p99 over its median.
+    /// `Solver::step` alone: one more pass over the configurations with nothing timed in
+    /// between, as a control loop runs it (the interleaved `step` shares the caches with
+    /// every other subject on each configuration).
+    pub step_alone: Summary,
+    /// The step's p99 over its median, in the pass alone.
     pub p99_over_median: Option<f64>,
     /// The Cholesky floor's step (see `floor`).
     pub floor_step: Summary,
@@ -245,6 +249,7 @@ struct Samples {
     peer_jacobian: Vec<u64>,
     floor: Vec<u64>,
     kdl: Vec<u64>,
+    step_alone: Vec<u64>,
 }
 
 impl Samples {
@@ -261,6 +266,7 @@ impl Samples {
             peer_jacobian: v(),
             floor: v(),
             kdl: v(),
+            step_alone: v(),
         }
     }
 }
@@ -299,6 +305,11 @@ fn measure(subjects: &mut Subjects<'_>, steps: &[Step], passes: usize) -> anyhow
                 out.kdl.push(since(start));
             }
         }
+    }
+    for s in steps {
+        let start = Instant::now();
+        step(subjects.robot, &mut subjects.warm, s)?;
+        out.step_alone.push(since(start));
     }
     Ok(out)
 }
@@ -340,6 +351,7 @@ pub fn run_robot(
         let peer_jacobian = Summary::of(&mut samples.peer_jacobian);
         let step_null_space = Summary::of(&mut samples.step_null_space);
         let floor_step = Summary::of(&mut samples.floor);
+        let step_alone = Summary::of(&mut samples.step_alone);
         let kdl_step = subjects
             .kdl
             .is_some()
@@ -357,7 +369,8 @@ pub fn run_robot(
             peer_median_ns: peer_step.p50_ns,
             speedup_vs_peer: ratio(peer_step.p50_ns, step.p50_ns),
             jacobian_speedup_vs_peer: ratio(peer_jacobian.p50_ns, jacobian.p50_ns),
-            p99_over_median: ratio(step.p99_ns, step.p50_ns),
+            p99_over_median: ratio(step_alone.p99_ns, step_alone.p50_ns),
+            step_alone,
             step_over_floor: ratio(step.p50_ns, floor_step.p50_ns),
             floor_step,
             speedup_vs_kdl: kdl_step.as_ref().and_then(|k| ratio(k.p50_ns, step.p50_ns)),

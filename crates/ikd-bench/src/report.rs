@@ -337,17 +337,19 @@ fn targets_table(r: &Results) -> String {
 fn ratio_table(r: &Results) -> String {
     let mut out = String::from(
         "\n#### The step against its peers and the floor, medians of the same run\n\n\
-         | robot | path | step p50 (µs) | p99 / p50 | Cholesky floor p50 (µs) | step / floor | k p50 (µs) | k / step | KDL wdls p50 (µs) | KDL / step |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         | robot | path | step p50 (µs) | step alone p50 / p99 (µs) | p99 / p50 alone | Cholesky floor p50 (µs) | step / floor | k p50 (µs) | k / step | KDL wdls p50 (µs) | KDL / step |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut missing = Vec::new();
     for s in &r.step {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} / {} | {} | {} | {} | {} | {} | {} | {} |",
             s.robot,
             s.scenario.as_str(),
             us(s.median_ns),
+            us(s.step_alone.p50_ns),
+            us(s.step_alone.p99_ns),
             times(s.p99_over_median),
             us(s.floor_step.p50_ns),
             times(s.step_over_floor),

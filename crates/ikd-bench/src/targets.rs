@@ -165,7 +165,7 @@ pub fn evaluate(
             worst_ratio(&rows, |s| s.step_over_floor, false, 5.0),
         ),
         target(
-            "Exact step p99 / median, along paths",
+            "Exact step p99 / median, alone along paths",
             "≤ 1.6×",
             worst_ratio(&rows, |s| s.p99_over_median, false, 1.6),
         ),
