@@ -4,10 +4,23 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The benchmark's second in-process peer, Orocos KDL (crates/ikd-kdl), from Debian's packages:
+# the test build links it into ikd (feature kdl), and its tests run against it.
+if ! pkg-config --exists orocos_kdl 2>/dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        echo "== apt-get install liborocos-kdl-dev (the benchmark's KDL peer)"
+        apt-get install -y -q liborocos-kdl-dev >/dev/null \
+            || { apt-get update -q >/dev/null && apt-get install -y -q liborocos-kdl-dev >/dev/null; }
+    else
+        echo "== Orocos KDL not installed and not root: the KDL peer's tests skip (CI fails them)"
+    fi
+fi
+features=(--features ikd-cli/kdl)
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy"
-cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --workspace --all-targets "${features[@]}" -- -D warnings
 if [ -x clients/python/run-tests.sh ]; then
     # Before `cargo test`: the benchmark's test measures the Python client from this venv
     # (and under CI may not skip that section).
@@ -16,7 +29,7 @@ if [ -x clients/python/run-tests.sh ]; then
     export IKD_VENV_READY=1
 fi
 echo "== cargo test"
-cargo test --workspace --all-targets
+cargo test --workspace --all-targets "${features[@]}"
 if [ -x clients/python/run-tests.sh ]; then
     echo "== python client tests"
     # The ikd that `cargo test` just built for the CLI's tests. Left to itself, run-tests.sh

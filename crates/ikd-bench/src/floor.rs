@@ -116,6 +116,7 @@ fn cholesky_solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::linalg::solvers::Solve;
 
     /// N = A Aᵀ + I for a fixed A, solved against faer's LU of the same N.
     #[test]

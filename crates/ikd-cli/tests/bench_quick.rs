@@ -101,11 +101,48 @@ fn inproc_section_has_every_robot_and_agrees_with_the_peer() {
             "no in-process result for {robot}: {robots:?}"
         );
     }
+    // The corpus arms, where the corpus can be had (CI installs it).
+    match results["step_corpus_skipped"].as_str() {
+        None => {
+            for robot in ["UR5", "Panda"] {
+                assert!(robots.contains(&robot), "no result for {robot}: {robots:?}");
+            }
+        }
+        Some(why) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI steps the corpus arms: {why}"
+            );
+            eprintln!("SKIPPED: the corpus arms: {why}");
+        }
+    }
     for s in step {
         let median = positive(s, "median_ns");
         assert!(positive(s, "p99_ns") >= median, "{s}");
         positive(s, "peer_median_ns");
         positive(s, "speedup_vs_peer");
+        positive(&s["floor_step"], "p50_ns");
+        positive(s, "step_over_floor");
+        let alone = positive(&s["step_alone"], "p50_ns");
+        assert!(positive(&s["step_alone"], "p99_ns") >= alone, "{s}");
+        // KDL's row: every 6-D base-axes task, where this build has KDL (CI's has).
+        match (&s["kdl_step"], s["kdl_missing"].as_str()) {
+            (serde_json::Value::Null, Some(why)) => {
+                let five_rows = s["shape"].as_str().unwrap().starts_with("5x");
+                assert!(
+                    five_rows || std::env::var_os("CI").is_none(),
+                    "CI has the KDL peer: {why}"
+                );
+            }
+            (kdl, None) => {
+                positive(kdl, "p50_ns");
+                positive(s, "speedup_vs_kdl");
+            }
+            other => panic!("a KDL row and a reason it is missing: {other:?}"),
+        }
+        if let Some(d) = s["agreement"]["kdl_dq_max_rel_outside_region"].as_f64() {
+            assert!(d < 1e-9, "KDL's δq outside the region: {s}");
+        }
         for stage in ["jacobian", "svd", "policy"] {
             positive(&s["stages"][stage], "p50_ns");
         }

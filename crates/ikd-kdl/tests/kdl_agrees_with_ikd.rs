@@ -59,7 +59,8 @@ fn configurations(robot: &Robot, count: usize) -> Vec<Vec<f64>> {
             limits
                 .iter()
                 .map(|l| {
-                    let (lo, hi) = l.position.unwrap_or((-3.14, 3.14));
+                    let pi = std::f64::consts::PI;
+                    let (lo, hi) = l.position.unwrap_or((-pi, pi));
                     lo + (hi - lo) * uniform()
                 })
                 .collect()
