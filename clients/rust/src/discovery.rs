@@ -28,6 +28,9 @@ pub struct InstanceDescription {
     pub rate_hz: f64,
     /// Process id of the server that serves it.
     pub server_pid: u32,
+    /// The wire entry all of the above was read from, for bindings that hand its layout on
+    /// as it is (the C client's `ikd_instance_info`).
+    pub info: InstanceInfo,
 }
 
 impl InstanceDescription {
@@ -50,6 +53,7 @@ impl InstanceDescription {
                 .collect(),
             rate_hz: info.rate_hz,
             server_pid,
+            info: *info,
         }
     }
 }
