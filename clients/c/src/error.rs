@@ -3,7 +3,7 @@
 
 use client::ClientError;
 use ikd_wire::codes::status;
-use std::ffi::{c_char, CStr, CString};
+use std::ffi::{c_char, CString};
 use std::fmt;
 use std::sync::OnceLock;
 
@@ -194,6 +194,7 @@ impl fmt::Display for Panic {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::ffi::CStr;
 
     #[test]
     fn refusal_codes_are_the_wire_statuses() {
