@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: formatting, lints, every Rust test (unit, property, end-to-end over
-# real iceoryx2 between real processes) and the Python client's tests.
+# real iceoryx2 between real processes), the Python client's tests and the C and C++ clients'
+# tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,4 +28,9 @@ if [ -x clients/python/run-tests.sh ]; then
         export IKD_BIN="$ikd_bin"
     fi
     clients/python/run-tests.sh
+fi
+if [ -x clients/cpp/run-tests.sh ]; then
+    echo "== C and C++ client tests"
+    # The libraries and the ikd that `cargo test` just built (IKD_BIN as above): no second build.
+    clients/cpp/run-tests.sh
 fi

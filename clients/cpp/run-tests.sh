@@ -51,7 +51,9 @@ work="$(mktemp -d "${TMPDIR:-/tmp}/ikd-cpp-tests.XXXXXX")"
 shm=/dev/shm
 [ -d "$shm" ] && [ -w "$shm" ] || shm="$work"
 label="ikdcpp$$"
+server=""
 cleanup() {
+    if [ -n "$server" ]; then kill -9 "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true; fi
     rm -rf "$work" "$shm/$label"-*
     rm -f "$shm/${label}"x* 2>/dev/null || true
 }
@@ -60,10 +62,15 @@ trap cleanup EXIT
 echo "== install into a temporary prefix"
 "$repo/clients/c/install.sh" --prefix "$work/prefix" --from "$libs"
 
-echo "== cmake: configure and build clients/cpp/tests"
-cmake -S "$here/tests" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" \
-    -DCMAKE_BUILD_TYPE=Debug >"$work/cmake.log" 2>&1 || { cat "$work/cmake.log"; exit 1; }
-cmake --build "$work/build" --parallel 2 >"$work/build.log" 2>&1 || { cat "$work/build.log"; exit 1; }
+# Configures and builds the CMake project $1 into $work/$2 against the installed prefix.
+build_project() {
+    cmake -S "$1" -B "$work/$2" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Debug \
+        >"$work/$2.log" 2>&1 || { cat "$work/$2.log"; exit 1; }
+    cmake --build "$work/$2" --parallel 2 >>"$work/$2.log" 2>&1 || { cat "$work/$2.log"; exit 1; }
+}
+echo "== cmake: configure and build clients/cpp/tests and clients/cpp/examples"
+build_project "$here/tests" build
+build_project "$here/examples" examples
 
 echo "== pkg-config"
 flags="$(PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig" pkg-config --cflags --libs ikd_client)"
@@ -74,15 +81,19 @@ int main(void) { ikd_options o; ikd_options_default(&o); return o.timeout_us > 0
 C
 LD_LIBRARY_PATH="$work/prefix/lib" "$work/pkg-config-check"
 
-status=0
+# A namespace of its own for each test: a unique prefix and root folder, as the Rust and
+# Python tests make theirs (short: iceoryx2's socket paths under the root must fit 108 bytes).
 n=0
-for test in c_client_test c_client_test_static cpp_client_test; do
-    # A namespace of the test's own: a unique prefix and root folder, as the Rust and Python
-    # tests make theirs (short: iceoryx2's socket paths under the root must fit 108 bytes).
+namespace() {
     n=$((n + 1))
     ns="$shm/$label-$n"
     mkdir -p "$ns"
     printf '[global]\nroot-path = "%s/"\nprefix = "%sx%s_"\n' "$ns" "$label" "$n" >"$ns/iceoryx2.toml"
+}
+
+status=0
+for test in c_client_test c_client_test_static cpp_client_test; do
+        namespace
     echo "== $test"
     # The tests bound every wait themselves; this only stops a run that hangs regardless.
     if ! (cd "$repo" && IKD_TEST_CONFIG="$ns/iceoryx2.toml" IKD_TEST_DIR="$ns" \
@@ -92,4 +103,18 @@ for test in c_client_test c_client_test_static cpp_client_test; do
         tail -n 40 "$ns/serve.log" 2>/dev/null || true
     fi
 done
+echo "== examples: teleop (unpaced) and latency (300 steps at 1 kHz)"
+namespace
+(cd "$repo" && exec "$IKD_BIN" serve --iceoryx-config "$ns/iceoryx2.toml" --summary-secs 3600 \
+    --instance tr400=tr400 >"$ns/serve.log" 2>&1) &
+server=$!
+examples=1
+timeout 60 "$work/examples/teleop" --config "$ns/iceoryx2.toml" --fast | tail -n 4 || examples=0
+timeout 60 "$work/examples/latency" --config "$ns/iceoryx2.toml" --steps 300 --warmup 50 || examples=0
+if [ "$examples" = 1 ]; then
+    echo "examples: 2 passed, 0 failed"
+else
+    echo "examples: failed"
+    status=1
+fi
 exit "$status"

@@ -13,6 +13,9 @@
 //! no input crashes the caller: each failure is an [`ikd_error`] code with a message.
 
 #![allow(non_camel_case_types)]
+// Debian's cbindgen 0.24, which generates the header, cannot parse C string literals
+// (`c"…"`): NUL-terminated strings are written as "…\0" instead.
+#![allow(clippy::manual_c_str_literals)]
 
 mod codes;
 mod error;
