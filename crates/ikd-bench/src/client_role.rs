@@ -46,7 +46,7 @@ impl Wait {
 }
 
 /// Configurations per instance: the path repeats after this many control steps.
-const PATH_STEPS: usize = 2_000;
+pub(crate) const PATH_STEPS: usize = 2_000;
 
 /// Everything a client process is told (as JSON on its command line).
 #[derive(Debug, Clone, Serialize, Deserialize)]

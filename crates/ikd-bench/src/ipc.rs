@@ -28,14 +28,14 @@ pub struct Options {
 
 /// A waiting mode: the client's strategy and the server's polling.
 #[derive(Debug, Clone, Copy)]
-struct Mode {
-    wait: Wait,
+pub(crate) struct Mode {
+    pub(crate) wait: Wait,
     /// Busy-poll pairs with a server that never sleeps during the run, event with one that
     /// sleeps at once (neither anticipates), hybrid with the server's defaults.
-    server: Polling,
+    pub(crate) server: Polling,
 }
 
-const MODES: [Mode; 3] = [
+pub(crate) const MODES: [Mode; 3] = [
     Mode {
         wait: Wait::Spin,
         server: Polling {

@@ -8,6 +8,7 @@
 
 pub mod churn;
 pub mod client_role;
+pub mod cpp_client;
 pub mod ik;
 pub mod inproc;
 mod interrupt;

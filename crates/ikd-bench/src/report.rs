@@ -55,6 +55,9 @@ impl Results {
         if !self.ipc.is_empty() {
             out.push_str(&ipc_table(self));
         }
+        if !self.cpp.is_empty() || self.cpp_skipped.is_some() {
+            out.push_str(&cpp_table(self));
+        }
         if !self.multi.is_empty() || self.multi_realtime_skipped.is_some() {
             out.push_str(&multi_table(self));
         }
@@ -212,6 +215,33 @@ fn differences(rows: &[MultiResult], bases: &[MultiResult]) -> String {
     }
     out.pop();
     out.push_str(".\n");
+    out
+}
+
+/// One row per wait mode beside the Rust client's, or one saying why there are none.
+fn cpp_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### C++ client round trip beside the Rust client, back to back, shared (µs)\n\n\
+         | wait | C++ p50 | C++ p99 | Rust p50 | C++ / Rust p50 | solve p50 | errors |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    if let Some(why) = &r.cpp_skipped {
+        let _ = writeln!(out, "| skipped: {why} | | | | | | |");
+    }
+    for c in &r.cpp {
+        let _ = writeln!(
+            out,
+            "| {} | **{}** | {} | {} | {} | {} | {} |",
+            c.wait,
+            us(c.rtt.p50_ns),
+            us(c.rtt.p99_ns),
+            c.rust_p50_ns.map_or("—".into(), us),
+            c.ratio_p50.map_or("—".into(), |x| format!("{x:.3}")),
+            us(c.solve.p50_ns),
+            c.errors,
+        );
+    }
+    out.push('\n');
     out
 }
 

@@ -1,6 +1,7 @@
 //! What one run of the suite measured: filled by `suite`, written out by `report` (its own
 //! module so that the two depend on it rather than on each other).
 
+use crate::cpp_client::CppResult;
 use crate::ik::IkSection;
 use crate::inproc::StepResult;
 use crate::ipc::IpcResult;
@@ -24,6 +25,10 @@ pub struct Results {
     pub methods: serde_json::Value,
     pub step: Vec<StepResult>,
     pub ipc: Vec<IpcResult>,
+    /// The C++ client's round trips, per wait mode, beside the Rust client's (`ipc`).
+    pub cpp: Vec<CppResult>,
+    /// Why the C++ rows, with the IPC section selected, are missing (no compiler or library).
+    pub cpp_skipped: Option<String>,
     /// Many robots, staggered ticks (the targets' case).
     pub multi: Vec<MultiResult>,
     /// The largest many-robot level again with aligned ticks (every request in one burst).

@@ -5,7 +5,7 @@ use crate::machine::{self, Machine};
 use crate::placement::Placement;
 use crate::results::Results;
 use crate::served::{self, Launcher};
-use crate::{ik, inproc, ipc, multi, plots, progress, python, report, robots, targets};
+use crate::{cpp_client, ik, inproc, ipc, multi, plots, progress, python, report, robots, targets};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -73,6 +73,7 @@ pub fn default_robots(robots_dir: &Path) -> Vec<String> {
 struct Plan {
     inproc: inproc::Options,
     ipc: ipc::Options,
+    cpp: cpp_client::Options,
     multi: multi::Options,
     python: python::Options,
     ik: ik::Options,
@@ -97,6 +98,10 @@ impl Plan {
                 rate_hz: RATE_HZ,
                 warmup_steps: rtts / 50,
                 start_in: secs(start_in),
+            },
+            cpp: cpp_client::Options {
+                steps: rtts,
+                warmup_steps: rtts / 50,
             },
             multi: multi::Options {
                 levels: LEVELS.to_vec(),
@@ -149,6 +154,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         false => ik::IkSection::default(),
     };
     let (mut ipc, mut multi, mut multi_aligned) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut cpp, mut cpp_skipped) = (Vec::new(), None);
     let (mut multi_echo, mut multi_churn, mut multi_pose) = (Vec::new(), Vec::new(), Vec::new());
     let (mut python, mut python_skipped) = (Vec::new(), None);
     let placements = Placement::available();
@@ -173,6 +179,13 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         };
         if options.sections.ipc {
             ipc = ipc::run(&launcher, &robot, plan.ipc, &placements)?;
+            match cpp_client::run(&launcher, &robot, plan.cpp, &ipc)? {
+                Ok(rows) => cpp = rows,
+                Err(why) => {
+                    progress(format!("cpp: skipped: {why}"));
+                    cpp_skipped = Some(why);
+                }
+            }
         }
         if options.sections.multi {
             let rows = multi::run(&launcher, &robot, &plan.multi, &multi_placements)?;
@@ -198,6 +211,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         methods: serde_json::json!({
             "step": inproc::methods(),
             "ipc": ipc::METHOD,
+            "cpp": cpp_client::METHOD,
             "multi": multi::METHOD,
             "python": python::METHOD,
             "ik": ik::methods(),
@@ -209,6 +223,8 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         targets: targets::evaluate(&step, &ipc, &multi, &ik.rows),
         step,
         ipc,
+        cpp,
+        cpp_skipped,
         multi,
         multi_aligned,
         multi_echo,

@@ -143,6 +143,26 @@ fn ipc_section_has_every_wait_and_ordered_quantiles() {
         positive(&i["solve"], "p50_ns");
         assert_eq!(i["errors"], 0, "{i}");
     }
+    // The C++ client beside the Rust one (the workspace's `cargo test` builds the library it
+    // needs, so under CI it may not be skipped).
+    let cpp = list(&results, "cpp");
+    match results["cpp_skipped"].as_str() {
+        Some(why) => {
+            assert!(cpp.is_empty() && !why.is_empty(), "{why}");
+            skip::skipped_outside_ci("the bench's C++ client rows", why);
+        }
+        None => {
+            assert_eq!(cpp.len(), 3, "one row per wait mode");
+            for c in cpp {
+                assert!(
+                    positive(&c["rtt"], "p50_ns") <= positive(&c["rtt"], "p99_ns"),
+                    "{c}"
+                );
+                assert!(c["ratio_p50"].as_f64().is_some_and(|r| r > 0.0), "{c}");
+                assert_eq!(c["errors"], 0, "{c}");
+            }
+        }
+    }
 }
 
 #[test]
