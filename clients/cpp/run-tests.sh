@@ -28,8 +28,10 @@ echo "== header check"
 libs="$target/debug"
 stale=""
 for lib in libikd_client.so libikd_client.a; do
-    if [ ! -f "$libs/$lib" ] || [ -n "$(find "$repo/clients/c" "$repo/clients/rust/src" \
-        "$repo/crates/ikd-wire/src" -name '*.rs' -newer "$libs/$lib" -print -quit)" ]; then
+    # (Test-only sources do not go into the library.)
+    if [ ! -f "$libs/$lib" ] || [ -n "$(find "$repo/clients/c/src" "$repo/clients/c/build.rs" \
+        "$repo/clients/rust/src" "$repo/crates/ikd-wire/src" -name '*.rs' ! -name tests.rs \
+        -newer "$libs/$lib" -print -quit)" ]; then
         stale=1
     fi
 done

@@ -140,6 +140,9 @@ enum ikd_error
   IKD_ERR_CONFIG = 109,
   // A bug inside the library (a caught panic); destroy the handle.
   IKD_ERR_PANIC = 110,
+  // A handle used from a thread other than the one that connected it (iceoryx2's ports
+  // are single-threaded); nothing was done.
+  IKD_ERR_WRONG_THREAD = 111,
 };
 #ifndef __cplusplus
 typedef int32_t ikd_error;
@@ -371,9 +374,10 @@ void ikd_options_default(ikd_options *options);
 ikd_error ikd_client_connect(const char *instance, const ikd_options *options, ikd_client **out);
 
 // Disconnects and frees `client` (NULL is ignored). The server lets go of the connection at
-// its next cleanup.
+// its next cleanup. From another thread than the handle's it frees nothing (the message,
+// `IKD_ERR_WRONG_THREAD`'s, goes to `ikd_last_error_message`).
 //
-// Not thread-safe for this handle: no other call on it may run meanwhile or follow.
+// The handle's thread only; no call on the handle may follow.
 //
 // # Safety
 // `client` is NULL or a handle from `ikd_client_connect`, not destroyed yet.
@@ -382,7 +386,7 @@ void ikd_client_destroy(ikd_client *client);
 // The message of the last failed call on `client` (`""` if none failed, or for NULL). It
 // stays valid until the next call on the handle fails, or the handle is destroyed.
 //
-// Same thread-safety as the handle's other calls.
+// The handle's thread (another thread reads a message that thread may be rewriting).
 //
 // # Safety
 // `client` is NULL or a live handle.
@@ -430,8 +434,8 @@ ikd_error ikd_step_request_init(ikd_step_request *request,
 // after which the next call reconnects.
 //
 // No allocation and no lock when it succeeds (a failure formats its message in the handle).
-// Not thread-safe for this handle: one call at a time per handle (use one handle per thread;
-// a handle may move between threads).
+// The handle's thread only (another thread gets `IKD_ERR_WRONG_THREAD`): connect in the
+// thread that steps, one handle per control thread.
 //
 // # Safety
 // `client` is NULL or a live handle; `request` is NULL or a valid `ikd_step_request`;
@@ -462,7 +466,7 @@ ikd_error ikd_pose_request_init(ikd_pose_request *request,
 // Waits the options' timeout beyond the request's time budget. The first call opens the pose
 // service (allocating); iceoryx2's request-response allocates on every call.
 //
-// Not thread-safe for this handle (as `ikd_client_step`).
+// The handle's thread only (as `ikd_client_step`).
 //
 // # Safety
 // As `ikd_client_step`, with an `ikd_pose_request` and an `ikd_pose_response`.
@@ -474,7 +478,7 @@ ikd_error ikd_client_ik(ikd_client *client,
 // joint count and ranges, task size and components, control rate. A setup call: it waits for
 // the server's answer and allocates.
 //
-// Not thread-safe for this handle (as `ikd_client_step`).
+// The handle's thread only (as `ikd_client_step`).
 //
 // # Safety
 // `client` is NULL or a live handle; `info` is NULL or writable.

@@ -60,6 +60,9 @@ pub enum ikd_error {
     IKD_ERR_CONFIG = 109,
     /// A bug inside the library (a caught panic); destroy the handle.
     IKD_ERR_PANIC = 110,
+    /// A handle used from a thread other than the one that connected it (iceoryx2's ports
+    /// are single-threaded); nothing was done.
+    IKD_ERR_WRONG_THREAD = 111,
 }
 
 use ikd_error::*;
@@ -81,7 +84,7 @@ const REFUSALS: [ikd_error; 11] = [
 
 /// The names of the client-side codes, NUL-terminated (the refusals are named after the
 /// wire's statuses).
-const CLIENT_SIDE: [(ikd_error, &str); 11] = [
+const CLIENT_SIDE: [(ikd_error, &str); 12] = [
     (IKD_ERR_NULL, "null\0"),
     (IKD_ERR_INVALID_ARGUMENT, "invalid_argument\0"),
     (IKD_ERR_TOO_LARGE, "too_large\0"),
@@ -93,6 +96,7 @@ const CLIENT_SIDE: [(ikd_error, &str); 11] = [
     (IKD_ERR_IPC, "ipc\0"),
     (IKD_ERR_CONFIG, "config\0"),
     (IKD_ERR_PANIC, "panic\0"),
+    (IKD_ERR_WRONG_THREAD, "wrong_thread\0"),
 ];
 
 impl ikd_error {
@@ -136,6 +140,7 @@ pub(crate) enum Failure {
     Client(ClientError),
     Null(&'static str),
     Argument(&'static str),
+    WrongThread,
     Config(std::io::Error),
 }
 
@@ -144,6 +149,7 @@ impl Failure {
         match self {
             Failure::Null(_) => IKD_ERR_NULL,
             Failure::Argument(_) => IKD_ERR_INVALID_ARGUMENT,
+            Failure::WrongThread => IKD_ERR_WRONG_THREAD,
             Failure::Config(_) => IKD_ERR_CONFIG,
             Failure::Client(e) => match e {
                 ClientError::Rejected { status, .. } => ikd_error::of_status(*status),
@@ -171,6 +177,9 @@ impl fmt::Display for Failure {
             Failure::Client(e) => write!(f, "{e}"),
             Failure::Null(what) => write!(f, "{what} is NULL or misaligned"),
             Failure::Argument(why) => f.write_str(why),
+            Failure::WrongThread => f.write_str(
+                "the client handle belongs to the thread that connected it; call it from there",
+            ),
             Failure::Config(e) => write!(f, "{e}"),
         }
     }

@@ -1,8 +1,12 @@
 //! The exported functions. Each one checks its pointers, runs inside `catch_unwind`, and turns
 //! every failure into an [`ikd_error`] with a message: kept in the handle for calls on a
-//! handle (a handle is used by one thread at a time, and may move between threads, so its
-//! message goes with it), in the calling thread for the calls that have no handle (connect,
-//! listing instances, a NULL handle).
+//! handle (which only its own thread uses, so reading it back needs no lock), in the calling
+//! thread for the calls that have no handle (connect, listing instances, a NULL handle, a
+//! handle of another thread).
+//!
+//! A handle belongs to the thread that connected it: the Rust client's iceoryx2 ports are
+//! single-threaded (reference-counted without atomics), so a call from another thread is
+//! refused rather than let race.
 
 use crate::codes::{IKD_WAIT_EVENT, IKD_WAIT_HYBRID, IKD_WAIT_SPIN};
 use crate::error::ikd_error::{self, *};
@@ -21,6 +25,18 @@ use std::time::Duration;
 pub struct ikd_client {
     client: Client,
     message: Message,
+    /// The connecting thread ([`this_thread`]).
+    thread: usize,
+}
+
+thread_local! {
+    /// A thread's identity is the address of its copy of this (distinct among live threads;
+    /// reading it is one instruction, cheap enough for every step).
+    static MARK: u8 = const { 0 };
+}
+
+fn this_thread() -> usize {
+    MARK.with(|mark| std::ptr::from_ref(mark) as usize)
 }
 
 /// How a client connects and waits. Fill it with `ikd_options_default`, then change fields.
@@ -62,10 +78,10 @@ fn without_handle(body: impl FnOnce() -> Result<(), Failure>) -> ikd_error {
 }
 
 /// [`guarded`] for a call on `handle`: the message goes to the handle (to the thread when
-/// the handle is NULL).
+/// the handle is NULL or another thread's).
 ///
 /// # Safety
-/// `handle` is NULL or a live handle that no other thread uses meanwhile.
+/// `handle` is NULL or a live handle.
 unsafe fn on_handle(
     handle: *mut ikd_client,
     body: impl FnOnce(&mut Client) -> Result<(), Failure>,
@@ -73,8 +89,13 @@ unsafe fn on_handle(
     // SAFETY: the caller's promise.
     match unsafe { handle.as_mut() } {
         None => without_handle(|| Err(Failure::Null("the client handle"))),
+        Some(handle) if handle.thread != this_thread() => {
+            without_handle(|| Err(Failure::WrongThread))
+        }
         Some(handle) => {
-            let ikd_client { client, message } = handle;
+            let ikd_client {
+                client, message, ..
+            } = handle;
             guarded(|m| message.set(&m), || body(client))
         }
     }
@@ -222,6 +243,7 @@ pub unsafe extern "C" fn ikd_client_connect(
         let handle = Box::new(ikd_client {
             client,
             message: Message::new(),
+            thread: this_thread(),
         });
         // SAFETY: as above.
         unsafe { out.write(Box::into_raw(handle)) };
@@ -230,9 +252,10 @@ pub unsafe extern "C" fn ikd_client_connect(
 }
 
 /// Disconnects and frees `client` (NULL is ignored). The server lets go of the connection at
-/// its next cleanup.
+/// its next cleanup. From another thread than the handle's it frees nothing (the message,
+/// `IKD_ERR_WRONG_THREAD`'s, goes to `ikd_last_error_message`).
 ///
-/// Not thread-safe for this handle: no other call on it may run meanwhile or follow.
+/// The handle's thread only; no call on the handle may follow.
 ///
 /// # Safety
 /// `client` is NULL or a handle from `ikd_client_connect`, not destroyed yet.
@@ -245,6 +268,10 @@ pub unsafe extern "C" fn ikd_client_destroy(client: *mut ikd_client) {
     // handle is then leaked.
     let _ = without_handle(|| {
         // SAFETY: the caller's promise: a live handle from `Box::into_raw`.
+        if unsafe { (*client).thread } != this_thread() {
+            return Err(Failure::WrongThread);
+        }
+        // SAFETY: as above.
         drop(unsafe { Box::from_raw(client) });
         Ok(())
     });
@@ -253,7 +280,7 @@ pub unsafe extern "C" fn ikd_client_destroy(client: *mut ikd_client) {
 /// The message of the last failed call on `client` (`""` if none failed, or for NULL). It
 /// stays valid until the next call on the handle fails, or the handle is destroyed.
 ///
-/// Same thread-safety as the handle's other calls.
+/// The handle's thread (another thread reads a message that thread may be rewriting).
 ///
 /// # Safety
 /// `client` is NULL or a live handle.
@@ -347,8 +374,8 @@ pub unsafe extern "C" fn ikd_step_request_init(
 /// after which the next call reconnects.
 ///
 /// No allocation and no lock when it succeeds (a failure formats its message in the handle).
-/// Not thread-safe for this handle: one call at a time per handle (use one handle per thread;
-/// a handle may move between threads).
+/// The handle's thread only (another thread gets `IKD_ERR_WRONG_THREAD`): connect in the
+/// thread that steps, one handle per control thread.
 ///
 /// # Safety
 /// `client` is NULL or a live handle; `request` is NULL or a valid `ikd_step_request`;
@@ -415,7 +442,7 @@ pub unsafe extern "C" fn ikd_pose_request_init(
 /// Waits the options' timeout beyond the request's time budget. The first call opens the pose
 /// service (allocating); iceoryx2's request-response allocates on every call.
 ///
-/// Not thread-safe for this handle (as `ikd_client_step`).
+/// The handle's thread only (as `ikd_client_step`).
 ///
 /// # Safety
 /// As `ikd_client_step`, with an `ikd_pose_request` and an `ikd_pose_response`.
@@ -440,7 +467,7 @@ pub unsafe extern "C" fn ikd_client_ik(
 /// joint count and ranges, task size and components, control rate. A setup call: it waits for
 /// the server's answer and allocates.
 ///
-/// Not thread-safe for this handle (as `ikd_client_step`).
+/// The handle's thread only (as `ikd_client_step`).
 ///
 /// # Safety
 /// `client` is NULL or a live handle; `info` is NULL or writable.

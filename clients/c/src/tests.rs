@@ -327,3 +327,32 @@ fn calls_without_a_server_or_with_bad_arguments_fail_cleanly() {
     );
     unsafe { ikd_options_default(std::ptr::null_mut()) };
 }
+
+#[test]
+fn a_handle_refuses_calls_from_another_thread() {
+    with_server("ikdcthread", |options| {
+        let handle = connect(options);
+        let req = request(&Q, &DX);
+        let address = handle as usize;
+        std::thread::spawn(move || {
+            let handle = address as *mut ikd_client;
+            let mut resp = StepResponse::zeroed();
+            let code = unsafe { ikd_client_step(handle, &req, &mut resp) };
+            assert_eq!(code, ikd_error::IKD_ERR_WRONG_THREAD);
+            assert!(last_message().contains("thread"), "{}", last_message());
+            // Not freed from here either (it would drop single-threaded state elsewhere).
+            unsafe { ikd_client_destroy(handle) };
+            assert!(last_message().contains("thread"), "{}", last_message());
+        })
+        .join()
+        .unwrap();
+        let mut resp = StepResponse::zeroed();
+        assert_eq!(
+            unsafe { ikd_client_step(handle, &req, &mut resp) },
+            ikd_error::IKD_OK,
+            "{}",
+            message(handle)
+        );
+        unsafe { ikd_client_destroy(handle) };
+    });
+}

@@ -1,15 +1,18 @@
 //! Round trips from the C++ client (`clients/cpp`, over the C library `libikd_client`) beside
-//! the Rust client's of the IPC section, in the same run: `clients/cpp/examples/latency.cpp`,
-//! compiled here with the system's C++ compiler against the `libikd_client.so` built beside
-//! the `ikd` executable, replays the Rust client's path back to back against a fresh server
-//! of each IPC wait mode's kind. The section is optional: without a compiler or the library
-//! it is skipped, and the results say why.
+//! the Rust client's, in the IPC section: `clients/cpp/examples/latency.cpp`, compiled here
+//! with the system's C++ compiler against the `libikd_client.so` built beside the `ikd`
+//! executable, replays the Rust client's path back to back. For each IPC wait mode one server
+//! of that mode's kind is stepped in alternating rounds by the Rust client (`ikd bench
+//! --client-role`) and the C++ one, so that both meet the same server and the same machine
+//! (on two shared cores, whether a client and its server land on one CPU changes a round trip
+//! several-fold from one run to the next). The rows are optional: without a compiler or the
+//! library they are skipped, and the results say why.
 
 use crate::client_role::{Wait, PATH_STEPS};
-use crate::ipc::{IpcResult, MODES};
+use crate::ipc::MODES;
 use crate::placement::Placement;
 use crate::process::Guarded;
-use crate::served::{Launcher, Served};
+use crate::served::{ClientPlan, Launcher, Served, Ticks};
 use crate::stats::Summary;
 use crate::trajectory::{self, Scenario};
 use anyhow::Context;
@@ -23,17 +26,26 @@ use std::time::Duration;
 pub const METHOD: &str =
     "clients/cpp/examples/latency.cpp (ikd::Client::step over libikd_client), \
     compiled with the system C++ compiler (-O2) against the libikd_client.so beside the ikd \
-    executable, against one `ikd serve` instance of the served robot per wait mode, with the \
-    server polling as for the IPC section's row of that mode (shared placement); the Rust \
-    client's path replayed back to back, each step timed with std::chrono::steady_clock around \
-    Client::step after a warm-up; `rust p50` is the IPC section's back-to-back shared row of the \
-    same wait mode, from the same run";
+    executable, and the Rust client (`ikd bench --client-role`, as in the IPC section) step one \
+    `ikd serve` instance of the served robot per wait mode, the server polling as for the IPC \
+    section's row of that mode (shared placement), in 3 alternating rounds each (Rust, C++, \
+    Rust, ...), each round after its own warm-up; both replay the same path back to back, each \
+    step timed around Client::step (std::chrono::steady_clock in C++); the rounds' samples are \
+    pooled per client";
+
+/// Alternating rounds of each client per wait mode.
+const ROUNDS: usize = 3;
+/// Upper bound of one back-to-back round trip, to bound a round (far above any measured).
+const STEP_BOUND: Duration = Duration::from_millis(1);
 
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
-    /// Timed steps per wait mode.
+    /// Timed steps per wait mode and client, over all rounds.
     pub steps: usize,
+    /// Steps before each round.
     pub warmup_steps: usize,
+    /// Time for a Rust client process to start before its round.
+    pub start_in: Duration,
 }
 
 /// One wait mode's figures.
@@ -41,22 +53,32 @@ pub struct Options {
 pub struct CppResult {
     /// As the IPC section labels it (`busy-poll`, `event`, `hybrid (20 µs spin)`).
     pub wait: String,
+    /// The C++ client's round trip.
     pub rtt: Summary,
-    /// The server's solve time (from the responses).
+    /// The Rust client's, against the same server in the rounds between.
+    pub rust: Summary,
+    /// The server's solve time of the C++ client's steps (from the responses).
     pub solve: Summary,
-    /// The Rust client's round-trip p50 in the IPC section, same wait, back to back, shared.
-    pub rust_p50_ns: Option<u64>,
     /// C++ p50 / Rust p50.
     pub ratio_p50: Option<f64>,
+    /// Failed steps, both clients.
     pub errors: u64,
 }
 
-/// What `latency --json` writes.
-#[derive(Deserialize)]
+/// What `latency --json` writes, and one client's pooled rounds.
+#[derive(Default, Deserialize)]
 struct Samples {
     errors: u64,
     rtt_ns: Vec<u64>,
     solve_ns: Vec<u64>,
+}
+
+impl Samples {
+    fn append(&mut self, rtt_ns: Vec<u64>, solve_ns: Vec<u64>, errors: u64) {
+        self.rtt_ns.extend(rtt_ns);
+        self.solve_ns.extend(solve_ns);
+        self.errors += errors;
+    }
 }
 
 /// The C++ compiler: `$CXX`, else `c++`.
@@ -132,14 +154,13 @@ fn wait_args(wait: Wait) -> (&'static str, u64) {
     }
 }
 
-/// Runs the C++ client for every IPC wait mode; `Err` with the reason when the section cannot
-/// run (no compiler, no library), which the results show as "skipped". A failure while
+/// Runs both clients for every IPC wait mode; `Err` with the reason when the C++ client
+/// cannot run (no compiler, no library), which the results show as "skipped". A failure while
 /// measuring is an error of the run, not a skip.
 pub fn run(
     launcher: &Launcher,
     robot: &Robot,
     options: Options,
-    rust: &[IpcResult],
 ) -> anyhow::Result<Result<Vec<CppResult>, String>> {
     let exe = match build(launcher) {
         Ok(exe) => exe,
@@ -147,10 +168,11 @@ pub fn run(
     };
     let path_file = launcher.work_dir.join("cpp-path.txt");
     write_path(robot, &path_file)?;
+    let per_round = options.steps.div_ceil(ROUNDS);
     let mut results = Vec::new();
     for (index, mode) in MODES.iter().enumerate() {
         let label = mode.wait.label();
-        crate::progress(format!("cpp: {label}"));
+        crate::progress(format!("cpp: {label}, Rust and C++ clients in turn"));
         let served = Served::start(
             launcher,
             &format!("cpp-{index}"),
@@ -159,57 +181,92 @@ pub fn run(
             mode.server,
             Placement::Shared,
         )?;
-        let output = launcher.work_dir.join(format!("cpp-{index}.json"));
-        let (wait, spin_us) = wait_args(mode.wait);
-        let mut job = Command::new(&exe);
-        job.arg("--instance")
-            .arg(&served.instances()[0])
-            .arg("--config")
-            .arg(served.config_file())
-            .args(["--rate", "0", "--wait", wait])
-            .arg("--spin-us")
-            .arg(spin_us.to_string())
-            .arg("--steps")
-            .arg(options.steps.to_string())
-            .arg("--warmup")
-            .arg(options.warmup_steps.to_string())
-            .arg("--path")
-            .arg(&path_file)
-            .arg("--json")
-            .arg(&output);
-        let log = launcher.work_dir.join(format!("cpp-{index}.log"));
-        // 1 ms a round trip is far above any measured.
-        let bound = Duration::from_secs(30)
-            + (options.steps + options.warmup_steps) as u32 * Duration::from_millis(1);
-        Guarded::spawn(format!("C++ client ({label})"), job, &log)?.finish(bound)?;
-        let text = std::fs::read_to_string(&output)
-            .with_context(|| format!("reading {}", output.display()))?;
-        let _ = std::fs::remove_file(&output);
-        let samples: Samples =
-            serde_json::from_str(&text).with_context(|| format!("parsing {}", output.display()))?;
-        results.push(row(label, samples, rust));
+        let groups = vec![served.instances().to_vec()];
+        let plan = ClientPlan {
+            wait: mode.wait,
+            rate_hz: None,
+            ticks: Ticks::Aligned,
+            warmup_steps: options.warmup_steps,
+            duration: STEP_BOUND * per_round as u32,
+            max_steps: Some(per_round),
+            start_in: options.start_in,
+        };
+        let (mut cpp, mut rust) = (Samples::default(), Samples::default());
+        for round in 0..ROUNDS {
+            for outcome in served.run_clients(&groups, &plan, || Ok(()))? {
+                rust.append(outcome.rtt_ns, outcome.solve_ns, outcome.errors);
+            }
+            let round = CppRound {
+                exe: &exe,
+                served: &served,
+                wait: mode.wait,
+                steps: per_round,
+                warmup_steps: options.warmup_steps,
+                path_file: &path_file,
+                label: format!("cpp-{index}-{round}"),
+            };
+            let samples = round.run(launcher)?;
+            cpp.append(samples.rtt_ns, samples.solve_ns, samples.errors);
+        }
+        results.push(row(label, cpp, rust));
     }
     Ok(Ok(results))
 }
 
-/// One wait mode's row, beside the Rust client's back-to-back shared row of the same mode.
-fn row(wait: String, mut samples: Samples, rust: &[IpcResult]) -> CppResult {
-    let rtt = Summary::of(&mut samples.rtt_ns);
-    let rust_p50_ns = rust
-        .iter()
-        .find(|r| {
-            r.wait == wait && r.pacing == "back-to-back" && r.placement == Placement::Shared.label()
-        })
-        .map(|r| r.p50_ns);
+/// One round of the C++ client against `served`.
+struct CppRound<'a> {
+    exe: &'a Path,
+    served: &'a Served,
+    wait: Wait,
+    /// Timed steps, after `warmup_steps`.
+    steps: usize,
+    warmup_steps: usize,
+    path_file: &'a Path,
+    /// Names its log and output files.
+    label: String,
+}
+
+impl CppRound<'_> {
+    fn run(&self, launcher: &Launcher) -> anyhow::Result<Samples> {
+        let output = launcher.work_dir.join(format!("{}.json", self.label));
+        let (wait, spin_us) = wait_args(self.wait);
+        let mut job = Command::new(self.exe);
+        job.arg("--instance")
+            .arg(&self.served.instances()[0])
+            .arg("--config")
+            .arg(self.served.config_file())
+            .args(["--rate", "0", "--wait", wait])
+            .arg("--spin-us")
+            .arg(spin_us.to_string())
+            .arg("--steps")
+            .arg(self.steps.to_string())
+            .arg("--warmup")
+            .arg(self.warmup_steps.to_string())
+            .arg("--path")
+            .arg(self.path_file)
+            .arg("--json")
+            .arg(&output);
+        let log = launcher.work_dir.join(format!("{}.log", self.label));
+        let bound = Duration::from_secs(30) + (self.steps + self.warmup_steps) as u32 * STEP_BOUND;
+        Guarded::spawn(format!("C++ client ({})", self.label), job, &log)?.finish(bound)?;
+        let text = std::fs::read_to_string(&output)
+            .with_context(|| format!("reading {}", output.display()))?;
+        let _ = std::fs::remove_file(&output);
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", output.display()))
+    }
+}
+
+/// One wait mode's row: both clients' pooled rounds.
+fn row(wait: String, mut cpp: Samples, mut rust: Samples) -> CppResult {
+    let rtt = Summary::of(&mut cpp.rtt_ns);
+    let rust_rtt = Summary::of(&mut rust.rtt_ns);
     CppResult {
         wait,
-        ratio_p50: rust_p50_ns
-            .filter(|&p| p > 0)
-            .map(|p| rtt.p50_ns as f64 / p as f64),
-        rust_p50_ns,
-        solve: Summary::of(&mut samples.solve_ns),
+        ratio_p50: (rust_rtt.p50_ns > 0).then(|| rtt.p50_ns as f64 / rust_rtt.p50_ns as f64),
         rtt,
-        errors: samples.errors,
+        rust: rust_rtt,
+        solve: Summary::of(&mut cpp.solve_ns),
+        errors: cpp.errors + rust.errors,
     }
 }
 
@@ -229,8 +286,9 @@ mod tests {
         let options = Options {
             steps: 10,
             warmup_steps: 1,
+            start_in: Duration::ZERO,
         };
-        let why = run(&launcher, &robot, options, &[]).unwrap().unwrap_err();
+        let why = run(&launcher, &robot, options).unwrap().unwrap_err();
         assert!(why.contains("no libikd_client.so beside"), "{why}");
     }
 
@@ -241,11 +299,19 @@ mod tests {
                 "rtt_ns": [30, 10, 20], "solve_ns": [1, 1, 2]}"#,
         )
         .unwrap();
-        let row = row("busy-poll".into(), samples, &[]);
+        let rust = Samples {
+            errors: 1,
+            rtt_ns: vec![10, 10, 40],
+            solve_ns: vec![1, 1, 1],
+        };
+        let row = row("busy-poll".into(), samples, rust);
         assert_eq!(
             (row.rtt.count, row.rtt.p50_ns, row.solve.p50_ns),
             (3, 20, 1)
         );
-        assert_eq!((row.rust_p50_ns, row.ratio_p50), (None, None));
+        assert_eq!(
+            (row.rust.p50_ns, row.ratio_p50, row.errors),
+            (10, Some(2.0), 1)
+        );
     }
 }

@@ -221,21 +221,22 @@ fn differences(rows: &[MultiResult], bases: &[MultiResult]) -> String {
 /// One row per wait mode beside the Rust client's, or one saying why there are none.
 fn cpp_table(r: &Results) -> String {
     let mut out = String::from(
-        "### C++ client round trip beside the Rust client, back to back, shared (µs)\n\n\
-         | wait | C++ p50 | C++ p99 | Rust p50 | C++ / Rust p50 | solve p50 | errors |\n\
-         |---|---|---|---|---|---|---|\n",
+        "### C++ client round trip beside the Rust client: one server, alternating rounds, back to back (µs)\n\n\
+         | wait | C++ p50 | C++ p99 | Rust p50 | Rust p99 | C++ / Rust p50 | solve p50 | errors |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     if let Some(why) = &r.cpp_skipped {
-        let _ = writeln!(out, "| skipped: {why} | | | | | | |");
+        let _ = writeln!(out, "| skipped: {why} | | | | | | | |");
     }
     for c in &r.cpp {
         let _ = writeln!(
             out,
-            "| {} | **{}** | {} | {} | {} | {} | {} |",
+            "| {} | **{}** | {} | {} | {} | {} | {} | {} |",
             c.wait,
             us(c.rtt.p50_ns),
             us(c.rtt.p99_ns),
-            c.rust_p50_ns.map_or("—".into(), us),
+            us(c.rust.p50_ns),
+            us(c.rust.p99_ns),
             c.ratio_p50.map_or("—".into(), |x| format!("{x:.3}")),
             us(c.solve.p50_ns),
             c.errors,

@@ -25,7 +25,7 @@ pub struct Results {
     pub methods: serde_json::Value,
     pub step: Vec<StepResult>,
     pub ipc: Vec<IpcResult>,
-    /// The C++ client's round trips, per wait mode, beside the Rust client's (`ipc`).
+    /// The C++ client's round trips, per wait mode, beside the Rust client's on the same server.
     pub cpp: Vec<CppResult>,
     /// Why the C++ rows, with the IPC section selected, are missing (no compiler or library).
     pub cpp_skipped: Option<String>,

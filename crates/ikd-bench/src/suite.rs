@@ -102,6 +102,7 @@ impl Plan {
             cpp: cpp_client::Options {
                 steps: rtts,
                 warmup_steps: rtts / 50,
+                start_in: secs(start_in),
             },
             multi: multi::Options {
                 levels: LEVELS.to_vec(),
@@ -179,7 +180,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         };
         if options.sections.ipc {
             ipc = ipc::run(&launcher, &robot, plan.ipc, &placements)?;
-            match cpp_client::run(&launcher, &robot, plan.cpp, &ipc)? {
+            match cpp_client::run(&launcher, &robot, plan.cpp)? {
                 Ok(rows) => cpp = rows,
                 Err(why) => {
                     progress(format!("cpp: skipped: {why}"));

@@ -158,6 +158,7 @@ fn ipc_section_has_every_wait_and_ordered_quantiles() {
                     positive(&c["rtt"], "p50_ns") <= positive(&c["rtt"], "p99_ns"),
                     "{c}"
                 );
+                positive(&c["rust"], "p50_ns");
                 assert!(c["ratio_p50"].as_f64().is_some_and(|r| r > 0.0), "{c}");
                 assert_eq!(c["errors"], 0, "{c}");
             }

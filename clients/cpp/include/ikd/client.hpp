@@ -361,8 +361,8 @@ private:
 };
 
 /// A connection to one served instance (owns an ikd_client handle; move-only). It survives
-/// its server: after a timeout or a lost server the next call reconnects. One thread at a
-/// time per Client.
+/// its server: after a timeout or a lost server the next call reconnects. It belongs to the
+/// thread that connected it (IKD_ERR_WRONG_THREAD from any other): connect where you step.
 class Client {
 public:
     /// Connects to `instance` (attaching to its server).
