@@ -28,13 +28,11 @@ pub const METHOD: &str =
     compiled with the system C++ compiler (-O2) against the libikd_client.so beside the ikd \
     executable, and the Rust client (`ikd bench --client-role`, as in the IPC section) step one \
     `ikd serve` instance of the served robot per wait mode, the server polling as for the IPC \
-    section's row of that mode (shared placement), in 3 alternating rounds each (Rust, C++, \
-    Rust, ...), each round after its own warm-up; both replay the same path back to back, each \
+    section's row of that mode (shared placement), in alternating rounds (Rust, C++, Rust, ...; \
+    3 each, 1 in a quick run), each round after its own warm-up; both replay the same path back to back, each \
     step timed around Client::step (std::chrono::steady_clock in C++); the rounds' samples are \
     pooled per client";
 
-/// Alternating rounds of each client per wait mode.
-const ROUNDS: usize = 3;
 /// Upper bound of one back-to-back round trip, to bound a round (far above any measured).
 const STEP_BOUND: Duration = Duration::from_millis(1);
 
@@ -46,6 +44,8 @@ pub struct Options {
     pub warmup_steps: usize,
     /// Time for a Rust client process to start before its round.
     pub start_in: Duration,
+    /// Rounds of each client per wait mode, alternating.
+    pub rounds: usize,
 }
 
 /// One wait mode's figures.
@@ -168,7 +168,7 @@ pub fn run(
     };
     let path_file = launcher.work_dir.join("cpp-path.txt");
     write_path(robot, &path_file)?;
-    let per_round = options.steps.div_ceil(ROUNDS);
+    let per_round = options.steps.div_ceil(options.rounds.max(1));
     let mut results = Vec::new();
     for (index, mode) in MODES.iter().enumerate() {
         let label = mode.wait.label();
@@ -192,7 +192,7 @@ pub fn run(
             start_in: options.start_in,
         };
         let (mut cpp, mut rust) = (Samples::default(), Samples::default());
-        for round in 0..ROUNDS {
+        for round in 0..options.rounds.max(1) {
             for outcome in served.run_clients(&groups, &plan, || Ok(()))? {
                 rust.append(outcome.rtt_ns, outcome.solve_ns, outcome.errors);
             }
@@ -287,6 +287,7 @@ mod tests {
             steps: 10,
             warmup_steps: 1,
             start_in: Duration::ZERO,
+            rounds: 1,
         };
         let why = run(&launcher, &robot, options).unwrap().unwrap_err();
         assert!(why.contains("no libikd_client.so beside"), "{why}");

@@ -103,6 +103,9 @@ impl Plan {
                 steps: rtts,
                 warmup_steps: rtts / 50,
                 start_in: secs(start_in),
+                // Alternating rounds even out the machine's moods; a quick run only checks
+                // that both clients run.
+                rounds: if quick { 1 } else { 3 },
             },
             multi: multi::Options {
                 levels: LEVELS.to_vec(),
