@@ -24,6 +24,10 @@
 #include <thread>
 #include <vector>
 
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -112,6 +116,11 @@ long percentile(std::vector<long>& sorted, double p) {
 
 int main(int argc, char** argv) {
     const Args a = parse(argc, argv);
+#ifdef __linux__
+    // Linux ends a sleep up to the thread's timer slack late (50 us by default): at 1 kHz that
+    // is 5 % of the period. 1 us keeps the ticks (and the client's waits) on time.
+    prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
+#endif
     const auto options = ikd::Options().config(a.config).wait(a.wait, std::chrono::microseconds(a.spin_us));
     // Waits for a server that is still starting (up to 10 s).
     auto connected = ikd::Client::connect(a.instance.c_str(), options);
