@@ -8,6 +8,7 @@
 
 pub mod churn;
 pub mod client_role;
+pub mod cpp_client;
 mod floor;
 pub mod ik;
 pub mod inproc;
