@@ -10,7 +10,7 @@
 #include <stdint.h>
 
 // Capacities of the payloads' arrays: joints, task rows, the `detail` text of a refusal
-// (NUL included), the name fields of `ikd_instance_info`.
+// (NUL included), the name fields of `ikd_instance_info` and its joint names.
 #define IKD_MAX_JOINTS 16
 
 #define IKD_MAX_TASK_ROWS 6
@@ -18,6 +18,8 @@
 #define IKD_DETAIL_LEN 96
 
 #define IKD_NAME_LEN 32
+
+#define IKD_JOINT_NAME_LEN 64
 
 // `ikd_options::wait`: poll `spin_us`, then sleep on the response-ready event (the default).
 #define IKD_WAIT_HYBRID 0
@@ -346,6 +348,9 @@ typedef struct {
   double upper[IKD_MAX_JOINTS];
   // Joint speed limits; +∞ for none.
   double velocity[IKD_MAX_JOINTS];
+  // The URDF names of the joint variables, in the order of `q` (UTF-8, NUL-padded; a name
+  // longer than the field is cut at a character boundary); empty beyond n.
+  uint8_t joint_names[IKD_MAX_JOINTS][IKD_JOINT_NAME_LEN];
 } ikd_instance_info;
 
 #ifdef __cplusplus

@@ -3,17 +3,19 @@
 //! wire's.
 
 /// Capacities of the payloads' arrays: joints, task rows, the `detail` text of a refusal
-/// (NUL included), the name fields of `ikd_instance_info`.
+/// (NUL included), the name fields of `ikd_instance_info` and its joint names.
 pub const IKD_MAX_JOINTS: usize = 16;
 pub const IKD_MAX_TASK_ROWS: usize = 6;
 pub const IKD_DETAIL_LEN: usize = 96;
 pub const IKD_NAME_LEN: usize = 32;
+pub const IKD_JOINT_NAME_LEN: usize = 64;
 // The arrays of the header are sized with these names: they must be the wire's sizes.
 const _: () = assert!(
     IKD_MAX_JOINTS == ikd_wire::MAX_JOINTS
         && IKD_MAX_TASK_ROWS == ikd_wire::MAX_TASK_ROWS
         && IKD_DETAIL_LEN == ikd_wire::DETAIL_LEN
         && IKD_NAME_LEN == ikd_wire::NAME_LEN
+        && IKD_JOINT_NAME_LEN == ikd_wire::JOINT_NAME_LEN
 );
 
 /// `ikd_options::wait`: poll `spin_us`, then sleep on the response-ready event (the default).

@@ -32,6 +32,9 @@ static void describe_and_list(void) {
     CHECK(strcmp((const char *)info.profile, "tr400") == 0, "profile");
     CHECK(info.n_joints == 5 && info.n_rows == 5 && info.rate_hz == 100.0, "sizes and rate");
     CHECK(info.lower[0] == -2.9 && info.upper[0] == 2.9 && info.velocity[4] == 2.5, "ranges");
+    CHECK(strcmp((const char *)info.joint_names[0], "joint_1") == 0 &&
+              strcmp((const char *)info.joint_names[4], "joint_5") == 0 && info.joint_names[5][0] == 0,
+          "joint names %s ... %s", (const char *)info.joint_names[0], (const char *)info.joint_names[4]);
     const char *labels[5] = {"lin x base", "lin y base", "lin z base", "ang y tool", "ang z tool"};
     for (int r = 0; r < 5; r++) {
         const char *label = ikd_task_label(info.task[r]);

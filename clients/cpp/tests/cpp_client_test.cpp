@@ -103,6 +103,9 @@ void describe_gives_the_instance() {
     CHECK(described->name() == "tr400" && described->profile() == "tr400", "names");
     CHECK(described->n_joints() == 5 && described->rate_hz() == 100.0, "sizes");
     CHECK(std::strcmp(described->task_component(3), "ang y tool") == 0, "task row 3");
+    CHECK(described->joint_name(0) == "joint_1" && described->joint_name(4) == "joint_5" &&
+              described->joint_name(5).empty(),
+          "joint names");
     CHECK(described->upper()[1] == 1.2, "ranges");
     auto listed = ikd::Client::list_instances(options());
     CHECK(listed.ok() && listed->size() == 2, "two instances listed");

@@ -26,12 +26,15 @@ STRUCTS = DOC.structs()
 
 
 def doc_ctype(doc_type: str):
-    """The ctypes type a doc type (``u32``, ``f64[16]``, ``InstanceInfo[64]``) stands for."""
-    match = re.fullmatch(r"(\w+)(?:\[(\d+)\])?", doc_type)
+    """The ctypes type a doc type (``u32``, ``f64[16]``, ``InstanceInfo[64]``, ``u8[64][16]``:
+    16 arrays of 64 bytes) stands for."""
+    match = re.fullmatch(r"(\w+)((?:\[\d+\])*)", doc_type)
     assert match, doc_type
-    base, length = match.groups()
-    element = SCALARS.get(base) or getattr(wire, base)
-    return element * int(length) if length else element
+    base, dims = match.groups()
+    ctype = SCALARS.get(base) or getattr(wire, base)
+    for length in re.findall(r"\d+", dims):
+        ctype = ctype * int(length)
+    return ctype
 
 
 def shape(ctype) -> tuple:

@@ -181,6 +181,7 @@ def test_describe_and_list_instances(server):
     assert described.n_joints == 5 and described.n_rows == 5
     assert described.rate_hz == 100.0
     assert described.joints[1] == ikd.JointRange(-1.2, 1.2, 1.0)
+    assert described.joint_names == [f"joint_{j}" for j in range(1, 6)]
     assert described.server_pid == server.process.pid
 
     listed = ikd.list_instances(server.namespace.config, timeout=2.0)

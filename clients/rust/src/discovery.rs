@@ -25,6 +25,8 @@ pub struct InstanceDescription {
     /// Task component labels, e.g. `"ang y tool"` (`"?"` for a code this client does not know).
     pub task: Vec<String>,
     pub joints: Vec<JointRange>,
+    /// The URDF names of the joints, in the order of `q`.
+    pub joint_names: Vec<String>,
     pub rate_hz: f64,
     /// Process id of the server that serves it.
     pub server_pid: u32,
@@ -50,6 +52,9 @@ impl InstanceDescription {
                     upper: info.upper[j],
                     velocity: info.velocity[j],
                 })
+                .collect(),
+            joint_names: (0..n)
+                .map(|j| info.joint_name_str(j).into_owned())
                 .collect(),
             rate_hz: info.rate_hz,
             server_pid,

@@ -282,7 +282,7 @@ mod tests {
             robots_dir: robots_dir.clone(),
             work_dir: std::env::temp_dir(),
         };
-        let robot = crate::robots::load("tr400", &robots_dir).unwrap();
+        let robot = crate::robots::load("tr400", &robots_dir, &Default::default()).unwrap();
         let options = Options {
             steps: 10,
             warmup_steps: 1,

@@ -78,6 +78,9 @@ impl Instance {
             info.upper[j] = upper;
             info.velocity[j] = limit.velocity.unwrap_or(f64::INFINITY);
         }
+        for (field, variable) in info.joint_names.iter_mut().zip(solver.chain().variables()) {
+            write_text(field, &variable.name);
+        }
         info
     }
 

@@ -189,6 +189,8 @@ fn discovery_lists_the_instances() {
     assert_eq!((d.name.as_str(), d.profile.as_str()), ("left", "tr400"));
     assert_eq!(d.task[3], "ang y tool");
     assert_eq!(d.joints.len(), 5);
+    let urdf_names = ["joint_1", "joint_2", "joint_3", "joint_4", "joint_5"];
+    assert_eq!(d.joint_names, urdf_names);
     let all = ikd_client::list_instances(&options(&ns, WaitStrategy::Event)).unwrap();
     let names: Vec<_> = all.iter().map(|d| d.name.as_str()).collect();
     assert_eq!(names, ["left", "right"]);

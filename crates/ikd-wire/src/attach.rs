@@ -13,7 +13,7 @@ use std::borrow::Cow;
 /// "Serve the steps on the boards of `reply_tag`."
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ikd_attach_request_v3")]
+#[type_name("ikd_attach_request_v4")]
 pub struct AttachRequest {
     /// [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -26,7 +26,7 @@ pub struct AttachRequest {
 /// The server's answer to an attach request.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_attach_response_v3")]
+#[type_name("ikd_attach_response_v4")]
 pub struct AttachResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].
     pub version: u32,

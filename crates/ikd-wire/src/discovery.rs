@@ -8,13 +8,16 @@ use std::borrow::Cow;
 
 /// Capacity of the instance and profile name fields, NUL terminator included when shorter.
 pub const NAME_LEN: usize = 32;
+/// Capacity of a joint name field, NUL terminator included when shorter: URDF joint names
+/// with a robot's prefix run past [`NAME_LEN`] (`ur_manipulator_shoulder_pan_joint`).
+pub const JOINT_NAME_LEN: usize = 64;
 /// Most instances one server process serves (and lists in one response).
 pub const MAX_INSTANCES: usize = 64;
 
 /// "Which instances do you serve?"
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("ikd_discovery_request_v3")]
+#[type_name("ikd_discovery_request_v4")]
 pub struct DiscoveryRequest {
     /// [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -48,12 +51,15 @@ pub struct InstanceInfo {
     pub upper: [f64; MAX_JOINTS],
     /// Joint speed limits; +∞ for none.
     pub velocity: [f64; MAX_JOINTS],
+    /// The URDF names of the joint variables, in the order of `q` (UTF-8, NUL-padded; a name
+    /// longer than the field is cut at a character boundary); empty beyond n.
+    pub joint_names: [[u8; JOINT_NAME_LEN]; MAX_JOINTS],
 }
 
 /// The instances of one server process.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_discovery_response_v3")]
+#[type_name("ikd_discovery_response_v4")]
 pub struct DiscoveryResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -82,7 +88,15 @@ impl InstanceInfo {
             lower: [0.0; MAX_JOINTS],
             upper: [0.0; MAX_JOINTS],
             velocity: [0.0; MAX_JOINTS],
+            joint_names: [[0; JOINT_NAME_LEN]; MAX_JOINTS],
         }
+    }
+
+    /// The name of joint `j` as text (empty beyond `MAX_JOINTS`).
+    pub fn joint_name_str(&self, j: usize) -> Cow<'_, str> {
+        self.joint_names
+            .get(j)
+            .map_or(Cow::Borrowed(""), |field| crate::text::until_nul(field))
     }
 
     /// `name` as text.

@@ -15,7 +15,9 @@ mod step;
 mod text;
 
 pub use attach::{AttachRequest, AttachResponse};
-pub use discovery::{DiscoveryRequest, DiscoveryResponse, InstanceInfo, MAX_INSTANCES, NAME_LEN};
+pub use discovery::{
+    DiscoveryRequest, DiscoveryResponse, InstanceInfo, JOINT_NAME_LEN, MAX_INSTANCES, NAME_LEN,
+};
 pub use names::{
     fnv1a32, listener_name, step_request_id, Boards, Endpoint, NameError, BOARD_KEY,
     BOARD_MAX_NODES, BOARD_MAX_READERS, DISCOVERY_NAME, DISCOVERY_REQUEST_ID, LISTENER_NAME_PREFIX,
@@ -27,9 +29,10 @@ pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 
 /// Version of the protocol (services and payload layouts); a request carrying another version
 /// is refused with [`codes::status::BAD_VERSION`]. The iceoryx2 type names carry it too
-/// (`..._v3`). Version 1 sent steps over request-response; version 2 sends them on
-/// blackboards (see [`Boards`]); version 3 adds the pose service ([`Endpoint::pose`]).
-pub const PROTOCOL_VERSION: u32 = 3;
+/// (`..._v4`). Version 1 sent steps over request-response; version 2 sends them on
+/// blackboards (see [`Boards`]); version 3 adds the pose service ([`Endpoint::pose`]);
+/// version 4 adds the joint names to discovery ([`InstanceInfo::joint_names`]).
+pub const PROTOCOL_VERSION: u32 = 4;
 /// Joint capacity of a request or response (the solver's limit; `ikd-codec` asserts they agree).
 pub const MAX_JOINTS: usize = 16;
 /// Task-row capacity (the full twist).

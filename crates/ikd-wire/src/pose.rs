@@ -17,7 +17,7 @@ use std::borrow::Cow;
 /// seed entries beyond `n_joints` are ignored (write zeros).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_pose_request_v3")]
+#[type_name("ikd_pose_request_v4")]
 pub struct PoseRequest {
     /// [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -52,7 +52,7 @@ pub struct PoseRequest {
 /// `solve_ns` and `detail` are meaningful and the rest is zero.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_pose_response_v3")]
+#[type_name("ikd_pose_response_v4")]
 pub struct PoseResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].
     pub version: u32,

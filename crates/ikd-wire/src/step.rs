@@ -11,7 +11,7 @@ pub const DETAIL_LEN: usize = 96;
 /// whose `overrides` bit is clear are ignored; write zeros there.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_step_request_v3")]
+#[type_name("ikd_step_request_v4")]
 pub struct StepRequest {
     /// [`crate::PROTOCOL_VERSION`].
     pub version: u32,
@@ -58,7 +58,7 @@ pub struct StepRequest {
 /// `detail` are meaningful and the rest is zero.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("ikd_step_response_v3")]
+#[type_name("ikd_step_response_v4")]
 pub struct StepResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].
     pub version: u32,

@@ -236,7 +236,8 @@ fn rust_layouts() -> BTreeMap<&'static str, Layout> {
                     _pad0,
                     lower,
                     upper,
-                    velocity
+                    velocity,
+                    joint_names
                 }),
             ),
         ),

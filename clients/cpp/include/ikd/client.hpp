@@ -343,6 +343,10 @@ public:
     View<double> lower() const noexcept { return {raw_.lower, n_joints()}; }
     View<double> upper() const noexcept { return {raw_.upper, n_joints()}; }
     View<double> velocity() const noexcept { return {raw_.velocity, n_joints()}; }
+    /// Joint j's URDF name (joints in the order of q); empty beyond n_joints().
+    std::string_view joint_name(std::size_t j) const noexcept {
+        return j < n_joints() ? text(raw_.joint_names[j]) : std::string_view{};
+    }
     /// Task row r's component, e.g. "ang y tool" ("?" for a code this library does not know).
     const char* task_component(std::size_t r) const noexcept {
         const char* label = r < n_rows() ? ikd_task_label(raw_.task[r]) : nullptr;

@@ -146,6 +146,8 @@ class InstanceDescription:
     #: client does not know.
     task: list[str]
     joints: list[JointRange]
+    #: The URDF names of the joints, in the order of ``q``.
+    joint_names: list[str]
     #: The robot's control rate; 1 / rate_hz is the default δt.
     rate_hz: float
     #: Process id of the server that serves it.
@@ -168,6 +170,7 @@ class InstanceDescription:
             profile=wire.text(info.profile),
             task=[labels[c] if 0 < c < len(labels) else "?" for c in info.task[:m]],
             joints=[JointRange(info.lower[j], info.upper[j], info.velocity[j]) for j in range(n)],
+            joint_names=[wire.text(info.joint_names[j]) for j in range(n)],
             rate_hz=info.rate_hz,
             server_pid=server_pid,
         )

@@ -1,4 +1,4 @@
-"""The ikd wire protocol, version 3: payload structs, codes and service names.
+"""The ikd wire protocol, version 4: payload structs, codes and service names.
 
 Written from ``docs/protocol.md`` (the protocol's reference) and nothing else, so that this
 module is what any foreign client would write. ``tests/test_protocol_doc.py`` parses that
@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 #: Joint capacity of a request or response (``q``, ``dq``, joint limits).
 MAX_JOINTS = 16
 #: Task-row capacity (the full twist: ``dx``, ``weights`` and the per-row results).
@@ -26,6 +26,8 @@ MAX_TASK_ROWS = 6
 DETAIL_LEN = 96
 #: Capacity of the instance and profile name fields (and longest instance name).
 NAME_LEN = 32
+#: Capacity of a joint name field (NUL terminator included when shorter).
+JOINT_NAME_LEN = 64
 #: Most instances one server lists in a discovery response.
 MAX_INSTANCES = 64
 #: Response-ready listeners are named this plus the reply tag in 16 lowercase hex digits.
@@ -138,7 +140,7 @@ class _Payload(ctypes.Structure):
 
 
 class AttachRequest(_Payload):
-    TYPE_NAME = "ikd_attach_request_v3"
+    TYPE_NAME = "ikd_attach_request_v4"
     _fields_ = [
         ("version", _u32),
         ("wake", _u32),
@@ -147,7 +149,7 @@ class AttachRequest(_Payload):
 
 
 class AttachResponse(_Payload):
-    TYPE_NAME = "ikd_attach_response_v3"
+    TYPE_NAME = "ikd_attach_response_v4"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -157,7 +159,7 @@ class AttachResponse(_Payload):
 
 
 class StepRequest(_Payload):
-    TYPE_NAME = "ikd_step_request_v3"
+    TYPE_NAME = "ikd_step_request_v4"
     _fields_ = [
         ("version", _u32),
         ("n_joints", _u32),
@@ -185,7 +187,7 @@ class StepRequest(_Payload):
 
 
 class StepResponse(_Payload):
-    TYPE_NAME = "ikd_step_response_v3"
+    TYPE_NAME = "ikd_step_response_v4"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -214,7 +216,7 @@ class StepResponse(_Payload):
 
 
 class PoseRequest(_Payload):
-    TYPE_NAME = "ikd_pose_request_v3"
+    TYPE_NAME = "ikd_pose_request_v4"
     _fields_ = [
         ("version", _u32),
         ("n_joints", _u32),
@@ -233,7 +235,7 @@ class PoseRequest(_Payload):
 
 
 class PoseResponse(_Payload):
-    TYPE_NAME = "ikd_pose_response_v3"
+    TYPE_NAME = "ikd_pose_response_v4"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
@@ -253,7 +255,7 @@ class PoseResponse(_Payload):
 
 
 class DiscoveryRequest(_Payload):
-    TYPE_NAME = "ikd_discovery_request_v3"
+    TYPE_NAME = "ikd_discovery_request_v4"
     _fields_ = [
         ("version", _u32),
         ("wake", _u32),
@@ -276,11 +278,12 @@ class InstanceInfo(ctypes.Structure):
         ("lower", _f64 * MAX_JOINTS),
         ("upper", _f64 * MAX_JOINTS),
         ("velocity", _f64 * MAX_JOINTS),
+        ("joint_names", (_u8 * JOINT_NAME_LEN) * MAX_JOINTS),
     ]
 
 
 class DiscoveryResponse(_Payload):
-    TYPE_NAME = "ikd_discovery_response_v3"
+    TYPE_NAME = "ikd_discovery_response_v4"
     _fields_ = [
         ("version", _u32),
         ("status", _u32),
