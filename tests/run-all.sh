@@ -29,6 +29,11 @@ if [ -x clients/python/run-tests.sh ]; then
     clients/python/setup-venv.sh
     export IKD_VENV_READY=1
 fi
+# The C client's shared and static libraries: `cargo test` builds only the rlib of a library
+# crate, and the bench's C++ rows (bench_quick) and clients/cpp/run-tests.sh link the .so/.a.
+# Same profile and features as the test build, so nothing else is built twice.
+echo "== cargo build --workspace --lib (the C client's libraries)"
+cargo build --workspace --lib "${features[@]}"
 echo "== cargo test"
 cargo test --workspace --all-targets "${features[@]}"
 if [ -x clients/python/run-tests.sh ]; then
