@@ -459,10 +459,8 @@ mod tests {
         };
         let resp = answered(&robot, &old);
         assert_eq!(resp.status, status::BAD_VERSION);
-        assert_eq!(
-            resp.detail_str(),
-            "request version 2, this server speaks version 3"
-        );
+        let detail = format!("request version 2, this server speaks version {PROTOCOL_VERSION}");
+        assert_eq!(resp.detail_str(), detail);
         let resp = answered(&robot, &PoseRequest { wake: 3, ..good });
         assert_eq!(resp.status, status::INVALID_SETTING);
         assert!(resp.detail_str().starts_with("wake 3 is not"));
