@@ -31,9 +31,10 @@ if [ -x clients/python/run-tests.sh ]; then
 fi
 # The C client's shared and static libraries: `cargo test` builds only the rlib of a library
 # crate, and the bench's C++ rows (bench_quick) and clients/cpp/run-tests.sh link the .so/.a.
-# Same profile and features as the test build, so nothing else is built twice.
-echo "== cargo build --workspace --lib (the C client's libraries)"
-cargo build --workspace --lib "${features[@]}"
+# Only this crate (the test build compiles the workspace's crates again in its own profile;
+# the dependencies built here it reuses).
+echo "== cargo build -p ikd-client-c (the C client's libraries)"
+cargo build -p ikd-client-c
 echo "== cargo test"
 cargo test --workspace --all-targets "${features[@]}"
 if [ -x clients/python/run-tests.sh ]; then
