@@ -592,23 +592,29 @@ fn a_client_with_a_timeout_shorter_than_an_attach_reconnects_to_a_new_server() {
     opts.timeout = Duration::from_millis(1);
     let mut client = Client::connect("left", opts).unwrap();
     let req = step_request(&Q, &DX).unwrap();
-    client.step(&req).unwrap();
+    // A busy machine may answer the first step later than 1 ms too.
+    step_within_seconds(&mut client, &req, "never answered");
     server.stop();
     assert!(matches!(
         client.step(&req),
         Err(ClientError::NoServer { .. } | ClientError::Timeout { .. })
     ));
     let _server = Running::start(config(&ns, &["left"]));
+    step_within_seconds(&mut client, &req, "never reconnected");
+}
+
+/// Steps until one step succeeds, for at most 10 s (panics with `what` and the failures).
+fn step_within_seconds(client: &mut Client, req: &ikd_wire::StepRequest, what: &str) {
     let start = Instant::now();
     let mut failures = Vec::new();
     loop {
-        match client.step(&req) {
-            Ok(_) => break,
+        match client.step(req) {
+            Ok(_) => return,
             Err(e) => failures.push(e.to_string()),
         }
         assert!(
             start.elapsed() < Duration::from_secs(10),
-            "never reconnected; failures: {failures:?}"
+            "{what}; failures: {failures:?}"
         );
     }
 }
