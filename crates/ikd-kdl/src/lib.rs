@@ -77,7 +77,7 @@ impl Kdl {
         twist: &[f64; 6],
         qdot: &mut [f64],
     ) -> Result<(), KdlError> {
-        self.check_lengths(q, qdot.len())?;
+        self.check_lengths(q, qdot.len(), self.joints)?;
         #[cfg(kdl)]
         {
             match self.handle.cart_to_jnt(q, twist, qdot) {
@@ -94,14 +94,7 @@ impl Kdl {
 
     /// The 6×n Jacobian at `q` (rows v then ω, base axes, tip origin), column-major.
     pub fn jacobian(&mut self, q: &[f64], out: &mut [f64]) -> Result<(), KdlError> {
-        self.check_lengths(
-            q,
-            if out.len() == 6 * self.joints {
-                self.joints
-            } else {
-                out.len()
-            },
-        )?;
+        self.check_lengths(q, out.len(), 6 * self.joints)?;
         #[cfg(kdl)]
         {
             code(self.handle.jacobian(q, out))
@@ -112,7 +105,7 @@ impl Kdl {
 
     /// The tip's frame at `q`: position, then the rotation row-major.
     pub fn tip(&mut self, q: &[f64]) -> Result<[f64; 12], KdlError> {
-        self.check_lengths(q, self.joints)?;
+        self.check_lengths(q, 12, 12)?;
         #[cfg(kdl)]
         {
             let mut frame = [0.0; 12];
@@ -123,13 +116,14 @@ impl Kdl {
         Err(KdlError::Absent)
     }
 
-    /// The shim reads and writes exactly n values: anything else is refused before it is called.
-    fn check_lengths(&self, q: &[f64], out: usize) -> Result<(), KdlError> {
-        if q.len() == self.joints && out == self.joints {
+    /// The shim reads n positions and writes exactly `expected` values: other lengths are
+    /// refused before it is called.
+    fn check_lengths(&self, q: &[f64], out: usize, expected: usize) -> Result<(), KdlError> {
+        if q.len() == self.joints && out == expected {
             Ok(())
         } else {
             Err(KdlError::Chain(format!(
-                "KDL's chain has {} joints, given {} positions and room for {out}",
+                "KDL's chain has {} joints, given {} positions and room for {out} values of {expected}",
                 self.joints,
                 q.len()
             )))
