@@ -1,18 +1,16 @@
-//! [`Client`]: steps one served instance.
+//! [`Client`]: steps one served instance, locally over iceoryx2 or (feature `zenoh`) remotely
+//! over Zenoh, through the same calls.
 
-use crate::attach::{Attached, Attaching, Attachment};
-use crate::connection::create_node;
-use crate::discovery::{discover, InstanceDescription};
-use crate::pose::PoseConnection;
-use crate::reply_tag::new_reply_tag;
-use crate::{ClientError, ClientOptions, WaitStrategy};
-use iceoryx2::prelude::*;
+use crate::discovery::InstanceDescription;
+use crate::local::LocalClient;
+#[cfg(feature = "zenoh")]
+use crate::remote::{RemoteClient, RemoteOptions};
+use crate::{ClientError, ClientOptions};
 use ikd_wire::codes::status;
 use ikd_wire::{
-    Endpoint, PoseRequest, PoseResponse, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS,
+    PoseRequest, PoseResponse, StepRequest, StepResponse, MAX_JOINTS, MAX_TASK_ROWS,
     PROTOCOL_VERSION,
 };
-use std::time::{Duration, Instant};
 
 /// A step request for `q` and `dx` with every setting left at the instance's defaults.
 pub fn step_request(q: &[f64], dx: &[f64]) -> Result<StepRequest, ClientError> {
@@ -32,131 +30,66 @@ pub fn step_request(q: &[f64], dx: &[f64]) -> Result<StepRequest, ClientError> {
     Ok(req)
 }
 
-/// A connection to one instance's step endpoint. It survives its server: after a timeout or
-/// a lost server it drops its boards and ports, and the next call attaches afresh (with a
-/// new reply tag), so the same client resumes once a server serves the instance again.
-///
-/// A step allocates nothing: the request is copied onto the client's request board, the
-/// server notified, and the answer read off its reply board.
+/// A connection to one served instance. [`Client::connect`] reaches it over iceoryx2 on this
+/// machine (a step allocates nothing and takes microseconds); `Client::connect_remote`
+/// (feature `zenoh`) reaches it on any machine through `ikd serve --zenoh`. Both survive
+/// their server: after a timeout or a lost server the next call connects afresh.
 pub struct Client {
     instance: String,
-    names: Endpoint,
-    node: Node<ipc::Service>,
-    options: ClientOptions,
-    /// Names this client's discovery listener.
-    reply_tag: u64,
-    seq: u64,
-    /// Set once the server has answered an attach request.
-    attachment: Option<Attachment>,
-    /// An attach request still unanswered (only while `attachment` is `None`).
-    attaching: Option<Attaching>,
-    /// The instance's pose endpoint, opened by the first [`Client::ik`].
-    pose: Option<PoseConnection>,
-    pose_seq: u64,
+    transport: Transport,
+}
+
+enum Transport {
+    Local(Box<LocalClient>),
+    #[cfg(feature = "zenoh")]
+    Remote(Box<RemoteClient>),
 }
 
 impl Client {
-    /// Connects to `instance` (attaching to its server); fails at once if no server serves
-    /// it, or if the server does not answer within its timeout or [`crate::ATTACH_PATIENCE`],
-    /// whichever is longer.
+    /// Connects to `instance` on this machine (attaching to its server); fails at once if no
+    /// server serves it, or if the server does not answer within its timeout or
+    /// [`crate::ATTACH_PATIENCE`], whichever is longer.
     pub fn connect(instance: &str, options: ClientOptions) -> Result<Self, ClientError> {
-        let names = Endpoint::step(instance).map_err(|e| ClientError::NoServer {
-            service: instance.to_string(),
-            why: e.to_string(),
-        })?;
-        let node = create_node("ikd-client", &options)?;
-        let mut client = Self {
+        Ok(Self {
             instance: instance.to_string(),
-            names,
-            node,
-            options,
-            reply_tag: new_reply_tag(),
-            seq: 0,
-            attachment: None,
-            attaching: None,
-            pose: None,
-            pose_seq: 0,
-        };
-        loop {
-            let error = match client.ensure_attached() {
-                Ok(_) => return Ok(client),
-                Err(e) => e,
-            };
-            // A timeout with the attach still pending: its patience is not used up yet.
-            if !(matches!(error, ClientError::Timeout { .. }) && client.attaching.is_some()) {
-                return Err(error);
-            }
-        }
+            transport: Transport::Local(Box::new(LocalClient::connect(instance, options)?)),
+        })
     }
 
+    /// Connects over Zenoh to `instance`, named `CELL/INSTANCE` or just `INSTANCE` when one
+    /// cell serves it; fails if no cell serves it within the timeout, or if several do.
+    #[cfg(feature = "zenoh")]
+    pub fn connect_remote(instance: &str, options: &RemoteOptions) -> Result<Self, ClientError> {
+        let remote = RemoteClient::connect(instance, options)?;
+        Ok(Self {
+            instance: remote.address(),
+            transport: Transport::Remote(Box::new(remote)),
+        })
+    }
+
+    /// The instance's name (`CELL/INSTANCE` for a remote one).
     pub fn instance(&self) -> &str {
         &self.instance
     }
 
-    pub fn options(&self) -> &ClientOptions {
-        &self.options
-    }
-
-    /// The attachment, attaching first if there is none: sends an attach request unless one
-    /// is pending, and waits for its answer for at most the timeout. An answer still missing
-    /// then is a `Timeout` error, and the next call waits on for the same answer.
-    fn ensure_attached(&mut self) -> Result<&mut Attachment, ClientError> {
-        // `if let Some(a) = &mut self.attachment { return Ok(a) }` is refused by today's
-        // borrow checker (the borrow would extend over the insert below).
-        #[allow(clippy::unnecessary_unwrap)]
-        if self.attachment.is_some() {
-            return Ok(self.attachment.as_mut().expect("checked just above"));
-        }
-        let (timeout, wait) = (self.options.timeout, self.options.wait);
-        let deadline = Instant::now() + timeout;
-        let pending = match self.attaching.take() {
-            Some(pending) => Ok(pending),
-            None => Attaching::start(&self.node, &self.names, &self.instance, wait, timeout),
-        };
-        match pending.and_then(|p| p.wait(&self.names.rpc, wait, deadline)) {
-            Ok(Attached::Yes(attachment)) => Ok(self.attachment.insert(attachment)),
-            Ok(Attached::NotYet(pending)) => {
-                self.attaching = Some(pending);
-                Err(ClientError::Timeout {
-                    service: self.names.rpc.clone(),
-                    after: timeout,
-                })
-            }
-            Err(e) => {
-                // A killed server is cleaned up, so the next attempt sees only live ones.
-                self.node.try_cleanup_dead_nodes();
-                Err(e)
-            }
-        }
-    }
-
     /// One step. `req.seq`, `version`, `wake` and `reply_tag` are set by the client; the
     /// rest is sent as given. A refusal is `Err(Rejected)`; an `Ok` response has status OK.
-    /// The timeout counts from after attaching, if this call had to (re)attach.
     pub fn step(&mut self, req: &StepRequest) -> Result<StepResponse, ClientError> {
-        // iceoryx2 captures SIGINT/SIGTERM once it is loaded, so a caller stepping in a loop
-        // would never stop on Ctrl-C: surface the signal as an error instead.
-        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
-            return Err(ClientError::Interrupted);
+        let response = self.relay_step(req)?;
+        if response.status != status::OK {
+            return Err(refusal(response.status, &response.detail_str()));
         }
-        self.seq += 1;
-        let (seq, timeout, wait) = (self.seq, self.options.timeout, self.options.wait);
-        let result = exchange(self.ensure_attached()?, req, seq, timeout, wait);
-        if result.as_ref().is_err_and(ClientError::is_connection_lost) {
-            // Forgets the boards and ports; the next call attaches afresh. Dead nodes (a
-            // killed server) are cleaned up so that it sees only live servers; this costs
-            // tens of µs, only on failures.
-            self.attachment = None;
-            self.node.try_cleanup_dead_nodes();
+        Ok(response)
+    }
+
+    /// One step, answered whatever its status: for relays, which hand a refusal on as the
+    /// server wrote it. [`Client::step`] is this plus the status check.
+    pub fn relay_step(&mut self, req: &StepRequest) -> Result<StepResponse, ClientError> {
+        match &mut self.transport {
+            Transport::Local(local) => local.step(req),
+            #[cfg(feature = "zenoh")]
+            Transport::Remote(remote) => remote.step(req),
         }
-        let resp = result?;
-        if resp.status != status::OK {
-            return Err(ClientError::Rejected {
-                status: resp.status,
-                detail: resp.detail_str().into_owned(),
-            });
-        }
-        Ok(resp)
     }
 
     /// Solves for joint positions that bring the tip to the pose `req` asks for (see
@@ -165,80 +98,35 @@ impl Client {
     /// `stop` and `converged` say); a refusal, or `busy` when the server's pose queue is full,
     /// is `Err(Rejected)`. The client waits its timeout beyond the request's time budget.
     pub fn ik(&mut self, req: &PoseRequest) -> Result<PoseResponse, ClientError> {
-        if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
-            return Err(ClientError::Interrupted);
+        let response = self.relay_ik(req)?;
+        if response.status != status::OK {
+            return Err(refusal(response.status, &response.detail_str()));
         }
-        self.pose_seq += 1;
-        let (timeout, wait) = (self.options.timeout, self.options.wait);
-        let pose = match &mut self.pose {
-            Some(pose) => pose,
-            slot => slot.insert(PoseConnection::open(&self.node, &self.instance, wait)?),
-        };
-        let result = pose.solve(req, self.pose_seq, timeout, wait);
-        if result.as_ref().is_err_and(ClientError::is_connection_lost) {
-            // The next call opens the endpoint afresh, among live servers only.
-            self.pose = None;
-            self.node.try_cleanup_dead_nodes();
-        }
-        result
+        Ok(response)
     }
 
-    /// The served description of this client's instance (via discovery).
+    /// One pose solve, answered whatever its status (see [`Client::relay_step`]).
+    pub fn relay_ik(&mut self, req: &PoseRequest) -> Result<PoseResponse, ClientError> {
+        match &mut self.transport {
+            Transport::Local(local) => local.ik(req),
+            #[cfg(feature = "zenoh")]
+            Transport::Remote(remote) => remote.ik(req),
+        }
+    }
+
+    /// The served description of this client's instance.
     pub fn describe(&self) -> Result<InstanceDescription, ClientError> {
-        discover(&self.node, &self.options, self.reply_tag)?
-            .into_iter()
-            .find(|d| d.name == self.instance)
-            .ok_or_else(|| ClientError::NoServer {
-                service: self.names.rpc.clone(),
-                why: "no server lists this instance".into(),
-            })
+        match &self.transport {
+            Transport::Local(local) => local.describe(),
+            #[cfg(feature = "zenoh")]
+            Transport::Remote(remote) => remote.describe(),
+        }
     }
 }
 
-/// Writes `req` as step `seq` on the boards and waits for its answer.
-fn exchange(
-    attachment: &mut Attachment,
-    req: &StepRequest,
-    seq: u64,
-    timeout: Duration,
-    wait: WaitStrategy,
-) -> Result<StepResponse, ClientError> {
-    let Attachment {
-        boards,
-        connection,
-        service,
-    } = attachment;
-    let deadline = Instant::now() + timeout;
-    let mut req = *req;
-    req.version = PROTOCOL_VERSION;
-    req.seq = seq;
-    req.reply_tag = connection.reply_tag();
-    req.wake = wait.wake_code();
-    boards.write(&req);
-    connection.notify();
-    let response = connection.wait_for(wait, deadline, || {
-        // Read the server's presence first: a server that answers and then shuts down lets
-        // go of the board after writing, so the answer is then visible.
-        let served = boards.has_server();
-        match boards.reply_to(seq) {
-            Some(response) => Ok(Some(response)),
-            None if !served => Err(ClientError::NoServer {
-                service: service.clone(),
-                why: "the server let go of this client unanswered (it shut down)".into(),
-            }),
-            None => Ok(None),
-        }
-    })?;
-    // Lazily: the error's service name is a String, and a step must not allocate.
-    let response = response.ok_or_else(|| ClientError::Timeout {
-        service: service.clone(),
-        after: timeout,
-    })?;
-    if response.version != PROTOCOL_VERSION {
-        return Err(ClientError::Protocol(format!(
-            "sent version {PROTOCOL_VERSION}, got a reply of version {}",
-            response.version
-        )));
+fn refusal(status: u32, detail: &str) -> ClientError {
+    ClientError::Rejected {
+        status,
+        detail: detail.to_string(),
     }
-    Ok(response)
 }

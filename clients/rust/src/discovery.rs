@@ -36,7 +36,7 @@ pub struct InstanceDescription {
 }
 
 impl InstanceDescription {
-    fn from_wire(info: &InstanceInfo, server_pid: u32) -> Self {
+    pub(crate) fn from_wire(info: &InstanceInfo, server_pid: u32) -> Self {
         let n = (info.n_joints as usize).min(ikd_wire::MAX_JOINTS);
         let m = (info.n_rows as usize).min(ikd_wire::MAX_TASK_ROWS);
         Self {

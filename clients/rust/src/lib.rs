@@ -17,9 +17,12 @@ mod client;
 mod connection;
 mod discovery;
 mod error;
+mod local;
 mod namespace;
 mod options;
 mod pose;
+#[cfg(feature = "zenoh")]
+mod remote;
 mod reply_tag;
 
 pub use attach::ATTACH_PATIENCE;
@@ -33,3 +36,8 @@ pub use pose::{
     pose_request, DEFAULT_POSE_ITERATIONS, DEFAULT_POSE_RESTARTS, DEFAULT_POSE_TIMEOUT,
     DEFAULT_POSE_TOLERANCE,
 };
+#[cfg(feature = "zenoh")]
+pub use remote::{list_remote_instances, RemoteInstance, RemoteOptions, ZENOH_CONFIG_ENV};
+/// The Zenoh crate this client is built with (its `Config` fills [`RemoteOptions::zenoh`]).
+#[cfg(feature = "zenoh")]
+pub use zenoh;

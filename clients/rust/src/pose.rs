@@ -5,7 +5,6 @@
 use crate::connection::Connection;
 use crate::{ClientError, WaitStrategy};
 use iceoryx2::prelude::*;
-use ikd_wire::codes::status;
 use ikd_wire::{Endpoint, PoseRequest, PoseResponse, MAX_JOINTS, PROTOCOL_VERSION};
 use std::time::{Duration, Instant};
 
@@ -73,8 +72,8 @@ impl PoseConnection {
         })
     }
 
-    /// Sends `req` as request `seq` and waits for its answer: `timeout` beyond the request's
-    /// time budget. A refusal (busy included) is `Err(Rejected)`.
+    /// Sends `req` as request `seq` and waits for its answer, whatever its status: `timeout`
+    /// beyond the request's time budget.
     pub fn solve(
         &self,
         req: &PoseRequest,
@@ -117,12 +116,6 @@ impl PoseConnection {
                 "sent pose request {seq} (version {PROTOCOL_VERSION}), got the answer to {} (version {})",
                 response.seq, response.version
             )));
-        }
-        if response.status != status::OK {
-            return Err(ClientError::Rejected {
-                status: response.status,
-                detail: response.detail_str().into_owned(),
-            });
         }
         Ok(response)
     }

@@ -7,12 +7,13 @@
 //! request-response exchange of a connection; it happens once.
 
 use crate::step::DETAIL_LEN;
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use std::borrow::Cow;
 
 /// "Serve the steps on the boards of `reply_tag`."
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_attach_request_v4")]
 pub struct AttachRequest {
     /// [`crate::PROTOCOL_VERSION`].
@@ -25,7 +26,7 @@ pub struct AttachRequest {
 
 /// The server's answer to an attach request.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_attach_response_v4")]
 pub struct AttachResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].

@@ -3,6 +3,7 @@
 //! allows several servers), each with the instances it owns.
 
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use std::borrow::Cow;
 
@@ -16,7 +17,7 @@ pub const MAX_INSTANCES: usize = 64;
 
 /// "Which instances do you serve?"
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_discovery_request_v4")]
 pub struct DiscoveryRequest {
     /// [`crate::PROTOCOL_VERSION`].
@@ -31,7 +32,7 @@ pub struct DiscoveryRequest {
 
 /// One served instance.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 pub struct InstanceInfo {
     /// Instance name (UTF-8, NUL-padded): the `<instance>` of its service names.
     pub name: [u8; NAME_LEN],
@@ -58,7 +59,7 @@ pub struct InstanceInfo {
 
 /// The instances of one server process.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_discovery_response_v4")]
 pub struct DiscoveryResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].

@@ -1,5 +1,6 @@
 //! The ikd wire protocol: the shared-memory payload types of the iceoryx2 services, their
-//! constants, and the names those services live under. Nothing else lives here (no
+//! constants, and the names those services live under (and the Zenoh keys of the remote
+//! endpoints, whose payloads are the same types as bytes). Nothing else lives here (no
 //! conversions, no IPC code), so that a client in any language needs only this crate's layout,
 //! which `docs/protocol.md` documents field by field.
 //!
@@ -11,10 +12,13 @@ pub mod codes;
 mod discovery;
 mod names;
 mod pose;
+mod remote;
 mod step;
 mod text;
 
 pub use attach::{AttachRequest, AttachResponse};
+/// The bound of [`payload_bytes`] and [`payload_from_bytes`]: every payload type implements it.
+pub use bytemuck::Pod;
 pub use discovery::{
     DiscoveryRequest, DiscoveryResponse, InstanceInfo, JOINT_NAME_LEN, MAX_INSTANCES, NAME_LEN,
 };
@@ -25,6 +29,10 @@ pub use names::{
     STEP_REQUEST_IDS,
 };
 pub use pose::{PoseRequest, PoseResponse};
+pub use remote::{
+    check_cell_name, parse_liveliness_key, payload_bytes, payload_from_bytes, RemoteDescription,
+    RemoteKeys, REMOTE_DISCOVERY_SELECTOR, REMOTE_ROOT,
+};
 pub use step::{StepRequest, StepResponse, DETAIL_LEN};
 
 /// Version of the protocol (services and payload layouts); a request carrying another version

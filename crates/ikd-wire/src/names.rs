@@ -74,16 +74,22 @@ impl Boards {
     }
 }
 
-/// An instance name that cannot be used in service names.
+/// An instance (or cell) name that cannot be used in service names.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct NameError {
     pub name: String,
+    /// `"instance"` or `"cell"`.
+    pub what: &'static str,
     pub why: &'static str,
 }
 
 impl std::fmt::Display for NameError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "instance name '{}' is invalid: {}", self.name, self.why)
+        write!(
+            f,
+            "{} name '{}' is invalid: {}",
+            self.what, self.name, self.why
+        )
     }
 }
 
@@ -147,9 +153,15 @@ pub fn step_request_id(rpc: &str) -> usize {
 /// 1 to [`MAX_INSTANCE_NAME`] bytes of ASCII letters, digits, `_`, `-` or `.`: one path
 /// segment of a service name, and short enough for the discovery entry.
 fn validate_instance_name(name: &str) -> Result<(), NameError> {
+    validate_segment(name, "instance")
+}
+
+/// The rule of instance (and cell) names; `what` names the kind in the error.
+pub(crate) fn validate_segment(name: &str, what: &'static str) -> Result<(), NameError> {
     let fail = |why| {
         Err(NameError {
             name: name.to_string(),
+            what,
             why,
         })
     };

@@ -10,13 +10,14 @@
 
 use crate::step::DETAIL_LEN;
 use crate::MAX_JOINTS;
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use std::borrow::Cow;
 
 /// One pose to solve for. Every option is explicit (a client library fills in the defaults);
 /// seed entries beyond `n_joints` are ignored (write zeros).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_pose_request_v4")]
 pub struct PoseRequest {
     /// [`crate::PROTOCOL_VERSION`].
@@ -51,7 +52,7 @@ pub struct PoseRequest {
 /// The answer to a pose request. When `status` is not OK only `version`, `status`, `seq`,
 /// `solve_ns` and `detail` are meaningful and the rest is zero.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_pose_response_v4")]
 pub struct PoseResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].

@@ -2,6 +2,7 @@
 //! reply board (see [`crate::Boards`]).
 
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Capacity of `StepResponse::detail`, NUL terminator included.
@@ -10,7 +11,7 @@ pub const DETAIL_LEN: usize = 96;
 /// One weighted DLS step to compute. Entries beyond `n_joints` / `n_rows` and value fields
 /// whose `overrides` bit is clear are ignored; write zeros there.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_step_request_v4")]
 pub struct StepRequest {
     /// [`crate::PROTOCOL_VERSION`].
@@ -57,7 +58,7 @@ pub struct StepRequest {
 /// When `status` is not OK only `version`, `status`, `seq`, `solve_ns`, `instance_seq` and
 /// `detail` are meaningful and the rest is zero.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("ikd_step_response_v4")]
 pub struct StepResponse {
     /// The server's [`crate::PROTOCOL_VERSION`].

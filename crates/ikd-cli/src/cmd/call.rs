@@ -43,10 +43,39 @@ pub struct ConnectArgs {
     /// iceoryx2's own lookup).
     #[arg(long, value_name = "FILE")]
     iceoryx_config: Option<PathBuf>,
+    /// Reach the instance over Zenoh, wherever `ikd serve --zenoh` serves it: INSTANCE is then
+    /// CELL/INSTANCE, or INSTANCE alone when one cell serves it (docs/remote.md).
+    #[arg(long)]
+    zenoh: bool,
+    /// Zenoh configuration file (default: $ZENOH_CONFIG, else Zenoh's default: peer mode with
+    /// multicast scouting).
+    #[arg(long, value_name = "FILE", requires = "zenoh")]
+    zenoh_config: Option<PathBuf>,
 }
 
 impl ConnectArgs {
+    /// A client of `instance`, local or (with `--zenoh`) remote.
+    pub fn connect(&self, instance: &str) -> anyhow::Result<Client> {
+        if !self.zenoh {
+            return Ok(Client::connect(instance, self.options()?)?);
+        }
+        #[cfg(feature = "zenoh")]
+        {
+            let timeout = Duration::from_millis(self.timeout_ms);
+            let options = ikd_client::RemoteOptions::new(timeout, self.zenoh_config.as_deref())?;
+            Ok(Client::connect_remote(instance, &options)?)
+        }
+        #[cfg(not(feature = "zenoh"))]
+        anyhow::bail!(
+            "--zenoh: this ikd was built without Zenoh (build it with `--features zenoh`)"
+        )
+    }
+
+    /// The options of a local client (`--zenoh` is refused: the command steps locally).
     pub fn options(&self) -> anyhow::Result<ClientOptions> {
+        if self.zenoh {
+            anyhow::bail!("--zenoh: this command reaches local instances only");
+        }
         let wait = match self.wait {
             Wait::Spin => WaitStrategy::Spin,
             Wait::Event => WaitStrategy::Event,
@@ -63,7 +92,7 @@ impl ConnectArgs {
 }
 
 pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
-    let mut client = Client::connect(&args.instance, args.connect.options()?)?;
+    let mut client = args.connect.connect(&args.instance)?;
     let served = client.describe()?;
     let mut request = step_request(&args.step.joints.q.0, &args.step.dx.0)?;
     request.dt = args.step.dt.unwrap_or(0.0);

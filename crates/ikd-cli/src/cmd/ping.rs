@@ -2,7 +2,7 @@
 use super::call::ConnectArgs;
 use crate::Global;
 use anyhow::bail;
-use ikd_client::{step_request, Client};
+use ikd_client::step_request;
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
@@ -33,7 +33,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     if args.count == 0 {
         bail!("--count must be at least 1");
     }
-    let mut client = Client::connect(&args.instance, args.connect.options()?)?;
+    let mut client = args.connect.connect(&args.instance)?;
     let served = client.describe()?;
     // A valid configuration: every joint at 0, moved into its range.
     let q: Vec<f64> = served
@@ -66,7 +66,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         outln!(
             "{}",
             serde_json::json!({
-                "instance": args.instance,
+                "instance": client.instance(),
                 "count": args.count,
                 "min_us": micros(min),
                 "median_us": micros(median),
@@ -79,7 +79,7 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         outln!(
             "{} round trips to '{}': min {:.1} µs, median {:.1} µs, p99 {:.1} µs, max {:.1} µs (server solve median {:.1} µs)",
             args.count,
-            args.instance,
+            client.instance(),
             micros(min),
             micros(median),
             micros(p99),

@@ -61,10 +61,29 @@ pub struct Args {
     iceoryx_config: Option<PathBuf>,
     #[command(flatten)]
     realtime: RealtimeArgs,
+    #[command(flatten)]
+    remote: RemoteArgs,
     /// Answer every step with status ok and zero results, without solving: the benchmark's
     /// baseline of what the transport and the machine cost (`ikd bench`).
     #[arg(long, hide = true)]
     echo: bool,
+}
+
+/// Serving the instances to remote clients over Zenoh as well (docs/remote.md).
+#[derive(clap::Args)]
+struct RemoteArgs {
+    /// Serve every instance over Zenoh too, as `ikd/<cell>/<instance>/{step,ik,describe}`,
+    /// through a bridge on threads of its own (a local client of this server: the serving
+    /// thread never sees Zenoh).
+    #[arg(long)]
+    zenoh: bool,
+    /// Zenoh configuration file: listen and connect endpoints, mode, scouting, TLS, access
+    /// control (default: $ZENOH_CONFIG, else Zenoh's default: peer mode, multicast scouting).
+    #[arg(long, value_name = "FILE", requires = "zenoh")]
+    zenoh_config: Option<PathBuf>,
+    /// The cell remote clients address these instances by (default: the host name).
+    #[arg(long, value_name = "NAME", requires = "zenoh")]
+    zenoh_cell: Option<String>,
 }
 
 /// Real-time scheduling of the serving thread, applied before anything is served.
@@ -148,8 +167,9 @@ fn instance_specs(
 pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
     tracing_subscriber::fmt()
         .with_env_filter(
+            // Zenoh's own start-up chatter (its id, its endpoints) only at warnings.
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,zenoh=warn")),
         )
         .with_writer(std::io::stderr)
         .with_ansi(std::io::stderr().is_terminal())
@@ -173,8 +193,67 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         queue: usize::from(args.pose_queue),
         max_timeout: Duration::from_millis(args.pose_max_ms),
     };
+    let names: Vec<String> = config.instances.iter().map(|i| i.name.clone()).collect();
+    let local = ikd_client::ClientOptions {
+        iceoryx: config.iceoryx.clone(),
+        ..Default::default()
+    };
+    let server = ikd_service::Server::start(config)?;
+    let bridge = remote::start(&args.remote, names, local)?;
     // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
     let never = AtomicBool::new(false);
-    ikd_service::serve(config, &never)?;
+    server.run(&never)?;
+    drop(bridge);
     Ok(())
+}
+
+#[cfg(feature = "zenoh")]
+mod remote {
+    use super::RemoteArgs;
+    use ikd_bridge::{Bridge, BridgeConfig};
+    use std::time::Duration;
+
+    /// The bridge `--zenoh` asks for, started before the server's loop (it waits for it).
+    pub fn start(
+        args: &RemoteArgs,
+        instances: Vec<String>,
+        local: ikd_client::ClientOptions,
+    ) -> anyhow::Result<Option<Bridge>> {
+        if !args.zenoh {
+            return Ok(None);
+        }
+        let cell = match &args.zenoh_cell {
+            Some(cell) => cell.clone(),
+            None => ikd_bridge::default_cell()?,
+        };
+        let zenoh =
+            ikd_client::RemoteOptions::new(Duration::ZERO, args.zenoh_config.as_deref())?.zenoh;
+        let config = BridgeConfig {
+            cell,
+            instances,
+            zenoh,
+            local,
+            startup: Duration::from_secs(10),
+        };
+        Ok(Some(Bridge::start(config)?))
+    }
+}
+
+#[cfg(not(feature = "zenoh"))]
+mod remote {
+    use super::RemoteArgs;
+
+    /// Without Zenoh in the build, `--zenoh` is refused with how to get it.
+    pub fn start(
+        args: &RemoteArgs,
+        _instances: Vec<String>,
+        _local: ikd_client::ClientOptions,
+    ) -> anyhow::Result<Option<()>> {
+        if args.zenoh {
+            anyhow::bail!(
+                "--zenoh: this ikd was built without Zenoh (build it with `--features zenoh`)"
+            );
+        }
+        Ok(None)
+    }
 }
