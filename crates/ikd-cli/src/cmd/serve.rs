@@ -199,11 +199,11 @@ pub fn run(args: Args, global: &Global) -> anyhow::Result<()> {
         ..Default::default()
     };
     let server = ikd_service::Server::start(config)?;
-    let bridge = remote::start(&args.remote, names, local)?;
+    // Stopped when this returns, after the server's loop.
+    let _bridge = remote::start(&args.remote, names, local)?;
     // SIGINT/SIGTERM end the loop through iceoryx2's signal handling; no other stop here.
     let never = AtomicBool::new(false);
     server.run(&never)?;
-    drop(bridge);
     Ok(())
 }
 
