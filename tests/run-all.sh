@@ -16,12 +16,24 @@ if ! pkg-config --exists orocos_kdl 2>/dev/null; then
         echo "== Orocos KDL not installed and not root: the KDL peer's tests skip (CI fails them)"
     fi
 fi
-features=(--features ikd-cli/kdl)
+# KDL (above) and Zenoh: the remote transport's tests run over loopback.
+features=(--features ikd-cli/kdl,ikd-cli/zenoh)
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
-echo "== cargo clippy"
-cargo clippy --workspace --all-targets "${features[@]}" -- -D warnings
+# Lints in the test build itself: clippy-driver as the workspace's compiler wrapper lints
+# every workspace crate while compiling it (what `cargo clippy --workspace --all-targets`
+# does in a check-only build), so the dependencies are compiled once, not once for clippy
+# and once more for the tests. Where clippy-driver is missing, `cargo clippy` runs first.
+clippy_driver="$(rustc --print sysroot)/bin/clippy-driver"
+if [ -x "$clippy_driver" ]; then
+    echo "== clippy (-D warnings) in the test build"
+    export RUSTC_WORKSPACE_WRAPPER="$clippy_driver"
+    export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+else
+    echo "== cargo clippy"
+    cargo clippy --workspace --all-targets "${features[@]}" -- -D warnings
+fi
 if [ -x clients/python/run-tests.sh ]; then
     # Before `cargo test`: the benchmark's test measures the Python client from this venv
     # (and under CI may not skip that section).
