@@ -23,6 +23,7 @@ mod plots;
 mod process;
 mod procfs;
 pub mod python;
+pub mod remote;
 mod report;
 pub mod results;
 mod robots;

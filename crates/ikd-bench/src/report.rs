@@ -70,6 +70,9 @@ impl Results {
         if !self.python.is_empty() || self.python_skipped.is_some() {
             out.push_str(&python_table(self));
         }
+        if !self.remote.rows.is_empty() || self.remote.skipped.is_some() {
+            out.push_str(&remote_table(self));
+        }
         out.push_str(&targets_table(self));
         out
     }
@@ -246,6 +249,36 @@ fn cpp_table(r: &Results) -> String {
             c.ratio_p50.map_or("—".into(), |x| format!("{x:.3}")),
             us(c.solve.p50_ns),
             c.errors,
+        );
+    }
+    out.push('\n');
+    out
+}
+
+/// Remote rows beside the local ones, or one saying why there are none.
+fn remote_table(r: &Results) -> String {
+    let mut out = String::from(
+        "### Remote steps over Zenoh on loopback, beside local iceoryx2 (µs)\n\n\
+         | transport | pacing | clients | beside | p50 | p99 | max | steps/s | solve p50 | errors |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    if let Some(why) = &r.remote.skipped {
+        let _ = writeln!(out, "| skipped: {why} | | | | | | | | | |");
+    }
+    for row in &r.remote.rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | **{}** | {} | {} | {:.0} | {} | {} |",
+            row.transport,
+            row.pacing,
+            row.clients,
+            row.beside,
+            us(row.rtt.p50_ns),
+            us(row.rtt.p99_ns),
+            us(row.rtt.max_ns),
+            row.steps_per_s,
+            us(row.solve.p50_ns),
+            row.errors,
         );
     }
     out.push('\n');

@@ -8,6 +8,7 @@ use crate::ipc::IpcResult;
 use crate::machine::Machine;
 use crate::multi::MultiResult;
 use crate::python::PythonResult;
+use crate::remote::RemoteSection;
 use crate::targets::Target;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -52,6 +53,8 @@ pub struct Results {
     pub python_skipped: Option<String>,
     /// Pose IK against the peer, per robot.
     pub ik: IkSection,
+    /// Remote steps over Zenoh beside local ones.
+    pub remote: RemoteSection,
     /// The performance targets, each met or not by this run.
     pub targets: Vec<Target>,
     /// Files the run wrote (plots, JSON, markdown).

@@ -127,8 +127,21 @@ impl Served {
         label: &str,
         robot: &Robot,
         count: usize,
+        setup: (Polling, Placement),
+        answer: Answer,
+    ) -> anyhow::Result<Self> {
+        Self::start_with(launcher, label, robot, count, setup, answer, &[])
+    }
+
+    /// [`Served::start_answering`] with further `ikd serve` options.
+    pub fn start_with(
+        launcher: &Launcher,
+        label: &str,
+        robot: &Robot,
+        count: usize,
         (polling, placement): (Polling, Placement),
         answer: Answer,
+        options: &[std::ffi::OsString],
     ) -> anyhow::Result<Self> {
         let namespace = Namespace::unique_without_scans("ikdbench")
             .context("creating an iceoryx2 namespace")?;
@@ -146,6 +159,7 @@ impl Served {
         if answer == Answer::Echo {
             command.arg("--echo");
         }
+        command.args(options);
         command.arg("--robots").arg(&launcher.robots_dir);
         for name in &instances {
             command

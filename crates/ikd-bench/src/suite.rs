@@ -5,7 +5,9 @@ use crate::machine::{self, Machine};
 use crate::placement::Placement;
 use crate::results::Results;
 use crate::served::{self, Launcher};
-use crate::{cpp_client, ik, inproc, ipc, multi, plots, progress, python, report, robots, targets};
+use crate::{
+    cpp_client, ik, inproc, ipc, multi, plots, progress, python, remote, report, robots, targets,
+};
 use anyhow::{bail, Context};
 use ikd_model::ChainSpec;
 use std::path::{Path, PathBuf};
@@ -19,10 +21,11 @@ pub struct Sections {
     pub multi: bool,
     pub python: bool,
     pub ik: bool,
+    pub remote: bool,
 }
 
 impl Sections {
-    pub const NAMES: [&'static str; 5] = ["inproc", "ipc", "multi", "python", "ik"];
+    pub const NAMES: [&'static str; 6] = ["inproc", "ipc", "multi", "python", "ik", "remote"];
 
     /// From `--only` names; an empty list selects every section.
     pub fn parse(names: &[String]) -> anyhow::Result<Self> {
@@ -39,6 +42,7 @@ impl Sections {
             multi: has("multi"),
             python: has("python"),
             ik: has("ik"),
+            remote: has("remote"),
         })
     }
 }
@@ -84,6 +88,7 @@ struct Plan {
     multi: multi::Options,
     python: python::Options,
     ik: ik::Options,
+    remote: remote::Options,
 }
 
 const LEVELS: [(usize, usize); 4] = [(1, 1), (4, 2), (16, 4), (64, 8)];
@@ -131,6 +136,12 @@ impl Plan {
             ik: ik::Options {
                 targets: if quick { 100 } else { 10_000 },
                 quick,
+            },
+            remote: remote::Options {
+                steps: if quick { 300 } else { 10_000 },
+                clients: if quick { vec![2] } else { vec![1, 2, 4] },
+                duration: secs(if quick { 0.3 } else { 3.0 }),
+                rate_hz: RATE_HZ,
             },
         }
     }
@@ -196,7 +207,9 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         },
     };
     let multi_placements: Vec<Placement> = placements.iter().copied().chain(realtime).collect();
-    if options.sections.ipc || options.sections.multi || options.sections.python {
+    let mut remote = remote::RemoteSection::default();
+    let wanted = options.sections;
+    if wanted.ipc || wanted.multi || wanted.python || wanted.remote {
         let robot = robots::load(
             &options.served_robot,
             &options.robots_dir,
@@ -222,6 +235,9 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             (multi, multi_aligned) = (rows.staggered, rows.aligned);
             (multi_echo, multi_churn, multi_pose) = (rows.echo, rows.churn, rows.pose);
         }
+        if options.sections.remote {
+            remote = remote::run(&launcher, &robot, &plan.remote)?;
+        }
         if options.sections.python {
             let python_exe = options.python.as_deref();
             match python::run(&launcher, &robot, python_exe, plan.python)? {
@@ -245,12 +261,13 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
             "multi": multi::METHOD,
             "python": python::METHOD,
             "ik": ik::methods(),
+            "remote": remote::METHOD,
             "placement": multi_placements
                 .iter()
                 .map(|p| (p.label(), p.describe()))
                 .collect::<std::collections::BTreeMap<_, _>>(),
         }),
-        targets: targets::evaluate(&step, &ipc, &multi, &ik.rows),
+        targets: targets::evaluate(&step, &ipc, &multi, &ik.rows, &remote),
         step,
         step_corpus_skipped,
         ipc,
@@ -265,6 +282,7 @@ pub fn run(options: &Options) -> anyhow::Result<Results> {
         python,
         python_skipped,
         ik,
+        remote,
         files: Vec::new(),
     };
     results.files = plots::write(&options.out_dir, &results.ipc, &results.multi)?;
@@ -286,6 +304,7 @@ mod tests {
             multi: true,
             python: true,
             ik: true,
+            remote: true,
         };
         assert_eq!(Sections::parse(&[]).unwrap(), all);
         let only = Sections::parse(&["ipc".into()]).unwrap();
@@ -297,6 +316,7 @@ mod tests {
                 multi: false,
                 python: false,
                 ik: false,
+                remote: false,
             }
         );
         assert!(Sections::parse(&["gpu".into()]).is_err());

@@ -5,6 +5,7 @@ use crate::ik::IkResult;
 use crate::inproc::StepResult;
 use crate::ipc::IpcResult;
 use crate::multi::MultiResult;
+use crate::remote::RemoteSection;
 use crate::report::percent;
 use crate::trajectory::Scenario;
 use serde::Serialize;
@@ -146,6 +147,7 @@ pub fn evaluate(
     ipc: &[IpcResult],
     multi: &[MultiResult],
     ik: &[IkResult],
+    remote: &RemoteSection,
 ) -> Vec<Target> {
     let rows = path_rows(step);
     let mut targets = vec![
@@ -229,5 +231,44 @@ pub fn evaluate(
         ));
     }
     targets.extend(ik_targets(ik));
+    targets.extend(remote_targets(remote));
     targets
+}
+
+/// The remote round trip over loopback, and the local round trip's exposure to remote load.
+fn remote_targets(remote: &RemoteSection) -> Vec<Target> {
+    let zenoh = remote
+        .rows
+        .iter()
+        .find(|r| r.transport.starts_with("zenoh") && r.pacing == "back-to-back");
+    let paced = |beside: &str| {
+        remote.rows.iter().find(|r| {
+            r.transport.starts_with("iceoryx2") && r.pacing != "back-to-back" && r.beside == beside
+        })
+    };
+    let exposure = paced("alone")
+        .zip(paced("a remote client flat out"))
+        .map(|(alone, loaded)| {
+            let ratio = loaded.rtt.p99_ns as f64 / alone.rtt.p99_ns.max(1) as f64;
+            (
+                format!(
+                    "{} → {} ({ratio:.2}×)",
+                    us(alone.rtt.p99_ns),
+                    us(loaded.rtt.p99_ns)
+                ),
+                ratio <= 1.5,
+            )
+        });
+    vec![
+        target(
+            "Remote step round trip over Zenoh on loopback, p50",
+            "≤ 150 µs",
+            zenoh.map(|r| (us(r.rtt.p50_ns), r.rtt.p50_ns <= 150_000)),
+        ),
+        target(
+            "Local 1 kHz round trip p99, alone → beside a remote client flat out",
+            "≤ 1.5× (noise)",
+            exposure,
+        ),
+    ]
 }

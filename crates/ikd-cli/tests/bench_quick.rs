@@ -399,3 +399,48 @@ fn ik_section_has_its_robots_and_every_converged_answer_verifies() {
     let md = std::fs::read_to_string(out.0.join("results.md")).unwrap();
     assert!(md.contains("### Pose IK"), "no IK table");
 }
+
+#[test]
+fn remote_section_steps_over_zenoh_beside_local_or_says_why_not() {
+    let _turn = PROCESSES.lock().unwrap_or_else(|e| e.into_inner());
+    let (results, out) = bench("remote");
+    let remote = &results["remote"];
+    let rows = list(remote, "rows");
+    match remote["skipped"].as_str() {
+        // A build without the feature `zenoh`; the test command builds with it.
+        Some(why) => {
+            assert!(rows.is_empty() && !why.is_empty(), "{why}");
+            skip::skipped_outside_ci("the bench's remote section", why);
+        }
+        None => {
+            let kinds: Vec<(String, String, String)> = rows
+                .iter()
+                .map(|r| {
+                    let text = |k: &str| r[k].as_str().unwrap_or_default().to_string();
+                    (text("transport"), text("pacing"), text("beside"))
+                })
+                .collect();
+            let expected = [
+                ("zenoh (loopback)", "back-to-back", "alone"),
+                ("iceoryx2 (local)", "back-to-back", "alone"),
+                ("zenoh (loopback)", "flat out", "alone"),
+                ("iceoryx2 (local)", "1000 Hz", "alone"),
+                ("iceoryx2 (local)", "1000 Hz", "a remote client flat out"),
+            ];
+            let expected: Vec<(String, String, String)> = expected
+                .iter()
+                .map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string()))
+                .collect();
+            assert_eq!(kinds, expected);
+            for r in rows {
+                assert_eq!(r["errors"], 0, "{r}");
+                let median = positive(&r["rtt"], "p50_ns");
+                assert!(positive(&r["rtt"], "p99_ns") >= median, "{r}");
+                positive(&r["solve"], "p50_ns");
+                assert!(r["steps_per_s"].as_f64().unwrap() > 0.0, "{r}");
+            }
+            let md = std::fs::read_to_string(out.0.join("results.md")).unwrap();
+            assert!(md.contains("Remote steps over Zenoh"), "no remote table");
+        }
+    }
+}

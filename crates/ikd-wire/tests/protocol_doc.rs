@@ -241,6 +241,17 @@ fn rust_layouts() -> BTreeMap<&'static str, Layout> {
                 }),
             ),
         ),
+        (
+            "RemoteDescription",
+            layout_of::<RemoteDescription>(
+                None,
+                layout!(RemoteDescription {
+                    version,
+                    server_pid,
+                    info
+                }),
+            ),
+        ),
     ])
 }
 
