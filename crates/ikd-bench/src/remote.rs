@@ -4,9 +4,8 @@
 //! while a remote client steps flat out on another instance (the data plane's exposure to
 //! the bridge).
 
-use crate::placement::Placement;
 use crate::progress;
-use crate::served::{Answer, Launcher, Polling, Served};
+use crate::served::Launcher;
 use crate::stats::Summary;
 use ikd_profile::Robot;
 use serde::Serialize;
@@ -78,6 +77,8 @@ pub fn run(launcher: &Launcher, robot: &Robot, options: &Options) -> anyhow::Res
 #[cfg(feature = "zenoh")]
 mod zenoh_rows {
     use super::*;
+    use crate::placement::Placement;
+    use crate::served::{Answer, Polling, Served};
     use anyhow::Context;
     use ikd_client::{step_request, Client, ClientOptions, RemoteOptions};
     use ikd_wire::StepRequest;

@@ -102,6 +102,8 @@ enum Command {
     Call(cmd::call::Args),
     /// Round-trip time to a served instance.
     Ping(cmd::ping::Args),
+    /// The served instances, on this machine or (`--zenoh`) on every reachable one.
+    Instances(cmd::instances::Args),
     /// The main job: start the service, fly a scenario with the hydraulic servo simulator,
     /// write CSVs, summaries, plots and a report.
     Demo(cmd::demo::Args),
@@ -151,6 +153,7 @@ fn main() -> ExitCode {
         Command::Serve(a) => cmd::serve::run(a, &cli.global),
         Command::Call(a) => cmd::call::run(a, &cli.global),
         Command::Ping(a) => cmd::ping::run(a, &cli.global),
+        Command::Instances(a) => cmd::instances::run(a, &cli.global),
         Command::Demo(a) => cmd::demo::run(a, &cli.global),
         Command::Sim(a) => cmd::sim::run(a, &cli.global),
         Command::Bench(a) => cmd::bench::run(a, &cli.global),

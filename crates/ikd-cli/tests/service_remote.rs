@@ -113,6 +113,24 @@ fn a_remote_client_discovers_two_servers_and_steps_each_as_the_local_clients_do(
         ]
     );
     assert_eq!(found[0].description.server_pid, a.server.pid());
+    // The CLI lists the same.
+    let config = a.sandbox.ns.dir().join("client.json5");
+    std::fs::write(&config, zenoh_config(None, &[a.port, b.port])).unwrap();
+    let config = config.display().to_string();
+    let output = a
+        .sandbox
+        .ikd(&["instances", "--zenoh", "--zenoh-config", &config, "--json"])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{output:?}");
+    let listed: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let addresses: Vec<&str> = listed
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|entry| entry["address"].as_str().unwrap())
+        .collect();
+    assert_eq!(addresses, ["cell-a/left", "cell-b/right"]);
 
     for (cell, address, q, dx) in [
         (&a, "left", &TR400_Q[..], &TR400_DX[..]),

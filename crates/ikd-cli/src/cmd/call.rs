@@ -2,7 +2,7 @@
 use super::args::StepArgs;
 use crate::{output, Global};
 use anyhow::Context;
-use ikd_client::{step_request, Client, ClientOptions, WaitStrategy};
+use ikd_client::{step_request, Client, ClientOptions, InstanceDescription, WaitStrategy};
 use ikd_codec::{encode_overrides, report_from_response};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -27,7 +27,12 @@ enum Wait {
     Hybrid,
 }
 
-/// How a client reaches the service (shared by `call` and `ping`).
+/// What `--zenoh` says in a build without the feature.
+#[cfg(not(feature = "zenoh"))]
+pub const WITHOUT_ZENOH: &str =
+    "--zenoh: this ikd was built without Zenoh (build it with `--features zenoh`)";
+
+/// How a client reaches the service (shared by `call`, `ping` and `instances`).
 #[derive(clap::Args)]
 pub struct ConnectArgs {
     /// Longest wait (ms) for a response.
@@ -66,9 +71,27 @@ impl ConnectArgs {
             Ok(Client::connect_remote(instance, &options)?)
         }
         #[cfg(not(feature = "zenoh"))]
-        anyhow::bail!(
-            "--zenoh: this ikd was built without Zenoh (build it with `--features zenoh`)"
-        )
+        anyhow::bail!(WITHOUT_ZENOH)
+    }
+
+    /// Every served instance with the address that reaches it (`CELL/INSTANCE` remotely).
+    pub fn list(&self) -> anyhow::Result<Vec<(String, InstanceDescription)>> {
+        if !self.zenoh {
+            let local = ikd_client::list_instances(&self.options()?)?;
+            return Ok(local.into_iter().map(|d| (d.name.clone(), d)).collect());
+        }
+        #[cfg(feature = "zenoh")]
+        {
+            let timeout = Duration::from_millis(self.timeout_ms);
+            let options = ikd_client::RemoteOptions::new(timeout, self.zenoh_config.as_deref())?;
+            let remote = ikd_client::list_remote_instances(&options)?;
+            Ok(remote
+                .into_iter()
+                .map(|r| (r.address(), r.description))
+                .collect())
+        }
+        #[cfg(not(feature = "zenoh"))]
+        anyhow::bail!(WITHOUT_ZENOH)
     }
 
     /// The options of a local client (`--zenoh` is refused: the command steps locally).

@@ -7,6 +7,7 @@ pub mod demo;
 pub mod describe;
 pub mod fk;
 pub mod ik;
+pub mod instances;
 pub mod ping;
 pub mod robots;
 pub mod serve;

@@ -250,9 +250,7 @@ mod remote {
         _local: ikd_client::ClientOptions,
     ) -> anyhow::Result<Option<()>> {
         if args.zenoh {
-            anyhow::bail!(
-                "--zenoh: this ikd was built without Zenoh (build it with `--features zenoh`)"
-            );
+            anyhow::bail!(crate::cmd::call::WITHOUT_ZENOH);
         }
         Ok(None)
     }
