@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
 import time
-from typing import Iterable, Sequence
 
 from . import transport, wire
+from .base import BaseClient, check_answer
 from .discovery import discover
 from .errors import (
     IkdError,
@@ -14,17 +13,14 @@ from .errors import (
     InputError,
     IpcError,
     NoServerError,
-    ProtocolError,
-    refusal,
 )
-from .request import ModeArg, encode, encode_pose
-from .result import InstanceDescription, PoseResult, StepResult
+from .result import InstanceDescription
 
 #: Failures after which the connection is dropped and the next call opens it afresh.
 _CONNECTION_LOST = (NoServerError, IkdTimeoutError, IpcError)
 
 
-class Client:
+class Client(BaseClient):
     """A connection to one instance: attached once through ``ikd/<instance>/attach``, then
     stepping on two blackboards of its own; pose solves (``ik``) go to
     ``ikd/<instance>/pose``, opened at the first.
@@ -44,6 +40,9 @@ class Client:
     (poll: lowest latency, burns a core), ``"event"`` (sleep on the response-ready event at
     once) or ``"hybrid"`` (poll ``spin`` s, then sleep).
 
+    A call that has to connect may also raise the refusal of its attach
+    (``TooManyClientsError``, ``NoBoardsError``).
+
     Not thread-safe: use one client per thread (and one instance per controlled arm).
     """
 
@@ -57,15 +56,13 @@ class Client:
         spin: float = transport.DEFAULT_SPIN,
     ) -> None:
         transport.check_wait(wait, timeout)
-        self.instance = instance
-        self.timeout = timeout
+        super().__init__(instance, timeout)
         self._names = wire.EndpointNames.step(instance)
         self._wait, self._spin = wait, spin
         self._node = transport.create_node("ikd-py-client", transport.load_config(config))
         # Increasing over the client's life, hence over each connection's too (the protocol
         # asks for a seq greater than the connection's last one).
         self._seq = 0
-        self._task: list[str] | None = None
         self._connection: transport.StepConnection | None = None
         self._response = wire.StepResponse()
         self._pose: transport.Endpoint | None = None
@@ -146,70 +143,6 @@ class Client:
             self._pose.close()
             self._pose = None
 
-    def __enter__(self) -> Client:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def step(
-        self,
-        q: Sequence[float],
-        dx: Sequence[float],
-        *,
-        mode: ModeArg = None,
-        dt: float | None = None,
-        lambda_: float | None = None,
-        lambda_max: float | None = None,
-        epsilon: float | None = None,
-        w_min: float | None = None,
-        weights: Sequence[float] | None = None,
-        weighted: Iterable[int | str] | None = None,
-        joint_weights: Sequence[float] | None = None,
-        limit_avoidance: float | None = None,
-        posture: Sequence[float] | None = None,
-        posture_gain: float = 1.0,
-    ) -> StepResult:
-        """One weighted DLS step at joint positions ``q`` for the task increment ``dx``
-        (= ẋ·δt, in the instance's task components, see ``describe().task``).
-
-        Every override left ``None`` keeps the instance profile's setting: ``mode``
-        (``"pinv"``, ``"dls"``, ``"wdls"``), ``dt`` (control period, s), ``lambda_`` (fixed
-        damping), ``lambda_max`` (region damping), ``epsilon`` (singular-region size),
-        ``w_min`` (region weighting), ``weights`` (fixed task weights, one per row) and
-        ``weighted`` (rows, by index or label, whose weight follows the region law). On a
-        redundant arm: ``joint_weights`` (how readily each joint moves, one per joint),
-        ``limit_avoidance`` (null-space gain, 1/s) and ``posture`` (a q the null space pulls
-        towards, with ``posture_gain``, 1/s); the result's ``dq_task`` and ``dq_null`` are the
-        two parts of ``dq``.
-
-        Raises the ``RefusedError`` subclass of the server's status for a refused request
-        (or, when this call had to connect, a refused attach: ``TooManyClientsError``,
-        ``NoBoardsError``), ``IkdTimeoutError`` when no response arrives in time,
-        ``NoServerError`` when no server serves the instance.
-        """
-        request = encode(
-            q,
-            dx,
-            self._task_labels,
-            mode=mode,
-            dt=dt,
-            lambda_=lambda_,
-            lambda_max=lambda_max,
-            epsilon=epsilon,
-            w_min=w_min,
-            weights=weights,
-            weighted=weighted,
-            joint_weights=joint_weights,
-            limit_avoidance=limit_avoidance,
-            posture=posture,
-            posture_gain=posture_gain,
-        )
-        response = self.call(request)
-        if response.status != wire.STATUS_OK:
-            raise refusal(response.status, wire.text(response.detail))
-        return StepResult.from_wire(response)
-
     def call(self, request: wire.StepRequest) -> wire.StepResponse:
         """Sends a wire request as given (only ``seq``, ``wake`` and ``reply_tag`` are set
         here) and returns the server's response whatever its status. The returned struct is
@@ -257,61 +190,16 @@ class Client:
                 f"no response from '{self._names.rpc}' within {self.timeout} s: the server "
                 "is dead (iceoryx2 does not notice a killed server), stopped or overloaded"
             )
-        if response.version != wire.PROTOCOL_VERSION:
-            raise ProtocolError(
-                f"sent seq {request.seq} (version {wire.PROTOCOL_VERSION}), got seq "
-                f"{response.seq} (version {response.version})"
-            )
+        check_answer("step", request.seq, response.version, response.seq)
         return response
 
-    def ik(
-        self,
-        position: Sequence[float],
-        rotation: Sequence[Sequence[float]] | Sequence[float],
-        seed: Sequence[float] | None = None,
-        *,
-        tolerance: float = 1e-5,
-        timeout_ms: float = 5.0,
-        max_restarts: int | None = None,
-        max_iterations: int = 100,
-    ) -> PoseResult:
-        """Joint positions that bring the tip to ``position`` (m, base frame) with
-        ``rotation`` (the rotation matrix base ← tip: three rows, or nine numbers row by
-        row), solved on the server's pose workers, never on the thread that serves steps.
-
-        The search starts from ``seed`` (default: the middle of the joint ranges), stops
-        once the position and rotation errors are below ``tolerance`` (m and rad), and
-        restarts from random joint positions (at most ``max_restarts`` times; default: as
-        often as the budget allows) within a time budget of ``timeout_ms`` (capped by the
-        server's ``--pose-max-ms``). The defaults are TRAC-IK's. The same request gives the
-        same answer. A result that did not converge is returned, not raised: check
-        ``converged`` (its ``q`` is the best found).
-
-        Raises ``BusyError`` when the server's pose queue is full, the ``RefusedError``
-        subclass of its status for a bad request (``NonFiniteError``, ``InvalidSettingError``
-        for a rotation that is not one or a tolerance <= 0, ``WrongJointCountError`` for a
-        seed of the wrong length, ``OutOfRangeError`` for a seed outside the ranges),
-        ``IkdTimeoutError`` when no answer comes within the client's timeout beyond the
-        budget, ``NoServerError`` when no server serves the instance.
-        """
-        request = encode_pose(
-            position,
-            rotation,
-            seed,
-            tolerance=tolerance,
-            timeout_ms=timeout_ms,
-            max_restarts=max_restarts,
-            max_iterations=max_iterations,
-        )
+    def _call_pose(self, request: wire.PoseRequest) -> wire.PoseResponse:
         try:
-            response = self._solve_pose(request)
+            return self._solve_pose(request)
         except _CONNECTION_LOST:
             self._close_pose()
             self._live_node().try_cleanup_dead_nodes()
             raise
-        if response.status != wire.STATUS_OK:
-            raise refusal(response.status, wire.text(response.detail))
-        return PoseResult.from_wire(response)
 
     def _solve_pose(self, request: wire.PoseRequest) -> wire.PoseResponse:
         node = self._live_node()
@@ -330,9 +218,8 @@ class Client:
         request.seq = self._pose_seq
         request.reply_tag = endpoint.reply_tag
         request.wake = endpoint.wake_code
-        budget = request.timeout_ms / 1e3 if 0 < request.timeout_ms < math.inf else 0.0
-        # The wait covers the solve's budget, then the client's timeout.
-        deadline = time.perf_counter() + budget + self.timeout
+        wait = self.pose_wait(request)
+        deadline = time.perf_counter() + wait
         response = wire.PoseResponse()
         pending = endpoint.send(request)
         try:
@@ -354,16 +241,12 @@ class Client:
 
             if endpoint.wait_for(deadline, poll) is None:
                 raise IkdTimeoutError(
-                    f"no answer from '{endpoint.names.rpc}' within {budget + self.timeout:.3f} s: "
+                    f"no answer from '{endpoint.names.rpc}' within {wait:.3f} s: "
                     "the server is dead, stopped or overloaded"
                 )
         finally:
             pending.delete()
-        if response.version != wire.PROTOCOL_VERSION or response.seq != request.seq:
-            raise ProtocolError(
-                f"sent pose request {request.seq} (version {wire.PROTOCOL_VERSION}), got the "
-                f"answer to {response.seq} (version {response.version})"
-            )
+        check_answer("pose request", request.seq, response.version, response.seq)
         return response
 
     def describe(self, timeout: float | None = None) -> InstanceDescription:
@@ -376,7 +259,6 @@ class Client:
         )
         for description in found:
             if description.name == self.instance:
-                self._task = description.task
                 return description
         if silent:
             raise IkdTimeoutError(
@@ -384,9 +266,3 @@ class Client:
                 f"discovery within {timeout} s"
             )
         raise NoServerError(f"no server lists the instance '{self.instance}'")
-
-    def _task_labels(self) -> list[str]:
-        """The instance's task labels, asked once (for ``weighted`` rows named by label)."""
-        if self._task is None:
-            self.describe()
-        return self._task
