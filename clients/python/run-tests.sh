@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Python client's tests, from a clean machine: a venv of its own (target/python-venv,
-# made by setup-venv.sh), the `ikd` binary (cargo build), then pytest against real
-# `ikd serve` processes. Extra arguments go to pytest.
+# made by setup-venv.sh), the `ikd` binary (cargo build, with Zenoh for the remote client's
+# tests), then pytest against real `ikd serve` processes. Extra arguments go to pytest.
 # Environment: PYTHON (interpreter for the venv, default python3), IKD_BIN (a prebuilt ikd
 # to test instead of building target/debug/ikd; tests/run-all.sh passes the one its
 # `cargo test` built, so the suite builds no second binary), IKD_VENV_READY=1 (setup-venv.sh
@@ -16,8 +16,8 @@ if [ "${IKD_VENV_READY:-}" != 1 ]; then
 fi
 
 if [ -z "${IKD_BIN:-}" ]; then
-    echo "== cargo build -p ikd-cli"
-    (cd "$repo" && cargo build --quiet -p ikd-cli)
+    echo "== cargo build -p ikd-cli --features zenoh"
+    (cd "$repo" && cargo build --quiet -p ikd-cli --features zenoh)
     export IKD_BIN="$repo/target/debug/ikd"
 elif [ ! -x "$IKD_BIN" ]; then
     echo "run-tests.sh: IKD_BIN=$IKD_BIN is not an executable" >&2

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The Python client's venv (python-venv in the cargo target folder: $CARGO_TARGET_DIR or target/): created if missing, then the package with
-# its test extras (pytest, numpy; iceoryx2 from PyPI) installed into it from this source.
+# its test extras (pytest, numpy, eclipse-zenoh; iceoryx2 from PyPI) installed into it from this
+# source.
 # run-tests.sh runs this first; tests/run-all.sh runs it before `cargo test`, whose benchmark
 # test measures the Python client from this venv, and tells run-tests.sh not to repeat it.
 # Environment: PYTHON (interpreter for the venv, default python3).

@@ -51,7 +51,7 @@ def test_the_doc_documents_every_wire_struct_and_only_those():
         if isinstance(obj, type) and issubclass(obj, ctypes.Structure) and not name.startswith("_")
     }
     assert set(STRUCTS) == ours
-    assert len(STRUCTS) == 9
+    assert len(STRUCTS) == 10
 
 
 @pytest.mark.parametrize("name", sorted(STRUCTS))
@@ -169,6 +169,27 @@ def test_service_names_match_the_doc():
         assert documented[board] == ("blackboard", "client", (value.type_name(),))
     created = {name for name, (_, by, _) in documented.items() if by == "client"}
     assert created == set(boards)
+
+
+def test_remote_keys_match_the_doc():
+    """The remote endpoints table, with ``<cell>`` = "cell-a" and ``<instance>`` = "left"."""
+    table = DOC.table("## Remote endpoints (Zenoh)")
+    assert table.header[:4] == ["key expression", "kind", "request payload", "answer payload"]
+    documented = {
+        r[0].strip("`").replace("<cell>", "cell-a").replace("<instance>", "left"): (r[2], r[3])
+        for r in table.rows
+    }
+    keys = wire.RemoteKeys.of("cell-a", "left")
+    assert documented == {
+        keys.liveliness: ("–", "–"),
+        keys.step: ("StepRequest", "StepResponse"),
+        keys.pose: ("PoseRequest", "PoseResponse"),
+        keys.describe: ("none", "RemoteDescription"),
+    }
+    assert wire.parse_liveliness_key(keys.liveliness) == ("cell-a", "left")
+    assert re.search(
+        rf"liveliness query on `{re.escape(wire.REMOTE_DISCOVERY_SELECTOR)}`", DOC.text
+    )
 
 
 def test_boards_match_the_doc():

@@ -9,6 +9,9 @@ Steps a served robot instance over iceoryx2 shared memory, with no Rust toolchai
         q += result.dq
         pose = arm.ik(position, rotation)  # joint positions for a tip pose
 
+``RemoteClient`` makes the same calls on an instance that ``ikd serve --zenoh`` serves on
+another machine (the ``remote`` extra: ``pip install 'ikd-client[remote]'``).
+
 The wire layout, names and waiting rules are those of ``docs/protocol.md``.
 """
 
@@ -36,6 +39,7 @@ from .errors import (
     WrongJointCountError,
     WrongTaskSizeError,
 )
+from .remote import RemoteClient, RemoteInstance, list_remote_instances
 from .result import InstanceDescription, JointRange, PoseResult, StepResult
 
 __all__ = [
@@ -57,6 +61,8 @@ __all__ = [
     "PoseResult",
     "ProtocolError",
     "RefusedError",
+    "RemoteClient",
+    "RemoteInstance",
     "StepResult",
     "TooManyClientsError",
     "UnknownModeError",
@@ -65,4 +71,5 @@ __all__ = [
     "WrongJointCountError",
     "WrongTaskSizeError",
     "list_instances",
+    "list_remote_instances",
 ]

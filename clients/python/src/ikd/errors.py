@@ -31,12 +31,16 @@ class ProtocolError(IkdError):
 
 class InputError(IkdError, ValueError):
     """Arguments the client cannot put on the wire: more joints or task rows than the wire
-    carries, an unknown mode or task label, an invalid instance name. (What the wire can carry
-    is checked by the server, which answers with a ``RefusedError``.)"""
+    carries, an unknown mode or task label, an invalid instance name, a remote address
+    without a cell that several cells serve. (What the wire can carry is checked by the
+    server, which answers with a ``RefusedError``.)"""
 
 
 class IpcError(IkdError):
-    """iceoryx2 itself failed (config, node, send, wait)."""
+    """The transport itself failed: iceoryx2 (config, node, send, wait), or for a remote
+    client Zenoh (config, session, query) or the remote bridge, whose error reply is the
+    message (a payload it could not read, an instance it does not serve, a failure of its
+    own local client)."""
 
 
 class RefusedError(IkdError):

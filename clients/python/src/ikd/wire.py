@@ -7,6 +7,10 @@ them; the Rust side checks the same page against its types, which chains Rust �
 
 Every struct is a C layout with explicit padding, so plain ``ctypes.Structure`` (natural
 alignment, no ``_pack_``) reproduces it on the little-endian 64-bit machines ikd runs on.
+
+The remote transport (``ikd serve --zenoh``) carries the same structs as their bytes; its key
+expressions and its one struct of its own, ``RemoteDescription``, are the page's section
+"Remote endpoints (Zenoh)".
 """
 
 from __future__ import annotations
@@ -282,6 +286,17 @@ class InstanceInfo(ctypes.Structure):
     ]
 
 
+class RemoteDescription(ctypes.Structure):
+    """The answer of a remote ``describe`` query: the instance as discovery lists it, and its
+    server (no iceoryx2 type name: it travels over Zenoh only)."""
+
+    _fields_ = [
+        ("version", _u32),
+        ("server_pid", _u32),
+        ("info", InstanceInfo),
+    ]
+
+
 class DiscoveryResponse(_Payload):
     TYPE_NAME = "ikd_discovery_response_v4"
     _fields_ = [
@@ -365,16 +380,74 @@ class BoardNames(NamedTuple):
 _NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
 
 
+def _valid_segment(name: str) -> bool:
+    return 1 <= len(name.encode()) <= NAME_LEN and set(name) <= _NAME_CHARS
+
+
+def _check_segment(name: str, what: str) -> None:
+    if not _valid_segment(name):
+        raise InputError(
+            f"{what} name {name!r} is invalid: 1 to {NAME_LEN} ASCII letters, digits, "
+            "'_', '-' or '.'"
+        )
+
+
 def check_instance_name(name: str) -> None:
     """Instance names are 1 to 32 bytes of ASCII letters, digits, ``_``, ``-`` and ``.``
     (one segment of a service name, and short enough for ``InstanceInfo.name``)."""
-    if not 1 <= len(name.encode()) <= NAME_LEN or not set(name) <= _NAME_CHARS:
-        raise InputError(
-            f"instance name {name!r} is invalid: 1 to {NAME_LEN} ASCII letters, digits, "
-            "'_', '-' or '.'"
-        )
+    _check_segment(name, "instance")
+
+
+def check_cell_name(name: str) -> None:
+    """Cell names follow the instance names' rules, so a cell is one Zenoh key segment
+    without wildcards (``*``, ``$``) or separators."""
+    _check_segment(name, "cell")
 
 
 def listener_name(reply_tag: int) -> str:
     """The name of the response-ready listener a request with this reply tag wakes."""
     return f"{LISTENER_NAME_PREFIX}{reply_tag:016x}"
+
+
+#: The first segment of every remote key expression.
+REMOTE_ROOT = "ikd"
+#: The liveliness selector matching every served instance of every cell.
+REMOTE_DISCOVERY_SELECTOR = f"{REMOTE_ROOT}/*/*"
+
+
+class RemoteKeys(NamedTuple):
+    """The Zenoh keys of one instance served remotely: its liveliness token
+    ``ikd/<cell>/<instance>`` (alive while served) and the queryables ``step``
+    (``StepRequest`` → ``StepResponse``), ``ik`` (``PoseRequest`` → ``PoseResponse``) and
+    ``describe`` (no payload → ``RemoteDescription``) below it."""
+
+    liveliness: str
+    step: str
+    pose: str
+    describe: str
+
+    @classmethod
+    def _below(cls, base: str) -> RemoteKeys:
+        return cls(base, f"{base}/step", f"{base}/ik", f"{base}/describe")
+
+    @classmethod
+    def of(cls, cell: str, instance: str) -> RemoteKeys:
+        """The keys of ``instance`` served by ``cell``; refuses names the protocol forbids."""
+        check_cell_name(cell)
+        check_instance_name(instance)
+        return cls._below(f"{REMOTE_ROOT}/{cell}/{instance}")
+
+    @classmethod
+    def any_cell(cls, instance: str) -> RemoteKeys:
+        """Selectors of every cell's keys of ``instance``, for an address without a cell."""
+        check_instance_name(instance)
+        return cls._below(f"{REMOTE_ROOT}/*/{instance}")
+
+
+def parse_liveliness_key(key: str) -> tuple[str, str] | None:
+    """``(cell, instance)`` of a liveliness key ``ikd/<cell>/<instance>``; ``None`` for any
+    other key."""
+    parts = key.split("/")
+    if len(parts) != 3 or parts[0] != REMOTE_ROOT or not all(map(_valid_segment, parts[1:])):
+        return None
+    return parts[1], parts[2]
