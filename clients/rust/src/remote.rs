@@ -300,6 +300,8 @@ fn first_answer(
     };
     match reply.result() {
         Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
+        // Zenoh ends a query at its timeout with an error reply of its own.
+        Err(_) if start.elapsed() >= timeout => Err(timed_out()),
         Err(error) => Err(ClientError::Ipc {
             what: "the remote call",
             error: String::from_utf8_lossy(&error.payload().to_bytes()).into_owned(),

@@ -1,9 +1,9 @@
 //! `ikd serve --zenoh` and remote clients over Zenoh on loopback (127.0.0.1, peer mode,
 //! explicit endpoints, no multicast scouting): two servers in namespaces of their own, as two
 //! machines would be, and one remote client that discovers and steps both, equal to the
-//! local IPC answers; pose solves; refusals of bad payloads and versions; a killed server
-//! reported within the client's timeout. Built only with the feature `zenoh` (the test
-//! command enables it).
+//! local IPC answers; pose solves; refusals of bad payloads and versions; a stopped and a
+//! killed server reported within the client's timeout. Built only with the feature `zenoh`
+//! (the test command enables it).
 #![cfg(feature = "zenoh")]
 
 mod service_support;
@@ -265,6 +265,22 @@ fn a_killed_server_is_reported_within_the_timeout_and_the_other_cell_keeps_servi
     let right_request = step_request(&IRB_Q, &IRB_DX).unwrap();
     left.step(&left_request).unwrap();
     right.step(&right_request).unwrap();
+
+    // A stopped server (its bridge stopped with it, its connection up) times out, and
+    // answers again once it continues.
+    signal(a.server.pid(), "STOP");
+    let start = Instant::now();
+    let stopped = left.step(&left_request);
+    let took = start.elapsed();
+    signal(a.server.pid(), "CONT");
+    match stopped {
+        Err(ClientError::Timeout { .. }) => assert!(
+            took <= REMOTE_TIMEOUT + Duration::from_millis(500),
+            "reported after {took:?}"
+        ),
+        other => panic!("a step to a stopped server gave {other:?}"),
+    }
+    step_until_ok(&mut left, &left_request, 5).expect("the continued server answers");
 
     a.server.kill();
     let start = Instant::now();
