@@ -31,11 +31,13 @@ pub const METHOD: &str = "one `ikd serve --zenoh` (hybrid polling, its Zenoh pee
     (iceoryx2, hybrid wait). Round trip = Client::step, timed around the call; solve = the \
     server's solve_ns. Throughput: every remote client steps its own instance flat out for the \
     run's length. Exposure: a local client steps r0 at 1 kHz alone, then while one remote \
-    client steps r1 flat out";
+    client (an `ikd ping --zenoh` process at nice 19, standing for another machine) steps r1 \
+    flat out. Last, a second server and client with Zenoh's low-latency \
+    transport (transport.unicast.lowlatency, QoS off), back to back";
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RemoteRow {
-    /// `zenoh (loopback)` or `iceoryx2 (local)`.
+    /// `zenoh (loopback)`, `zenoh (loopback, lowlatency)` or `iceoryx2 (local)`.
     pub transport: String,
     /// `back-to-back`, `flat out` (throughput) or `1 kHz`.
     pub pacing: String,
@@ -78,11 +80,11 @@ pub fn run(launcher: &Launcher, robot: &Robot, options: &Options) -> anyhow::Res
 mod zenoh_rows {
     use super::*;
     use crate::placement::Placement;
+    use crate::process::Guarded;
     use crate::served::{Answer, Polling, Served};
     use anyhow::Context;
     use ikd_client::{step_request, Client, ClientOptions, RemoteOptions};
     use ikd_wire::StepRequest;
-    use std::sync::atomic::{AtomicBool, Ordering};
     use std::time::Instant;
 
     /// The cell name of the bench's server.
@@ -93,45 +95,16 @@ mod zenoh_rows {
         robot: &Robot,
         options: &Options,
     ) -> anyhow::Result<Vec<RemoteRow>> {
-        let port = std::net::TcpListener::bind("127.0.0.1:0")?
-            .local_addr()?
-            .port();
-        let peer = |side: &str, endpoint: &str| {
-            format!(
-                "{{ mode: \"peer\", {side}: {{ endpoints: [\"tcp/127.0.0.1:{port}\"] }}, \
-                 scouting: {{ multicast: {{ enabled: false }} }} }}{endpoint}"
-            )
-        };
-        let server_config = launcher.work_dir.join("remote-server.json5");
-        std::fs::write(&server_config, peer("listen", ""))?;
         let instances = options.clients.iter().copied().max().unwrap_or(1).max(2);
         progress(format!("remote: zenoh loopback, {instances} instances"));
-        let served = Served::start_with(
-            launcher,
-            "remote",
-            robot,
-            instances,
-            (Polling::DEFAULT, Placement::Shared),
-            Answer::Solve,
-            &[
-                "--zenoh".into(),
-                "--zenoh-config".into(),
-                server_config.into(),
-                "--zenoh-cell".into(),
-                CELL.into(),
-            ],
-        )?;
-        let remote = RemoteOptions {
-            timeout: Duration::from_secs(5),
-            zenoh: ikd_client::zenoh::Config::from_json5(&peer("connect", ""))
-                .map_err(|e| anyhow::anyhow!("the bench's Zenoh configuration: {e}"))?,
-        };
+        let (served, remote) = serve(launcher, robot, instances, "remote", "")?;
+        let (remote, remote_config) = (&remote.options, &remote.config_file);
         let request = rest_request(robot)?;
         let local = served.client_options();
         let mut rows = vec![
             back_to_back(
                 "zenoh (loopback)",
-                Client::connect_remote(&format!("{CELL}/r0"), &remote)?,
+                Client::connect_remote(&format!("{CELL}/r0"), remote)?,
                 &request,
                 options.steps,
             )?,
@@ -144,13 +117,78 @@ mod zenoh_rows {
         ];
         for &clients in &options.clients {
             progress(format!("remote: {clients} remote clients flat out"));
-            rows.push(throughput(&remote, clients, &request, options.duration)?);
+            rows.push(throughput(remote, clients, &request, options.duration)?);
         }
         progress("remote: a local 1 kHz client, alone and beside a remote client");
         for beside in [false, true] {
-            rows.push(exposure(&local, &remote, &request, options, beside)?);
+            let load = (launcher, remote_config.as_path());
+            rows.push(exposure(&local, beside.then_some(load), &request, options)?);
         }
+        // Zenoh's low-latency transport (no batching, no QoS), which both ends must enable.
+        let (_served, low_latency) = serve(launcher, robot, 1, "remote-lowlatency", LOW_LATENCY)?;
+        rows.push(back_to_back(
+            "zenoh (loopback, lowlatency)",
+            Client::connect_remote(&format!("{CELL}/r0"), &low_latency.options)?,
+            &request,
+            options.steps,
+        )?);
         Ok(rows)
+    }
+
+    /// The `transport` section of Zenoh's low-latency mode.
+    const LOW_LATENCY: &str = "transport: { unicast: { lowlatency: true, qos: { enabled: false } } },";
+
+    /// `ikd serve --zenoh` with `count` instances, its Zenoh peer listening on a free loopback
+    /// port with the configuration `extra` adds; and the options of a client connecting to it.
+    fn serve(
+        launcher: &Launcher,
+        robot: &Robot,
+        count: usize,
+        label: &str,
+        extra: &str,
+    ) -> anyhow::Result<(Served, Remote)> {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?
+            .local_addr()?
+            .port();
+        let peer = |side: &str| {
+            format!(
+                "{{ mode: \"peer\", {side}: {{ endpoints: [\"tcp/127.0.0.1:{port}\"] }}, {extra} \
+                 scouting: {{ multicast: {{ enabled: false }} }} }}"
+            )
+        };
+        let server_config = launcher.work_dir.join(format!("{label}.json5"));
+        std::fs::write(&server_config, peer("listen"))?;
+        let served = Served::start_with(
+            launcher,
+            label,
+            robot,
+            count,
+            (Polling::DEFAULT, Placement::Shared),
+            Answer::Solve,
+            &[
+                "--zenoh".into(),
+                "--zenoh-config".into(),
+                server_config.into(),
+                "--zenoh-cell".into(),
+                CELL.into(),
+            ],
+        )?;
+        let client_config = launcher.work_dir.join(format!("{label}-client.json5"));
+        std::fs::write(&client_config, peer("connect"))?;
+        let options = RemoteOptions::new(Duration::from_secs(5), Some(&client_config))?;
+        Ok((
+            served,
+            Remote {
+                options,
+                config_file: client_config,
+            },
+        ))
+    }
+
+    /// How the bench's remote clients reach a server: in process, or as an `ikd` process.
+    struct Remote {
+        options: RemoteOptions,
+        config_file: std::path::PathBuf,
     }
 
     /// A valid request: every joint in the middle of its range, no motion asked.
@@ -285,53 +323,42 @@ mod zenoh_rows {
     }
 
     /// The local client at the rate, alone or beside a remote client stepping r1 flat out.
+    /// The remote client is an `ikd ping --zenoh` process at nice 19: it stands for another
+    /// machine, so its own CPU (on this one, the same two cores) is taken only where the
+    /// server leaves it; what the rows compare is what the bridge costs the server.
     fn exposure(
         local: &ClientOptions,
-        remote: &RemoteOptions,
+        load: Option<(&Launcher, &std::path::Path)>,
         request: &StepRequest,
         options: &Options,
-        beside: bool,
     ) -> anyhow::Result<RemoteRow> {
         let period = Duration::from_secs_f64(1.0 / options.rate_hz);
         let steps = (options.duration.as_secs_f64() * options.rate_hz) as usize;
-        let stop = AtomicBool::new(false);
         let mut client = Client::connect("r0", local.clone()).context("the local client")?;
-        let samples = std::thread::scope(|scope| {
-            let load = beside.then(|| {
-                let stop = &stop;
-                scope.spawn(move || -> anyhow::Result<()> {
-                    let mut client = Client::connect_remote(&format!("{CELL}/r1"), remote)?;
-                    while !stop.load(Ordering::Relaxed) {
-                        let _ = client.step(request);
-                    }
-                    Ok(())
-                })
-            });
-            if beside {
-                // The remote client connected and stepping before the timed run.
-                std::thread::sleep(Duration::from_millis(300));
-            }
-            let start = Instant::now();
-            let samples = step_loop(&mut client, request, steps, None, Some(period));
-            let elapsed = start.elapsed();
-            stop.store(true, Ordering::Relaxed);
-            if let Some(load) = load {
-                load.join().expect("the remote load thread")?;
-            }
-            Ok::<_, anyhow::Error>((samples, elapsed))
-        })?;
-        let beside = if beside {
-            "a remote client flat out"
-        } else {
-            "alone"
+        let _load = load
+            .map(|(launcher, config)| {
+                let mut command = std::process::Command::new("nice");
+                command
+                    .args(["-n", "19"])
+                    .arg(&launcher.exe)
+                    .args(["ping", &format!("{CELL}/r1"), "--zenoh", "--zenoh-config"])
+                    .arg(config)
+                    .args(["--count", "1000000000", "--warmup", "0"]);
+                let log = launcher.work_dir.join("remote-load.log");
+                let process = Guarded::spawn("the remote load client", command, &log)?;
+                // Connected and stepping before the timed run.
+                std::thread::sleep(Duration::from_millis(500));
+                Ok::<_, anyhow::Error>(process)
+            })
+            .transpose()?;
+        let start = Instant::now();
+        let samples = step_loop(&mut client, request, steps, None, Some(period));
+        let elapsed = start.elapsed();
+        let beside = match load {
+            Some(_) => "a remote client flat out",
+            None => "alone",
         };
         let pacing = format!("{} Hz", options.rate_hz);
-        Ok(row(
-            "iceoryx2 (local)",
-            &pacing,
-            (1, beside),
-            samples.0,
-            samples.1,
-        ))
+        Ok(row("iceoryx2 (local)", &pacing, (1, beside), samples, elapsed))
     }
 }

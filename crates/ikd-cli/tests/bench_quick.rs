@@ -426,6 +426,7 @@ fn remote_section_steps_over_zenoh_beside_local_or_says_why_not() {
                 ("zenoh (loopback)", "flat out", "alone"),
                 ("iceoryx2 (local)", "1000 Hz", "alone"),
                 ("iceoryx2 (local)", "1000 Hz", "a remote client flat out"),
+                ("zenoh (loopback, lowlatency)", "back-to-back", "alone"),
             ];
             let expected: Vec<(String, String, String)> = expected
                 .iter()

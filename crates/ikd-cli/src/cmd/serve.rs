@@ -235,8 +235,25 @@ mod remote {
             local,
             startup: Duration::from_secs(10),
         };
-        Ok(Some(Bridge::start(config)?))
+        // Started from a thread at a lower priority, whose nice value the bridge's threads and
+        // the Zenoh runtime's (spawned when its session opens) inherit: on a busy machine the
+        // serving thread gets the CPU first, as it does over the control and pose threads.
+        let starter = std::thread::Builder::new()
+            .name("ikd-bridge-start".into())
+            .spawn(move || {
+                if let Err(e) = ikd_service::set_thread_nice(BRIDGE_NICE) {
+                    tracing::warn!("the remote bridge runs at the server's priority: {e}");
+                }
+                Bridge::start(config)
+            })?;
+        let bridge = starter
+            .join()
+            .map_err(|_| anyhow::anyhow!("the remote bridge's start panicked"))??;
+        Ok(Some(bridge))
     }
+
+    /// The nice value of the bridge's threads: the control thread's.
+    const BRIDGE_NICE: i32 = 10;
 }
 
 #[cfg(not(feature = "zenoh"))]
