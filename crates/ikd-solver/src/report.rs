@@ -1,4 +1,4 @@
-use crate::settings::every_finite;
+use crate::settings::finite_probe;
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
 
 /// What one step computed. Fixed-size arrays (n ≤ 16, m ≤ 6) so a report is plain data that
@@ -123,7 +123,7 @@ impl StepReport {
             ("degenerate_direction", self.degenerate_direction()),
         ];
         // Whole arrays (the entries past n or m are 0 or 1, finite): fixed lengths, one test.
-        let whole: [&[f64]; 8] = [
+        let whole: [&[f64]; 9] = [
             &self.dq,
             &self.dq_task,
             &self.dq_null,
@@ -132,9 +132,10 @@ impl StepReport {
             &self.achieved_dx,
             &self.task_error,
             &self.degenerate_direction,
+            &[self.lambda, self.sigma_hat, self.velocity_scale],
         ];
-        let scalar_values = [self.lambda, self.sigma_hat, self.velocity_scale];
-        if whole.iter().all(|values| every_finite(values)) && every_finite(&scalar_values) {
+        let probe: f64 = whole.iter().map(|values| finite_probe(values)).sum();
+        if probe == 0.0 {
             return None;
         }
         arrays

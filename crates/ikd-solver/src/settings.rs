@@ -323,15 +323,20 @@ pub(crate) fn finite(
     }
 }
 
-/// Whether every value is finite: an OR of one exponent test per value, no branch, so that
-/// the common case costs a few vector instructions and only a failure searches for the
-/// first offender.
+/// Whether every value is finite: a multiply and an add per value, no branch, so that the
+/// common case costs a few instructions and only a failure searches for the first offender.
 pub(crate) fn every_finite(values: &[f64]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    let not_finite = values
-        .iter()
-        .fold(false, |any, x| any | (x.to_bits() & EXPONENT == EXPONENT));
-    !not_finite
+    finite_probe(values) == 0.0
+}
+
+/// Σ x·0 over `values`: ±0 when every value is finite, NaN otherwise (∞·0 and NaN·0 are
+/// NaN, and NaN stays NaN through every addition). One multiply, its load folded in, and one
+/// add per value: the exponent test it replaces (and, add, or on the bits) took four scalar
+/// instructions per value, as the compiler vectorises neither at lengths of six. Several
+/// arrays' probes are added and the sum compared with 0 once.
+#[inline]
+pub(crate) fn finite_probe(values: &[f64]) -> f64 {
+    values.iter().fold(0.0, |sum, x| sum + x * 0.0)
 }
 
 /// The first non-finite entry of `values`, named `what[i]`.

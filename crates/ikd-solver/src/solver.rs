@@ -1,4 +1,4 @@
-use crate::settings::{all_finite, domain, every_finite};
+use crate::settings::{all_finite, domain, finite_probe};
 use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
     JointLimits, Overrides, Policy, SolveError, StepReport, StepSettings, MAX_JOINTS, MAX_TASK_ROWS,
@@ -509,9 +509,10 @@ fn weigh_and_decompose(
     if joint_scale.is_none() && weights[..m].iter().all(|&w| w == 1.0) {
         // W = I: the task Jacobian itself, no copy (finite, since its norm cannot overflow
         // the decomposition: the kernel scales large matrices exactly).
-        let finite =
-            (0..task_jacobian.ncols()).all(|j| every_finite(task_jacobian.col_as_slice(j)));
-        if !finite {
+        let probe: f64 = (0..task_jacobian.ncols())
+            .map(|j| finite_probe(task_jacobian.col_as_slice(j)))
+            .sum();
+        if probe != 0.0 {
             return Err(SolveError::Overflow {
                 what: "the task Jacobian",
             });
