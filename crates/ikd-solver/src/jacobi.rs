@@ -424,7 +424,7 @@ impl<const L: usize> Kernel<L> {
     /// [`Kernel::solve`] in the build selected for this CPU ([`Build`]).
     fn solve_dispatched(&mut self, max_sweeps: u32) -> Outcome {
         match self.build {
-            Build::Portable => self.solve_shaped::<false>(max_sweeps),
+            Build::Portable => self.solve::<false>(max_sweeps),
             // SAFETY: `Build::detect` chose `Avx` only where `is_x86_feature_detected!("avx")`
             // said that the CPU (and the OS) support AVX, the one requirement of `solve_avx`
             // (and `set_build` is only given builds the CPU has).
@@ -444,7 +444,7 @@ impl<const L: usize> Kernel<L> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn solve_avx(&mut self, max_sweeps: u32) -> Outcome {
-        self.solve_shaped::<false>(max_sweeps)
+        self.solve::<false>(max_sweeps)
     }
 
     /// [`Kernel::solve`] with AVX2 and FMA enabled and its multiply–adds fused ([`mul_add`]).
@@ -452,48 +452,17 @@ impl<const L: usize> Kernel<L> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2,fma")]
     fn solve_fma(&mut self, max_sweeps: u32) -> Outcome {
-        self.solve_shaped::<true>(max_sweeps)
-    }
-
-    /// [`Kernel::solve`] compiled for k = 6 (every 6-joint arm and every 6-row task of a
-    /// longer chain) with every loop over the columns of constant length, so that it unrolls
-    /// without a test per column; any other k takes the build with k read at run time.
-    #[inline(always)]
-    fn solve_shaped<const FMA: bool>(&mut self, max_sweeps: u32) -> Outcome {
-        match self.k {
-            MAX_SHORT => self.solve::<FMA, MAX_SHORT>(max_sweeps),
-            _ => self.solve::<FMA, 0>(max_sweeps),
-        }
-    }
-
-    /// k in a solve compiled for `K` columns (0: read at run time).
-    #[inline(always)]
-    fn columns_of<const K: usize>(&self) -> usize {
-        if K == 0 {
-            self.k
-        } else {
-            K
-        }
-    }
-
-    /// The rounds of a sweep in a solve compiled for `K` columns ([`round_robin`]).
-    #[inline(always)]
-    fn rounds_of<const K: usize>(&self) -> usize {
-        if K == 0 {
-            self.round_count
-        } else {
-            K.next_multiple_of(2) - 1
-        }
+        self.solve::<true>(max_sweeps)
     }
 
     /// The SVD of the loaded G from the current warm start in at most `max_sweeps` sweeps, its
     /// multiply–adds fused if `FMA`. On `Unconverged` the state is garbage and must be re-seeded.
     #[inline(always)]
-    fn solve<const FMA: bool, const K: usize>(&mut self, max_sweeps: u32) -> Outcome {
-        let k = self.columns_of::<K>();
+    fn solve<const FMA: bool>(&mut self, max_sweeps: u32) -> Outcome {
+        let k = self.k;
         // ‖G‖²_F, also the test for NaN, ∞ and entries beyond ~1e154 (their squares overflow;
         // faer scales for itself), with independent dot products instead of a chain of max.
-        let mut frobenius = self.frobenius::<FMA, K>();
+        let mut frobenius = self.frobenius::<FMA>();
         if !frobenius.is_finite() {
             return Outcome::Unconverged;
         }
@@ -509,11 +478,11 @@ impl<const L: usize> Kernel<L> {
             for column in &mut self.g[..k] {
                 column.iter_mut().for_each(|x| *x *= scale);
             }
-            frobenius = self.frobenius::<FMA, K>();
+            frobenius = self.frobenius::<FMA>();
         }
         // Squared: compared with ‖bⱼ‖², identically in the sweeps and below.
         let negligible = NEGLIGIBLE * NEGLIGIBLE * self.rows as f64 * frobenius;
-        self.extrapolate::<FMA, K>();
+        self.extrapolate::<FMA>();
         // Rotations and the extrapolation round: a Q carried over thousands of steps would
         // drift away from orthogonal (and B = G Q away from G's singular values) without this.
         self.reorthogonalize_q::<FMA>();
@@ -523,7 +492,7 @@ impl<const L: usize> Kernel<L> {
                 axpy::<FMA, L>(*qij, g, b);
             }
         }
-        let Some(sweeps) = self.sweep_until_orthogonal::<FMA, K>(max_sweeps, negligible) else {
+        let Some(sweeps) = self.sweep_until_orthogonal::<FMA>(max_sweeps, negligible) else {
             self.has_previous = false;
             return Outcome::Unconverged;
         };
@@ -531,7 +500,7 @@ impl<const L: usize> Kernel<L> {
         // `norms` holds the squared norms the last sweep tested with (it rotated nothing), so a
         // column it skipped as negligible is completed here, and every other column passed its
         // orthogonality test.
-        self.sort_descending::<K>();
+        self.sort_descending();
         for j in 0..k {
             let square = self.norms[j];
             let sigma = square.sqrt();
@@ -552,8 +521,8 @@ impl<const L: usize> Kernel<L> {
     /// after a cold start (no Q_{k−1}), nor after a jump ([`SMOOTH_SWEEPS`]) or a swap
     /// ([`SMOOTH_STEP`]).
     #[inline(always)]
-    fn extrapolate<const FMA: bool, const K: usize>(&mut self) {
-        let k = self.columns_of::<K>();
+    fn extrapolate<const FMA: bool>(&mut self) {
+        let k = self.k;
         let (first, second) = self.qs.split_at_mut(1);
         let (current, older) = if self.current == 0 {
             (&first[0], &mut second[0])
@@ -612,11 +581,8 @@ impl<const L: usize> Kernel<L> {
 
     /// ‖G‖²_F.
     #[inline(always)]
-    fn frobenius<const FMA: bool, const K: usize>(&self) -> f64 {
-        self.g[..self.columns_of::<K>()]
-            .iter()
-            .map(|g| dot::<FMA, L>(g, g))
-            .sum()
+    fn frobenius<const FMA: bool>(&self) -> f64 {
+        self.g[..self.k].iter().map(|g| dot::<FMA, L>(g, g)).sum()
     }
 
     /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q; columns
@@ -642,21 +608,21 @@ impl<const L: usize> Kernel<L> {
     /// (Each pair's angle and rotation in one pass was no faster at the median and put ≈ 1 % of
     /// `ikd bench`'s IRB 2000 steps at 2.2 µs: the step's p99 went from 1.3–1.9 to 2.1–2.2 µs on a 2-vCPU Xeon VM, 2026-12-15.)
     #[inline(always)]
-    fn sweep_until_orthogonal<const FMA: bool, const K: usize>(
+    fn sweep_until_orthogonal<const FMA: bool>(
         &mut self,
         max_sweeps: u32,
         negligible: f64,
     ) -> Option<u32> {
-        let k = self.columns_of::<K>();
+        let k = self.k;
         // Squared, compared with γ²/(αβ): no square roots on the test.
         let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
-            self.fresh_norms::<FMA, K>();
+            self.fresh_norms::<FMA>();
             let mut rotated = false;
             // The largest γ²/(αβ) and tan²θ of the pairs rotated, for the prediction below.
             let (mut coupling, mut turn) = (0.0f64, 0.0f64);
-            for round in &self.rounds[..self.rounds_of::<K>()] {
+            for round in &self.rounds[..self.round_count] {
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
                     *gamma = dot::<FMA, L>(&self.b[i], &self.b[j]);
@@ -691,7 +657,7 @@ impl<const L: usize> Kernel<L> {
             // Predicted converged: the sweep that would only confirm it is left out.
             let left = ((2 * (k - 1)) as f64).powi(2) * turn.max(coupling) * coupling;
             if left <= PREDICTION_MARGIN * tolerance {
-                self.fresh_norms::<FMA, K>();
+                self.fresh_norms::<FMA>();
                 return Some(sweep);
             }
         }
@@ -700,9 +666,8 @@ impl<const L: usize> Kernel<L> {
 
     /// ‖bⱼ‖² of every column into `norms`.
     #[inline(always)]
-    fn fresh_norms<const FMA: bool, const K: usize>(&mut self) {
-        let k = self.columns_of::<K>();
-        for (norm, b) in self.norms.iter_mut().zip(&self.b).take(k) {
+    fn fresh_norms<const FMA: bool>(&mut self) {
+        for (norm, b) in self.norms.iter_mut().zip(&self.b).take(self.k) {
             *norm = dot::<FMA, L>(b, b);
         }
     }
@@ -710,8 +675,8 @@ impl<const L: usize> Kernel<L> {
     /// Orders σ nonincreasing, moving the columns of B and Q along. Selection sort: k ≤ 6 and,
     /// along a trajectory, the order is already right except when two singular values cross.
     #[inline(always)]
-    fn sort_descending<const K: usize>(&mut self) {
-        let k = self.columns_of::<K>();
+    fn sort_descending(&mut self) {
+        let k = self.k;
         for j in 0..k {
             let mut best = j;
             for i in j + 1..k {
