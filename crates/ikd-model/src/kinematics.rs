@@ -242,7 +242,7 @@ impl Chain {
     /// The 6×n geometric Jacobian at `q`, rows `[vx vy vz wx wy wz]` in base axes with the tip
     /// origin as reference point, written into `out`. Also runs forward kinematics, so
     /// `data.tip_pose()` is valid afterwards. A mimic joint adds `multiplier ×` its column to
-    /// its primary's column.
+    /// its primary's column. `out`'s columns are contiguous (an owned matrix's are).
     pub fn jacobian(&self, q: &[f64], data: &mut ChainData, mut out: faer::MatMut<'_, f64>) {
         assert_eq!(out.nrows(), 6);
         assert_eq!(out.ncols(), self.dof());
@@ -255,18 +255,23 @@ impl Chain {
             } else {
                 (z.cross(&(tip - origin)), z)
             };
-            let mut column = out.as_mut().col_mut(link.variable);
+            // As a slice: indexing a faer column checks and strides every entry.
+            let column = out
+                .as_mut()
+                .col_mut(link.variable)
+                .try_as_col_major_mut()
+                .expect("an owned matrix has contiguous columns")
+                .as_slice_mut();
             let values = [
                 linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
             ];
             if link.first {
-                for (r, value) in values.into_iter().enumerate() {
-                    column[r] = value;
-                }
+                column.copy_from_slice(&values);
             } else {
-                for (r, value) in values.into_iter().enumerate() {
-                    column[r] += value;
-                }
+                column
+                    .iter_mut()
+                    .zip(values)
+                    .for_each(|(c, value)| *c += value);
             }
         }
     }

@@ -173,7 +173,7 @@ impl Task {
     /// Each row is the dot product of a geometric column with a fixed 6-vector (a unit vector
     /// for a base row, a tool axis in its block for a tool row), formed once per call, so that
     /// the columns are plain arithmetic with no per-entry dispatch; the full base twist is a
-    /// copy.
+    /// copy. Both matrices' columns are contiguous (an owned matrix's are).
     pub fn task_jacobian(
         &self,
         geometric: faer::MatRef<'_, f64>,
@@ -195,10 +195,14 @@ impl Task {
             }
         }
         for j in 0..geometric.ncols() {
-            let mut twist = [0.0; 6];
-            for (t, g) in twist.iter_mut().zip(geometric.col(j).iter()) {
-                *t = *g;
-            }
+            // As a slice: faer's element iterator costs several times the copy at this size.
+            let twist: [f64; 6] = geometric
+                .col(j)
+                .try_as_col_major()
+                .expect("a geometric Jacobian has contiguous columns")
+                .as_slice()
+                .try_into()
+                .expect("six rows, asserted above");
             let column = out.as_mut().col_mut(j).try_as_col_major_mut();
             let column = column
                 .expect("an owned matrix has contiguous columns")
