@@ -380,22 +380,45 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
-    /// Copies `a` in as G; whether it is the same matrix as the one loaded before.
+    /// Copies `a` in as G; whether it is the same matrix as the one loaded before, bit for
+    /// bit (an OR of XORs of the bits, where a float comparison per entry cost four
+    /// instructions more). Column by column of `a`, as a slice where it is contiguous (a task
+    /// Jacobian is): faer's strided element iterator costs several times the copy at this size.
     fn load(&mut self, a: MatRef<'_, f64>) -> bool {
-        let mut unchanged = self.loaded;
-        for (i, column) in self.g.iter_mut().enumerate().take(self.k) {
-            let source = if self.transposed {
-                a.transpose().col(i)
-            } else {
-                a.col(i)
+        let mut difference = 0;
+        for c in 0..a.ncols() {
+            let column = a.col(c);
+            difference |= match column.try_as_col_major() {
+                Some(contiguous) => self.load_column(c, contiguous.as_slice()),
+                None => self.load_column(c, column.iter()),
             };
-            for (x, y) in column.iter_mut().zip(source.iter()) {
-                unchanged &= *x == *y;
-                *x = *y;
-            }
         }
+        let unchanged = self.loaded && difference == 0;
         self.loaded = true;
         unchanged
+    }
+
+    /// Copies column `c` of the input into G (with G = Aᵀ, scattered across G's columns);
+    /// the OR of the XORs of the old and new entries' bits (0 if it was there already).
+    #[inline(always)]
+    fn load_column<'a>(&mut self, c: usize, source: impl IntoIterator<Item = &'a f64>) -> u64 {
+        let mut difference = 0;
+        let mut take = |x: &mut f64, y: f64| {
+            difference |= x.to_bits() ^ y.to_bits();
+            *x = y;
+        };
+        if self.transposed {
+            self.g
+                .iter_mut()
+                .zip(source)
+                .for_each(|(g, &y)| take(&mut g[c], y));
+        } else {
+            self.g[c]
+                .iter_mut()
+                .zip(source)
+                .for_each(|(x, &y)| take(x, y));
+        }
+        difference
     }
 
     /// [`Kernel::solve`] in the build selected for this CPU ([`Build`]).
