@@ -4,12 +4,14 @@
 # tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Each phase's header with the time it starts, so that a slow suite shows where its time went.
+phase() { echo "== [$(date +%T)] $*"; }
 
 # The benchmark's second in-process peer, Orocos KDL (crates/ikd-kdl), from Debian's packages:
 # the test build links it into ikd (feature kdl), and its tests run against it.
 if ! pkg-config --exists orocos_kdl 2>/dev/null; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        echo "== apt-get install liborocos-kdl-dev (the benchmark's KDL peer)"
+        phase "apt-get install liborocos-kdl-dev (the benchmark's KDL peer)"
         apt-get install -y -q liborocos-kdl-dev >/dev/null \
             || { apt-get update -q >/dev/null && apt-get install -y -q liborocos-kdl-dev >/dev/null; }
     else
@@ -19,7 +21,7 @@ fi
 # KDL (above) and Zenoh: the remote transport's tests run over loopback.
 features=(--features ikd-cli/kdl,ikd-cli/zenoh)
 
-echo "== cargo fmt --check"
+phase "cargo fmt --check"
 cargo fmt --all -- --check
 # Lints in the test build itself: clippy-driver as the workspace's compiler wrapper lints
 # every workspace crate while compiling it (what `cargo clippy --workspace --all-targets`
@@ -27,17 +29,17 @@ cargo fmt --all -- --check
 # and once more for the tests. Where clippy-driver is missing, `cargo clippy` runs first.
 clippy_driver="$(rustc --print sysroot)/bin/clippy-driver"
 if [ -x "$clippy_driver" ]; then
-    echo "== clippy (-D warnings) in the test build"
+    phase "clippy (-D warnings) in the test build"
     export RUSTC_WORKSPACE_WRAPPER="$clippy_driver"
     export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 else
-    echo "== cargo clippy"
+    phase "cargo clippy"
     cargo clippy --workspace --all-targets "${features[@]}" -- -D warnings
 fi
 if [ -x clients/python/run-tests.sh ]; then
     # Before `cargo test`: the benchmark's test measures the Python client from this venv
     # (and under CI may not skip that section).
-    echo "== python client venv"
+    phase "python client venv"
     clients/python/setup-venv.sh
     export IKD_VENV_READY=1
 fi
@@ -45,12 +47,12 @@ fi
 # crate, and the bench's C++ rows (bench_quick) and clients/cpp/run-tests.sh link the .so/.a.
 # Only this crate (the test build compiles the workspace's crates again in its own profile;
 # the dependencies built here it reuses).
-echo "== cargo build -p ikd-client-c (the C client's libraries)"
+phase "cargo build -p ikd-client-c (the C client's libraries)"
 cargo build -p ikd-client-c
-echo "== cargo test"
+phase "cargo test"
 cargo test --workspace --all-targets "${features[@]}"
 if [ -x clients/python/run-tests.sh ]; then
-    echo "== python client tests"
+    phase "python client tests"
     # The ikd that `cargo test` just built for the CLI's tests. Left to itself, run-tests.sh
     # would `cargo build -p ikd-cli`, whose features unify differently from the workspace
     # test build's, and recompile several crates for a second, equivalent binary.
@@ -61,7 +63,8 @@ if [ -x clients/python/run-tests.sh ]; then
     clients/python/run-tests.sh
 fi
 if [ -x clients/cpp/run-tests.sh ]; then
-    echo "== C and C++ client tests"
+    phase "C and C++ client tests"
     # The libraries and the ikd that `cargo test` just built (IKD_BIN as above): no second build.
     clients/cpp/run-tests.sh
 fi
+phase "done"
