@@ -136,7 +136,8 @@ mod zenoh_rows {
     }
 
     /// The `transport` section of Zenoh's low-latency mode.
-    const LOW_LATENCY: &str = "transport: { unicast: { lowlatency: true, qos: { enabled: false } } },";
+    const LOW_LATENCY: &str =
+        "transport: { unicast: { lowlatency: true, qos: { enabled: false } } },";
 
     /// `ikd serve --zenoh` with `count` instances, its Zenoh peer listening on a free loopback
     /// port with the configuration `extra` adds; and the options of a client connecting to it.
@@ -359,6 +360,12 @@ mod zenoh_rows {
             None => "alone",
         };
         let pacing = format!("{} Hz", options.rate_hz);
-        Ok(row("iceoryx2 (local)", &pacing, (1, beside), samples, elapsed))
+        Ok(row(
+            "iceoryx2 (local)",
+            &pacing,
+            (1, beside),
+            samples,
+            elapsed,
+        ))
     }
 }
