@@ -231,15 +231,7 @@ impl RemoteClient {
         req.seq = self.seq;
         req.reply_tag = 0;
         req.wake = ikd_wire::codes::wake::NONE;
-        let start = Instant::now();
-        let replies = self
-            .step
-            .get()
-            .payload(payload_bytes(&req))
-            .wait()
-            .map_err(|e| ClientError::ipc("sending the step query", e))?;
-        let bytes = first_answer(&self.keys.step, &replies, start, self.timeout)?;
-        let response: StepResponse = decode(&self.keys.step, &bytes)?;
+        let response: StepResponse = ask(&self.step, &self.keys.step, &req, self.timeout)?;
         check_echo(response.version, response.seq, self.seq)?;
         Ok(response)
     }
@@ -254,15 +246,8 @@ impl RemoteClient {
         req.reply_tag = 0;
         req.wake = ikd_wire::codes::wake::NONE;
         let budget = Duration::try_from_secs_f64(req.timeout_ms / 1e3).unwrap_or(Duration::ZERO);
-        let start = Instant::now();
-        let replies = self
-            .pose
-            .get()
-            .payload(payload_bytes(&req))
-            .wait()
-            .map_err(|e| ClientError::ipc("sending the pose query", e))?;
-        let bytes = first_answer(&self.keys.pose, &replies, start, self.timeout + budget)?;
-        let response: PoseResponse = decode(&self.keys.pose, &bytes)?;
+        let timeout = self.timeout + budget;
+        let response: PoseResponse = ask(&self.pose, &self.keys.pose, &req, timeout)?;
         check_echo(response.version, response.seq, self.pose_seq)?;
         Ok(response)
     }
@@ -270,6 +255,22 @@ impl RemoteClient {
     pub fn describe(&self) -> Result<InstanceDescription, ClientError> {
         describe(&self.session, &self.keys, self.timeout)
     }
+}
+
+/// Sends `request` through `querier` (on `key`) and reads its first answer as a `T`.
+fn ask<T: ikd_wire::Pod>(
+    querier: &Querier<'static>,
+    key: &str,
+    request: &impl ikd_wire::Pod,
+    timeout: Duration,
+) -> Result<T, ClientError> {
+    let start = Instant::now();
+    let replies = querier
+        .get()
+        .payload(payload_bytes(request))
+        .wait()
+        .map_err(|e| ClientError::ipc("sending the query", e))?;
+    decode(key, &first_answer(key, &replies, start, timeout)?)
 }
 
 /// The payload of the first answer to a query sent at `start`. No answer at all is a

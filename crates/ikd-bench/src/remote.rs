@@ -44,6 +44,9 @@ pub struct RemoteRow {
     pub clients: usize,
     /// What else ran: `alone` or `a remote client flat out`.
     pub beside: String,
+    /// The server's placement: `shared` (the scheduler's), or `rt-pinned` (SCHED_FIFO on a
+    /// CPU of its own) for the second pair of exposure rows, where the machine allows it.
+    pub placement: String,
     pub rtt: Summary,
     pub solve: Summary,
     /// Steps per second over all clients.
@@ -79,7 +82,7 @@ pub fn run(launcher: &Launcher, robot: &Robot, options: &Options) -> anyhow::Res
 #[cfg(feature = "zenoh")]
 mod zenoh_rows {
     use super::*;
-    use crate::placement::Placement;
+    use crate::placement::{Placement, CLIENT_PRIORITY};
     use crate::process::Guarded;
     use crate::served::{Answer, Polling, Served};
     use anyhow::Context;
@@ -97,7 +100,7 @@ mod zenoh_rows {
     ) -> anyhow::Result<Vec<RemoteRow>> {
         let instances = options.clients.iter().copied().max().unwrap_or(1).max(2);
         progress(format!("remote: zenoh loopback, {instances} instances"));
-        let (served, remote) = serve(launcher, robot, instances, "remote", "")?;
+        let (served, remote) = serve(launcher, robot, instances, "remote", Placement::Shared, "")?;
         let (remote, remote_config) = (&remote.options, &remote.config_file);
         let request = rest_request(robot)?;
         let local = served.client_options();
@@ -122,10 +125,44 @@ mod zenoh_rows {
         progress("remote: a local 1 kHz client, alone and beside a remote client");
         for beside in [false, true] {
             let load = (launcher, remote_config.as_path());
+            let local = (local.clone(), None);
             rows.push(exposure(&local, beside.then_some(load), &request, options)?);
         }
+        drop(served);
+        // The same under real-time scheduling, where a deployment that must not feel remote
+        // clients puts its serving thread; skipped (with the reason) where it is not allowed.
+        match Placement::realtime() {
+            Ok(realtime) => {
+                progress("remote: the same, the server under SCHED_FIFO on a CPU of its own");
+                let (served, remote) = serve(launcher, robot, 2, "remote-rt", realtime, "")?;
+                // The local client as the many-robot section's real-time clients run.
+                let Placement::Realtime { client_cpu, .. } = realtime else {
+                    anyhow::bail!("Placement::realtime gave {}", realtime.label());
+                };
+                let client = ikd_service::Realtime {
+                    priority: Some(CLIENT_PRIORITY),
+                    cpu: Some(client_cpu),
+                    lock_memory: false,
+                };
+                for beside in [false, true] {
+                    let load = (launcher, remote.config_file.as_path());
+                    let local = (served.client_options(), Some(client));
+                    let mut row = exposure(&local, beside.then_some(load), &request, options)?;
+                    row.placement = realtime.label().into();
+                    rows.push(row);
+                }
+            }
+            Err(why) => progress(format!("remote: real-time rows skipped: {why}")),
+        }
         // Zenoh's low-latency transport (no batching, no QoS), which both ends must enable.
-        let (_served, low_latency) = serve(launcher, robot, 1, "remote-lowlatency", LOW_LATENCY)?;
+        let (_served, low_latency) = serve(
+            launcher,
+            robot,
+            1,
+            "remote-lowlatency",
+            Placement::Shared,
+            LOW_LATENCY,
+        )?;
         rows.push(back_to_back(
             "zenoh (loopback, lowlatency)",
             Client::connect_remote(&format!("{CELL}/r0"), &low_latency.options)?,
@@ -146,6 +183,7 @@ mod zenoh_rows {
         robot: &Robot,
         count: usize,
         label: &str,
+        placement: Placement,
         extra: &str,
     ) -> anyhow::Result<(Served, Remote)> {
         let port = std::net::TcpListener::bind("127.0.0.1:0")?
@@ -164,7 +202,7 @@ mod zenoh_rows {
             label,
             robot,
             count,
-            (Polling::DEFAULT, Placement::Shared),
+            (Polling::DEFAULT, placement),
             Answer::Solve,
             &[
                 "--zenoh".into(),
@@ -250,6 +288,7 @@ mod zenoh_rows {
             pacing: pacing.into(),
             clients,
             beside: beside.into(),
+            placement: Placement::Shared.label().into(),
             steps_per_s: rtt.len() as f64 / elapsed.as_secs_f64().max(1e-9),
             rtt: Summary::of(&mut rtt),
             solve: Summary::of(&mut solve),
@@ -328,14 +367,13 @@ mod zenoh_rows {
     /// machine, so its own CPU (on this one, the same two cores) is taken only where the
     /// server leaves it; what the rows compare is what the bridge costs the server.
     fn exposure(
-        local: &ClientOptions,
+        (local, realtime): &(ClientOptions, Option<ikd_service::Realtime>),
         load: Option<(&Launcher, &std::path::Path)>,
         request: &StepRequest,
         options: &Options,
     ) -> anyhow::Result<RemoteRow> {
         let period = Duration::from_secs_f64(1.0 / options.rate_hz);
         let steps = (options.duration.as_secs_f64() * options.rate_hz) as usize;
-        let mut client = Client::connect("r0", local.clone()).context("the local client")?;
         let _load = load
             .map(|(launcher, config)| {
                 let mut command = std::process::Command::new("nice");
@@ -352,9 +390,22 @@ mod zenoh_rows {
                 Ok::<_, anyhow::Error>(process)
             })
             .transpose()?;
-        let start = Instant::now();
-        let samples = step_loop(&mut client, request, steps, None, Some(period));
-        let elapsed = start.elapsed();
+        // A thread of its own, which the real-time rows schedule as their clients.
+        let (samples, elapsed) = std::thread::scope(|scope| {
+            scope
+                .spawn(|| -> anyhow::Result<_> {
+                    if let Some(realtime) = realtime {
+                        realtime.apply()?;
+                    }
+                    let mut client =
+                        Client::connect("r0", local.clone()).context("the local client")?;
+                    let start = Instant::now();
+                    let samples = step_loop(&mut client, request, steps, None, Some(period));
+                    Ok((samples, start.elapsed()))
+                })
+                .join()
+                .expect("the local client thread")
+        })?;
         let beside = match load {
             Some(_) => "a remote client flat out",
             None => "alone",

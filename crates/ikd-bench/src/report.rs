@@ -259,20 +259,21 @@ fn cpp_table(r: &Results) -> String {
 fn remote_table(r: &Results) -> String {
     let mut out = String::from(
         "### Remote steps over Zenoh on loopback, beside local iceoryx2 (µs)\n\n\
-         | transport | pacing | clients | beside | p50 | p99 | max | steps/s | solve p50 | errors |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         | transport | pacing | clients | beside | server | p50 | p99 | max | steps/s | solve p50 | errors |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     if let Some(why) = &r.remote.skipped {
-        let _ = writeln!(out, "| skipped: {why} | | | | | | | | | |");
+        let _ = writeln!(out, "| skipped: {why} | | | | | | | | | | |");
     }
     for row in &r.remote.rows {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | **{}** | {} | {} | {:.0} | {} | {} |",
+            "| {} | {} | {} | {} | {} | **{}** | {} | {} | {:.0} | {} | {} |",
             row.transport,
             row.pacing,
             row.clients,
             row.beside,
+            row.placement,
             us(row.rtt.p50_ns),
             us(row.rtt.p99_ns),
             us(row.rtt.max_ns),

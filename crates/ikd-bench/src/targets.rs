@@ -241,24 +241,27 @@ fn remote_targets(remote: &RemoteSection) -> Vec<Target> {
         .rows
         .iter()
         .find(|r| r.transport.starts_with("zenoh") && r.pacing == "back-to-back");
-    let paced = |beside: &str| {
+    let paced = |placement: &str, beside: &str| {
         remote.rows.iter().find(|r| {
-            r.transport.starts_with("iceoryx2") && r.pacing != "back-to-back" && r.beside == beside
+            r.transport.starts_with("iceoryx2")
+                && r.pacing != "back-to-back"
+                && r.placement == placement
+                && r.beside == beside
         })
     };
-    let exposure = paced("alone")
-        .zip(paced("a remote client flat out"))
-        .map(|(alone, loaded)| {
-            let ratio = loaded.rtt.p99_ns as f64 / alone.rtt.p99_ns.max(1) as f64;
-            (
-                format!(
-                    "{} → {} ({ratio:.2}×)",
-                    us(alone.rtt.p99_ns),
-                    us(loaded.rtt.p99_ns)
-                ),
-                ratio <= 1.5,
-            )
-        });
+    let exposure = |placement: &str| {
+        let alone = paced(placement, "alone")?;
+        let loaded = paced(placement, "a remote client flat out")?;
+        let ratio = loaded.rtt.p99_ns as f64 / alone.rtt.p99_ns.max(1) as f64;
+        Some((
+            format!(
+                "{} → {} ({ratio:.2}×)",
+                us(alone.rtt.p99_ns),
+                us(loaded.rtt.p99_ns)
+            ),
+            ratio <= 1.5,
+        ))
+    };
     vec![
         target(
             "Remote step round trip over Zenoh on loopback, p50",
@@ -266,9 +269,14 @@ fn remote_targets(remote: &RemoteSection) -> Vec<Target> {
             zenoh.map(|r| (us(r.rtt.p50_ns), r.rtt.p50_ns <= 150_000)),
         ),
         target(
-            "Local 1 kHz round trip p99, alone → beside a remote client flat out",
+            "Local 1 kHz round trip p99, alone → beside a remote client flat out (shared)",
             "≤ 1.5× (noise)",
-            exposure,
+            exposure("shared"),
+        ),
+        target(
+            "Local 1 kHz round trip p99, alone → beside a remote client flat out (rt-pinned)",
+            "≤ 1.5× (noise)",
+            exposure("rt-pinned"),
         ),
     ]
 }

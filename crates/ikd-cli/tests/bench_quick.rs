@@ -415,6 +415,7 @@ fn remote_section_steps_over_zenoh_beside_local_or_says_why_not() {
         None => {
             let kinds: Vec<(String, String, String)> = rows
                 .iter()
+                .filter(|r| r["placement"] == "shared")
                 .map(|r| {
                     let text = |k: &str| r[k].as_str().unwrap_or_default().to_string();
                     (text("transport"), text("pacing"), text("beside"))
@@ -433,6 +434,16 @@ fn remote_section_steps_over_zenoh_beside_local_or_says_why_not() {
                 .map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string()))
                 .collect();
             assert_eq!(kinds, expected);
+            // Under real-time scheduling, where the machine allows it: the exposure pair again.
+            let realtime: Vec<&str> = rows
+                .iter()
+                .filter(|r| r["placement"] == "rt-pinned")
+                .map(|r| r["beside"].as_str().unwrap())
+                .collect();
+            assert!(
+                realtime.is_empty() || realtime == ["alone", "a remote client flat out"],
+                "{realtime:?}"
+            );
             for r in rows {
                 assert_eq!(r["errors"], 0, "{r}");
                 let median = positive(&r["rtt"], "p50_ns");
