@@ -36,19 +36,30 @@ else
     phase "cargo clippy"
     cargo clippy --workspace --all-targets "${features[@]}" -- -D warnings
 fi
+venv_pid=
 if [ -x clients/python/run-tests.sh ]; then
-    # Before `cargo test`: the benchmark's test measures the Python client from this venv
-    # (and under CI may not skip that section).
-    phase "python client venv"
-    clients/python/setup-venv.sh
+    # Before the tests run: the benchmark's test measures the Python client from this venv
+    # (and under CI may not skip that section). pip runs beside the build.
+    phase "python client venv (in the background, log in target/python-venv.log)"
+    mkdir -p "${CARGO_TARGET_DIR:-target}"
+    venv_log="${CARGO_TARGET_DIR:-target}/python-venv.log"
+    clients/python/setup-venv.sh >"$venv_log" 2>&1 &
+    venv_pid=$!
     export IKD_VENV_READY=1
 fi
+# The whole test build first, in one cargo run, so that both cores stay busy through it.
+phase "cargo test --no-run (the test build, linted)"
+cargo test --workspace --all-targets "${features[@]}" --no-run
 # The C client's shared and static libraries: `cargo test` builds only the rlib of a library
 # crate, and the bench's C++ rows (bench_quick) and clients/cpp/run-tests.sh link the .so/.a.
-# Only this crate (the test build compiles the workspace's crates again in its own profile;
-# the dependencies built here it reuses).
+# Built after the test build, whose dependencies it reuses; only this crate's own chain
+# (its features unify apart from the workspace's) is compiled again.
 phase "cargo build -p ikd-client-c (the C client's libraries)"
 cargo build -p ikd-client-c
+if [ -n "$venv_pid" ]; then
+    wait "$venv_pid" || { cat "$venv_log"; echo "setup-venv.sh failed" >&2; exit 1; }
+    cat "$venv_log"
+fi
 phase "cargo test"
 cargo test --workspace --all-targets "${features[@]}"
 if [ -x clients/python/run-tests.sh ]; then
