@@ -47,15 +47,13 @@ if [ -x clients/python/run-tests.sh ]; then
     venv_pid=$!
     export IKD_VENV_READY=1
 fi
-# The whole test build first, in one cargo run, so that both cores stay busy through it.
-phase "cargo test --no-run (the test build, linted)"
-cargo test --workspace --all-targets "${features[@]}" --no-run
-# The C client's shared and static libraries: `cargo test` builds only the rlib of a library
-# crate, and the bench's C++ rows (bench_quick) and clients/cpp/run-tests.sh link the .so/.a.
-# Built after the test build, whose dependencies it reuses; only this crate's own chain
-# (its features unify apart from the workspace's) is compiled again.
-phase "cargo build -p ikd-client-c (the C client's libraries)"
-cargo build -p ikd-client-c
+# The whole build in one cargo run, so that both cores stay busy through it: every test
+# target (what `cargo test` then runs without compiling anything) and the C client's shared
+# and static libraries, which `cargo test` would not build (only a library's rlib) and which
+# the bench's C++ rows (bench_quick) and clients/cpp/run-tests.sh link. One run also unifies
+# the features: a separate `cargo build -p ikd-client-c` compiled iceoryx2's chain again.
+phase "cargo build --all-targets (the test build, linted, and the C client's libraries)"
+cargo build --workspace --all-targets "${features[@]}"
 if [ -n "$venv_pid" ]; then
     wait "$venv_pid" || { cat "$venv_log"; echo "setup-venv.sh failed" >&2; exit 1; }
     cat "$venv_log"
