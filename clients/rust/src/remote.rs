@@ -38,7 +38,7 @@ impl RemoteOptions {
         let zenoh = match file {
             Some(path) => zenoh::Config::from_file(path).map_err(|e| ClientError::Unusable {
                 service: path.display().to_string(),
-                why: format!("not a Zenoh configuration: {e}"),
+                why: format!("not a readable Zenoh configuration: {e}"),
             })?,
             None => zenoh::Config::default(),
         };

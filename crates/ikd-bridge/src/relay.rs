@@ -3,7 +3,7 @@
 //! instance, and replies with the server's answer.
 
 use crate::{describe, BridgeConfig, BridgeError};
-use ikd_client::{Client, ClientError, ClientOptions};
+use ikd_client::{Client, ClientError};
 use ikd_wire::codes::status;
 use ikd_wire::{
     payload_bytes, payload_from_bytes, PoseRequest, PoseResponse, RemoteKeys, StepRequest,
@@ -148,7 +148,6 @@ fn write_detail(field: &mut [u8; DETAIL_LEN], text: &str) {
 /// The clients of one relay thread, one per instance, connected on first use.
 struct Relay<'a, E> {
     config: &'a BridgeConfig,
-    options: ClientOptions,
     clients: HashMap<String, Client>,
     kind: std::marker::PhantomData<E>,
 }
@@ -157,7 +156,6 @@ impl<'a, E: Exchange> Relay<'a, E> {
     fn new(config: &'a BridgeConfig) -> Self {
         Self {
             config,
-            options: config.local.clone(),
             clients: HashMap::new(),
             kind: std::marker::PhantomData,
         }
@@ -221,7 +219,7 @@ impl<'a, E: Exchange> Relay<'a, E> {
         let client = match self.clients.entry(instance.to_string()) {
             std::collections::hash_map::Entry::Occupied(slot) => slot.into_mut(),
             std::collections::hash_map::Entry::Vacant(slot) => slot.insert(
-                Client::connect(instance, self.options.clone())
+                Client::connect(instance, self.config.local.clone())
                     .map_err(|e| format!("the local server: {e}"))?,
             ),
         };

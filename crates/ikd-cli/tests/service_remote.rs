@@ -296,3 +296,63 @@ fn a_killed_server_is_reported_within_the_timeout_and_the_other_cell_keeps_servi
     }
     right.step(&right_request).unwrap();
 }
+
+#[test]
+fn a_bad_zenoh_configuration_or_cell_name_is_a_one_line_error() {
+    let sandbox = Sandbox::new();
+    let missing = sandbox.ns.dir().join("no-such-zenoh.json5");
+    let missing = missing.display().to_string();
+    let garbled = sandbox.ns.dir().join("garbled.json5");
+    std::fs::write(&garbled, "{ mode: ").unwrap();
+    let garbled = garbled.display().to_string();
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &[
+                "call",
+                "left",
+                "--zenoh",
+                "--zenoh-config",
+                &missing,
+                "--q",
+                "0",
+                "--dx",
+                "0",
+            ],
+            "no-such-zenoh.json5",
+        ),
+        (
+            &["ping", "left", "--zenoh", "--zenoh-config", &garbled],
+            "garbled.json5",
+        ),
+        (
+            &[
+                "serve",
+                "--instance",
+                "left=tr400",
+                "--zenoh",
+                "--zenoh-cell",
+                "a/b",
+            ],
+            "cell name 'a/b' is invalid",
+        ),
+        (
+            &[
+                "serve",
+                "--instance",
+                "left=tr400",
+                "--zenoh",
+                "--zenoh-config",
+                &missing,
+            ],
+            "no-such-zenoh.json5",
+        ),
+    ];
+    for (args, expected) in cases {
+        let output = sandbox.ikd(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("ikd: ")).collect();
+        assert_eq!(errors.len(), 1, "{args:?}: {stderr}");
+    }
+}

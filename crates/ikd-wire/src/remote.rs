@@ -59,26 +59,24 @@ impl RemoteKeys {
     pub fn of(cell: &str, instance: &str) -> Result<Self, NameError> {
         check_cell_name(cell)?;
         validate_segment(instance, "instance")?;
-        let base = format!("{REMOTE_ROOT}/{cell}/{instance}");
-        Ok(Self {
-            step: format!("{base}/step"),
-            pose: format!("{base}/ik"),
-            describe: format!("{base}/describe"),
-            liveliness: base,
-        })
+        Ok(Self::under(format!("{REMOTE_ROOT}/{cell}/{instance}")))
     }
 
     /// The selector of every cell's keys of `instance` (`ikd/*/<instance>/…`), for a client
     /// that names an instance without its cell.
     pub fn any_cell(instance: &str) -> Result<Self, NameError> {
         validate_segment(instance, "instance")?;
-        let base = format!("{REMOTE_ROOT}/*/{instance}");
-        Ok(Self {
+        Ok(Self::under(format!("{REMOTE_ROOT}/*/{instance}")))
+    }
+
+    /// The keys below `base` (`ikd/<cell>/<instance>`), which is the liveliness key itself.
+    fn under(base: String) -> Self {
+        Self {
             step: format!("{base}/step"),
             pose: format!("{base}/ik"),
             describe: format!("{base}/describe"),
             liveliness: base,
-        })
+        }
     }
 }
 
