@@ -17,7 +17,7 @@ use support::{tr400, Running, SERVING_THREAD};
 use tracing::field::{Field, Visit};
 use tracing::{span, Event, Level, Metadata, Subscriber};
 
-/// The serving thread's name in this test.
+/// How many clients attach and detach while the steady one steps.
 const ATTACH_CYCLES: usize = 25;
 
 /// A `client attached` event: on which thread, when, and how long its boards took to open.
@@ -103,8 +103,13 @@ struct Step {
 /// windows (each `open_us` long, ending at its `client attached` event) at least four times
 /// as many of its steps were answered as there were windows. With the boards opened on the
 /// serving thread, 15–16 steps were answered in 25 windows (answers written just before an
-/// open and read by the client inside it); with the control thread, 6,000–18,000 (release,
-/// 2-vCPU VM under a parallel build, opens of 2–250 ms on a disk-backed namespace).
+/// open and read by the client inside it); with the control thread, 450–1,300 (2-vCPU VM,
+/// opens of 0.5–1.3 ms, alone and beside two CPU hogs).
+///
+/// The steady client sleeps on the response event rather than spinning: on two cores a
+/// spinning client, the serving thread's poll window and the control thread opening boards
+/// are three busy threads, and the scheduler then starves the step ping-pong in exactly the
+/// windows measured (24 answers in 25 windows, with nothing held up by the server).
 #[test]
 fn attaching_clients_never_hold_up_the_steps_of_a_served_one() {
     tracing::subscriber::set_global_default(Recorder).unwrap();
@@ -126,7 +131,7 @@ fn attaching_clients_never_hold_up_the_steps_of_a_served_one() {
     let (connected_tx, connected_rx) = std::sync::mpsc::channel();
     let steps = std::thread::scope(|scope| {
         let stepping = scope.spawn(|| {
-            let mut steady = Client::connect("left", options(WaitStrategy::Spin)).unwrap();
+            let mut steady = Client::connect("left", options(WaitStrategy::Event)).unwrap();
             connected_tx.send(()).unwrap();
             let req = step_request(&Q, &DX).unwrap();
             let mut steps = Vec::with_capacity(1 << 20);
