@@ -59,7 +59,8 @@ if [ -n "$venv_pid" ]; then
     cat "$venv_log"
 fi
 phase "cargo test"
-cargo test --workspace --all-targets "${features[@]}"
+# --no-fail-fast: one failing test binary does not hide what the others would report.
+cargo test --workspace --all-targets --no-fail-fast "${features[@]}"
 if [ -x clients/python/run-tests.sh ]; then
     phase "python client tests"
     # The ikd that `cargo test` just built for the CLI's tests. Left to itself, run-tests.sh
