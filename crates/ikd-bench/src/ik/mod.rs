@@ -178,14 +178,16 @@ fn since(start: Instant) -> u64 {
     u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX)
 }
 
-/// Random reachable targets: FK of uniform random q within `ranges`.
-fn targets(robot: &Robot, ranges: &[(f64, f64)], count: usize) -> Vec<Pose> {
+/// The section's random reachable targets: FK of uniform random q within the joint ranges
+/// (continuous joints in [-pi, pi]), from a fixed seed, so every run draws the same ones.
+pub fn targets(robot: &Robot, count: usize) -> Vec<Pose> {
+    let ranges = joint_ranges(robot);
     let mut random = ChaCha8Rng::seed_from_u64(TARGET_SEED);
     let mut data = ChainData::new(robot.chain());
     let mut q = vec![0.0; ranges.len()];
     (0..count)
         .map(|_| {
-            for (q, &(lower, upper)) in q.iter_mut().zip(ranges) {
+            for (q, &(lower, upper)) in q.iter_mut().zip(&ranges) {
                 *q = random.random_range(lower..=upper);
             }
             robot.chain().forward_kinematics(&q, &mut data)
@@ -199,7 +201,7 @@ fn run_robot(arm: &Arm, robot: &Robot, count: usize) -> anyhow::Result<IkResult>
     let solver = robot.solver();
     let ranges = joint_ranges(robot);
     let seed = centre(&ranges);
-    let targets = targets(robot, &ranges, count);
+    let targets = targets(robot, count);
     let mut verifier = Verifier::new(robot)?;
     let peer = PosePeer::new(robot, OPTIONS.tolerance)?;
     let mut restarts = ChaCha8Rng::seed_from_u64(RESTART_SEED);
