@@ -54,6 +54,13 @@ impl Pose {
         }
     }
 
+    /// The rotation as a unit quaternion `[w, x, y, z]` (Shepperd's method inside nalgebra).
+    pub fn quaternion(&self) -> [f64; 4] {
+        let rotation = Rotation3::from_matrix_unchecked(self.rotation);
+        let q = UnitQuaternion::from_rotation_matrix(&rotation);
+        [q.w, q.i, q.j, q.k]
+    }
+
     /// The twist that takes this pose to `target`, `[p* − p; θ a]` in base axes, θ a being
     /// the rotation vector of R* Rᵀ (θ in [0, π]). Its linear norm is the position error
     /// and its angular norm the rotation angle between the two.

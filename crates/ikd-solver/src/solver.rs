@@ -1,3 +1,4 @@
+use crate::pose::SeedTable;
 use crate::settings::{all_finite, domain, finite_probe};
 use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
@@ -5,6 +6,7 @@ use crate::{
 };
 use faer::Mat;
 use ikd_model::{Chain, ChainData, Task};
+use std::sync::OnceLock;
 
 /// The immutable part of a robot's IK: its chain, task and joint limits. Shared by every
 /// caller; each caller steps it with its own [`Workspace`].
@@ -13,6 +15,8 @@ pub struct Solver {
     chain: Chain,
     task: Task,
     limits: JointLimits,
+    /// Pose IK's restart table, drawn by the first [`Solver::pose_workspace`].
+    pub(crate) seeds: OnceLock<SeedTable>,
 }
 
 /// One step's inputs.
@@ -128,6 +132,7 @@ impl Solver {
             chain,
             task,
             limits,
+            seeds: OnceLock::new(),
         })
     }
 

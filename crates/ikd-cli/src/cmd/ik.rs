@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true,
           default_value_t = PoseOptions::DEFAULT.timeout.as_secs_f64() * 1e3)]
     timeout_ms: f64,
-    /// Most restarts from random joint positions (default: until the time budget is spent).
+    /// Most restarts from the seed table, then random joint positions (default: until the time budget is spent).
     #[arg(long)]
     max_restarts: Option<u32>,
     /// Most iterations of one attempt before it restarts.

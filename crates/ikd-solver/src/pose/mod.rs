@@ -18,17 +18,24 @@
 //!
 //! An attempt whose error has not fallen below [`STALL_RATIO`] times what it was
 //! [`STALL_WINDOW`] accepted iterations before, or that has run `max_iterations`, is abandoned
-//! for a restart at uniform random joint positions, until
-//! the time budget or `max_restarts` is spent. The random sequence is seeded from the request
-//! (target and seed), and each attempt starts its Jacobi SVD from Q = I instead of from the
+//! for a restart, until the time budget or `max_restarts` is spent. The first
+//! [`TABLE_RESTARTS`] restarts start from the solver's seed-table entries whose tips are
+//! nearest the target (module `seeds`), the later ones at uniform random joint positions. The table
+//! is drawn by a fixed generator, the random sequence is seeded from the request (target and
+//! seed), and each attempt starts its Jacobi SVD from Q = I instead of from the
 //! decompositions before it ([`Workspace::start_from_identity`]), so the same request gives
 //! the same answer; only a search the budget cuts short depends on the machine's speed.
 
 mod random;
+mod seeds;
+
+pub(crate) use seeds::SeedTable;
+pub use seeds::{SEED_TABLE_SIZE, TABLE_RESTARTS};
 
 use crate::{JointLimits, SolveError, Solver, StepInput, StepSettings, Workspace, MAX_JOINTS};
 use ikd_model::{Motion, Pose, MAX_TASK_ROWS, ROTATION_TOLERANCE};
 use random::SplitMix64;
+use seeds::Nearest;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
@@ -59,7 +66,8 @@ pub struct PoseOptions {
     /// The solve's time budget, checked before every iteration: a solve returns within it
     /// and one iteration (microseconds).
     pub timeout: Duration,
-    /// Most restarts at random joint positions after the seed's attempt.
+    /// Most restarts (from the seed table, then at random joint positions) after the seed's
+    /// attempt.
     pub max_restarts: u32,
     /// Most iterations of one attempt.
     pub max_iterations: u32,
@@ -162,6 +170,8 @@ pub struct PoseWorkspace {
     error_norm: f64,
     report: PoseReport,
     best_norm: f64,
+    /// The seed-table entries nearest this solve's target, drawn at its first restart.
+    nearest: Nearest,
 }
 
 impl PoseWorkspace {
@@ -180,6 +190,7 @@ enum Attempt {
 
 impl Solver {
     pub fn pose_workspace(&self) -> PoseWorkspace {
+        self.seed_table();
         let n = self.joints();
         let mut wrappable = 0u32;
         for (j, limit) in self.limits().joints().iter().enumerate() {
@@ -213,6 +224,7 @@ impl Solver {
                 elapsed: Duration::ZERO,
             },
             best_norm: f64::INFINITY,
+            nearest: Nearest::default(),
         }
     }
 
@@ -305,13 +317,27 @@ impl Solver {
                 }
                 Attempt::Abandoned => {
                     ws.report.restarts += 1;
-                    let margin = restart_margin(settings);
-                    self.random_q(&mut random, margin, &mut ws.current[..n]);
+                    let table = self.seed_table();
+                    if ws.report.restarts == 1 {
+                        table.nearest(self.task(), &target, &mut ws.nearest);
+                    }
+                    match ws.nearest.get(ws.report.restarts as usize - 1) {
+                        Some(entry) => ws.current[..n].copy_from_slice(table.q(entry)),
+                        None => {
+                            let margin = restart_margin(settings);
+                            self.random_q(&mut random, margin, &mut ws.current[..n]);
+                        }
+                    }
                 }
             }
         };
         ws.report.elapsed = started.elapsed();
         Ok(&ws.report)
+    }
+
+    /// The restart table, drawn on first use (a few hundred FK evaluations).
+    fn seed_table(&self) -> &SeedTable {
+        self.seeds.get_or_init(|| SeedTable::new(self))
     }
 
     /// One attempt from `ws.current`; keeps the best q in the report.
