@@ -367,3 +367,42 @@ fn ikd_with_input(args: &[&str], input: Option<&str>) -> Output {
     drop(stdin);
     child.wait_with_output().unwrap()
 }
+
+/// Regression: a solve that converged after restarts reported the q of least error norm
+/// instead of the converged one, when an earlier attempt had come nearer by the norm with
+/// one of its two errors above the tolerance (this Baxter target, 33 restarts: "converged"
+/// with a position error of 1.18e-5 m).
+#[test]
+fn a_converged_answer_is_the_converged_q_not_an_earlier_nearer_one() {
+    let urdf = corpus().join("baxter_description/urdf/baxter.urdf");
+    let out = ikd(
+        &[
+            "ik",
+            urdf.to_str().unwrap(),
+            "--base",
+            "base",
+            "--tip",
+            "left_gripper",
+            "--position=-0.32529323559249096,1.2287220392732587,0.4676161470924357",
+            "--rotation=0.4867918979580335,-0.8396320125655194,0.2409392694385674,\
+             0.32611005066231447,0.4305676469785362,0.8415840636753936,\
+             -0.8103615754337308,-0.3311035862846271,0.48340928022744883",
+            "--timeout-ms",
+            "5000",
+            "--json",
+        ],
+        Duration::from_secs(60),
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let result: Value = serde_json::from_str(&stdout).unwrap();
+    if result["converged"] == true {
+        for key in ["position_error", "rotation_error"] {
+            let error = result[key].as_f64().unwrap();
+            assert!(
+                error <= 1e-5,
+                "{key} {error:e} in a converged answer: {result}"
+            );
+        }
+    }
+    assert_eq!(result["converged"], true, "{result}");
+}

@@ -367,13 +367,16 @@ impl Solver {
             let (position, rotation) = self.pose_error(ws, target);
             ws.report.iterations += 1;
             let norm = position.hypot(rotation);
-            if norm < ws.best_norm {
+            let converged = position <= options.tolerance && rotation <= options.tolerance;
+            // A converged q is the answer even where an earlier q had the smaller norm: that
+            // one may have had one error within the tolerance and the other not.
+            if converged || norm < ws.best_norm {
                 ws.best_norm = norm;
                 ws.report.q[..n].copy_from_slice(&ws.current[..n]);
                 ws.report.position_error = position;
                 ws.report.rotation_error = rotation;
             }
-            if position <= options.tolerance && rotation <= options.tolerance {
+            if converged {
                 return Ok(Attempt::Converged);
             }
             if norm >= last_norm && halvings < MAX_HALVINGS {
