@@ -10,7 +10,9 @@
 //! ```
 //!
 //! Arguments: a robot (profile name under `robots/`, or a URDF), a target count (default
-//! 10,000), and for a URDF the chain's base and tip links. Prints the success rate, the time
+//! 10,000), and for a URDF the chain's base and tip links. The budget is 5 ms per target
+//! (TRAC-IK's protocol), or `POSE_LOOP_TIMEOUT_MS` (under callgrind, which runs ~50× slower,
+//! give it 1000 so that no search is cut short). Prints the success rate, the time
 //! per target (mean, p50, p90, p99) and how the iterations and restarts are spread.
 
 use ikd_model::ChainSpec;
@@ -33,13 +35,17 @@ fn main() -> anyhow::Result<()> {
     let robot = Robot::resolve(&name, Path::new("robots"), &spec)?;
     let solver = robot.solver();
     let mut ws = solver.pose_workspace();
+    let mut options = PoseOptions::DEFAULT;
+    if let Ok(ms) = std::env::var("POSE_LOOP_TIMEOUT_MS") {
+        options.timeout = std::time::Duration::from_millis(ms.parse()?);
+    }
     let (mut times, mut iterations, mut restarts) = (vec![], vec![], vec![]);
     let (mut converged, mut first_attempt_iterations) = (0, vec![]);
     for target in &ikd_bench::ik::targets(&robot, count) {
         let request = PoseRequest {
             target,
             seed: None,
-            options: PoseOptions::DEFAULT,
+            options,
         };
         let start = Instant::now();
         let report = solver.solve_pose(&mut ws, &request, robot.defaults())?;
@@ -79,10 +85,13 @@ fn main() -> anyhow::Result<()> {
     );
     let svd = ws.step_workspace().svd_stats();
     println!(
-        "svd: {:.2} sweeps per warm decomposition, {} warm, {} total sweeps",
+        "svd: {:.2} sweeps per warm decomposition, {} warm, {} total sweeps, {} by faer \
+         ({} after a warm start did not converge)",
         svd.sweeps as f64 / svd.warm.max(1) as f64,
         svd.warm,
-        svd.sweeps
+        svd.sweeps,
+        svd.cold + svd.fallbacks,
+        svd.fallbacks
     );
     Ok(())
 }

@@ -177,6 +177,14 @@ impl Jacobi {
         on_kernel!(self, kernel => &kernel.norms[..kernel.k])
     }
 
+    /// Stops the sweeps once every pair's relative coupling |bᵢ·bⱼ|/(‖bᵢ‖‖bⱼ‖) is below
+    /// `tolerance · √L` instead of [`TOLERANCE`] · √L: the factors are then those of a matrix
+    /// within about `tolerance` (relative) of the input, for a caller that needs no more (pose
+    /// IK far from its target). Clamped to [`TOLERANCE`, 1e-2].
+    pub(crate) fn set_tolerance(&mut self, tolerance: f64) {
+        on_kernel!(self, kernel => kernel.tolerance = tolerance.clamp(TOLERANCE, 1e-2))
+    }
+
     /// Runs `build` from now on instead of the detected one. Only ever to a build the CPU has
     /// (the portable one always is): the tests check each build on its own.
     pub(crate) fn set_build(&mut self, build: Build) {
@@ -235,6 +243,9 @@ pub(crate) struct Kernel<const L: usize> {
     round_count: usize,
     /// Which compilation of the kernel runs ([`Kernel::solve_dispatched`]).
     build: Build,
+    /// The relative coupling below which a pair is orthogonal ([`TOLERANCE`] unless
+    /// [`Jacobi::set_tolerance`] loosened it).
+    tolerance: f64,
 }
 
 /// The compilations of the kernel, each selected only on a CPU that has its features.
@@ -294,6 +305,7 @@ impl<const L: usize> Kernel<L> {
             rounds,
             round_count,
             build: Build::detect(),
+            tolerance: TOLERANCE,
         }
     }
 
@@ -615,7 +627,7 @@ impl<const L: usize> Kernel<L> {
     ) -> Option<u32> {
         let k = self.k;
         // Squared, compared with γ²/(αβ): no square roots on the test.
-        let tolerance = TOLERANCE * TOLERANCE * self.rows as f64;
+        let tolerance = self.tolerance * self.tolerance * self.rows as f64;
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
             self.fresh_norms::<FMA>();
@@ -1013,6 +1025,63 @@ mod tests {
                 (outcome, u, s, v)
             })
             .collect()
+    }
+
+    /// A loosened tolerance ([`Jacobi::set_tolerance`]) stops the sweeps sooner, and its
+    /// factors are still an SVD to about that tolerance: U and V orthonormal and U Σ Vᵀ = A
+    /// within 10·tolerance·σ₁, σ within that of faer's. Set back to ε, the kernel is exact
+    /// again (1e-13).
+    #[test]
+    fn a_loosened_tolerance_gives_factors_to_that_tolerance_in_fewer_sweeps() {
+        let mut total = [0u32; 2];
+        for (m, n) in SHAPES {
+            let k = m.min(n);
+            let matrices: Vec<Mat<f64>> = (0..20)
+                .map(|i| {
+                    Mat::from_fn(m, n, |r, c| {
+                        (1.7 * r as f64 + 0.9 * c as f64 + 0.37 * i as f64).sin()
+                            + 0.2 * ((r + 2 * c + i) % 5) as f64
+                    })
+                })
+                .collect();
+            let mut sweeps = [0u32; 2];
+            for (which, tolerance) in [(0, f64::EPSILON), (1, 1e-5), (0, f64::EPSILON)] {
+                let mut jacobi = Jacobi::new(m, n).unwrap();
+                jacobi.set_tolerance(tolerance);
+                let bound = tolerance.max(1e-13) * 10.0;
+                sweeps[which] = 0;
+                for a in &matrices {
+                    jacobi.seed_identity();
+                    jacobi.load(a.as_ref());
+                    let Outcome::Converged(used) = jacobi.solve(40) else {
+                        panic!("{m}×{n} at {tolerance:e}: not converged");
+                    };
+                    sweeps[which] += used;
+                    let (mut u, mut s, mut v) = (Mat::zeros(m, k), Col::zeros(k), Mat::zeros(n, k));
+                    jacobi.write(&mut u, &mut s, &mut v);
+                    let reference = a.as_ref().singular_values().unwrap();
+                    let scale = reference[0];
+                    for i in 0..k {
+                        assert!((s[i] - reference[i]).abs() <= bound * scale, "{m}×{n} σ{i}");
+                    }
+                    let mut product = u.clone();
+                    for j in 0..k {
+                        product.col_mut(j).iter_mut().for_each(|x| *x *= s[j]);
+                    }
+                    let residual = &product * v.transpose() - a;
+                    assert!(residual.norm_max() <= bound * scale, "{m}×{n} U Σ Vᵀ − A");
+                    for (f, name) in [(&u, "U"), (&v, "V")] {
+                        let defect = f.transpose() * f - Mat::<f64>::identity(k, k);
+                        assert!(defect.norm_max() <= bound, "{m}×{n} {name}ᵀ{name} − I");
+                    }
+                }
+            }
+            // A 2×2 is diagonal after one rotation, at any tolerance.
+            assert!(sweeps[1] <= sweeps[0], "{m}×{n}: {sweeps:?} sweeps");
+            total[0] += sweeps[0];
+            total[1] += sweeps[1];
+        }
+        assert!(total[1] < total[0], "{total:?} sweeps");
     }
 
     /// The AVX build of the kernel computes the same bits as the portable one, so every check

@@ -104,6 +104,8 @@ pub struct Svd {
     /// warm decomposition copies nothing out.
     in_kernel: bool,
     stats: SvdStats,
+    /// The warm method's orthogonality tolerance ([`Svd::set_tolerance`]).
+    tolerance: f64,
     scratch: MemBuffer,
 }
 
@@ -139,6 +141,7 @@ impl Svd {
             factors_valid: false,
             in_kernel: false,
             stats: SvdStats::default(),
+            tolerance: f64::EPSILON,
             scratch: MemBuffer::new(req),
         }
     }
@@ -173,6 +176,19 @@ impl Svd {
             jacobi.seed_identity();
             self.warm_ready = true;
             self.from_identity = true;
+        }
+    }
+
+    /// The warm method's orthogonality tolerance from the next decomposition on (see
+    /// `Jacobi::set_tolerance`; `f64::EPSILON` is the exact default). A changed tolerance
+    /// decomposes the next matrix even if it equals the last one.
+    pub fn set_tolerance(&mut self, tolerance: f64) {
+        if let Some(jacobi) = self.jacobi.as_mut() {
+            jacobi.set_tolerance(tolerance);
+        }
+        if tolerance != self.tolerance {
+            self.tolerance = tolerance;
+            self.factors_valid = false;
         }
     }
 

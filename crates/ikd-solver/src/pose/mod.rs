@@ -48,6 +48,17 @@ pub const MAX_HALVINGS: u32 = 1;
 pub const MAX_JOINT_STEP: f64 = 1.0;
 /// Largest change of one joint in one iteration by the null-space objectives (rad or m).
 pub const MAX_NULL_STEP: f64 = 0.1;
+/// The relative orthogonality to which an iteration's Jacobi SVD converges, instead of the
+/// served step's f64::EPSILON: the factors are those of a matrix about 1e-5 (relative) from J,
+/// so δq is within about that of the exact step's. A search step needs no more (near the
+/// target the error still falls quadratically, to 1e-9 from 1e-4), and a converged answer is
+/// judged by FK alone. It saves 0.5–0.8 of a sweep per decomposition (4.56 → 3.88 on the
+/// IRB 2000) and 11 %, 12 % and 8 % of a solve's instructions on the IRB 2000, the Kinova Gen2
+/// and the TR400 (callgrind, 1,000 targets of ikd-bench's `examples/pose_loop.rs`,
+/// 2026-12-25), at the same iterations per target. The solve again with joints taken
+/// out is exact: its Jacobian has zeroed columns, and from a loosely converged start the
+/// rounding noise of its null direction stalled the sweeps until faer took over.
+pub const SVD_TOLERANCE: f64 = 1e-5;
 /// Accepted iterations over which an attempt has to reduce its error by [`STALL_RATIO`], or
 /// be abandoned. Most abandoned attempts sit in a local minimum of the error (0.1–1), where
 /// the steps keep being accepted but gain almost nothing: a short window gives them up after
@@ -431,14 +442,14 @@ impl Solver {
     /// clipped into range.
     fn pose_step(&self, ws: &mut PoseWorkspace, settings: &StepSettings) -> Result<(), SolveError> {
         let n = self.joints();
-        self.solve_for_error(ws, settings)?;
+        self.solve_for_error(ws, settings, false)?;
         let locked =
             pushing_out_of_range(self.limits(), &ws.accepted[..n], &ws.step.report.dq[..n]);
         if locked != 0 {
             for j in (0..n).filter(|j| locked & (1 << j) != 0) {
                 ws.step.task_jacobian.col_as_slice_mut(j).fill(0.0);
             }
-            self.solve_for_error(ws, settings)?;
+            self.solve_for_error(ws, settings, true)?;
         }
         let dq = &mut ws.dq[..n];
         // The null-space part is limited on its own, to MAX_NULL_STEP and to the error's norm:
@@ -472,11 +483,13 @@ impl Solver {
     }
 
     /// The step stages decompose → policy → decompose_reweighted → solve on the Jacobian in
-    /// `ws.step`, for δx = `ws.error` at `ws.accepted`.
+    /// `ws.step`, for δx = `ws.error` at `ws.accepted`; `locked` for the solve again with
+    /// joints taken out (columns zeroed), which decomposes exactly (see [`SVD_TOLERANCE`]).
     fn solve_for_error(
         &self,
         ws: &mut PoseWorkspace,
         settings: &StepSettings,
+        locked: bool,
     ) -> Result<(), SolveError> {
         let (m, n) = (self.rows(), self.joints());
         let input = StepInput {
@@ -484,6 +497,10 @@ impl Solver {
             dx: &ws.error[..m],
             dt: 1.0,
         };
+        ws.step.set_svd_tolerance(match locked {
+            false => SVD_TOLERANCE,
+            true => f64::EPSILON,
+        });
         self.decompose(&mut ws.step, settings)?;
         let mut policy = self.policy(&ws.step, &input, settings);
         policy.lambda *= (ws.error_norm / settings.epsilon).min(1.0);
