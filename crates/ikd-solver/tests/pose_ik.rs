@@ -268,6 +268,39 @@ fn iterations_cross_and_reach_singular_configurations() {
     }
 }
 
+/// Deep inside the TR400's singular region (|cos q5| < 0.07) its profile gives the
+/// `ang y tool` row little weight; that weighting fades with the damping as the error falls,
+/// so these targets are reached by the first attempt from the middle of the ranges. With the
+/// full weight, each attempt stalled with the rotation 4e-3 to 4e-2 rad off and was abandoned.
+#[test]
+fn a_weighted_row_converges_near_the_target_inside_the_singular_region() {
+    let robot = profile("tr400");
+    let solver = robot.solver();
+    let mut ws = solver.pose_workspace();
+    let options = PoseOptions {
+        max_restarts: 0,
+        ..GENEROUS
+    };
+    for q in [
+        [-0.2540, 0.9850, -0.8564, 1.5320, 1.5154],
+        [0.3789, -0.1923, -0.3362, -0.5523, -1.5297],
+        [-0.8173, 0.3832, -0.2764, 1.2628, 1.5074],
+        [0.1242, 0.9194, 0.8512, -1.9336, 1.5880],
+    ] {
+        let target = fk(solver, &q);
+        let request = PoseRequest {
+            target: &target,
+            seed: None,
+            options,
+        };
+        let report = *solver
+            .solve_pose(&mut ws, &request, robot.defaults())
+            .unwrap();
+        assert!(report.converged(), "q = {q:?}: {report:?}");
+        check_solution(&robot, &target, &report, options.tolerance);
+    }
+}
+
 #[test]
 fn unreachable_targets_end_with_the_best_q_when_the_budget_or_the_restarts_run_out() {
     let robot = profile("irb2000");

@@ -9,7 +9,9 @@
 //!    (at most [`MAX_HALVINGS`] halvings in a row): the step-size control;
 //! 3. otherwise accept q and step: the SVD of W₀J, σ̂, the singular-region λ and W, δq in
 //!    SVD form, as in a served step; so iterations cross singular configurations damped
-//!    instead of taking the pseudo-inverse's huge steps;
+//!    instead of taking the pseudo-inverse's huge steps. λ and W's departure from W₀ are
+//!    scaled by min(1, ‖e‖/ε), so that near the target the last iterations converge
+//!    quadratically in every component, a weighted one too;
 //! 4. joints at a bound that δq pushes further out are taken out of J (their columns
 //!    zeroed) and δq is solved again, so that the other joints make up for them: clipping
 //!    alone would leave the arm pressed against the limit (KDL NR_JL's failure);
@@ -503,7 +505,16 @@ impl Solver {
         });
         self.decompose(&mut ws.step, settings)?;
         let mut policy = self.policy(&ws.step, &input, settings);
-        policy.lambda *= (ws.error_norm / settings.epsilon).min(1.0);
+        // Near the target the region's damping and weighting fade out together, so that the
+        // last iterations solve every component to the tolerance (see the module).
+        let fade = (ws.error_norm / settings.epsilon).min(1.0);
+        policy.lambda *= fade;
+        if policy.reweighted {
+            let base = settings.base_weights(m);
+            for (w, b) in policy.weights[..m].iter_mut().zip(&base[..m]) {
+                *w = b + (*w - b) * fade;
+            }
+        }
         self.decompose_reweighted(&mut ws.step, &policy)?;
         self.solve(&mut ws.step, &input, &policy, settings);
         Ok(())
