@@ -280,7 +280,8 @@ typedef struct {
   uint32_t wake;
   // Most iterations of one attempt (≥ 1).
   uint32_t max_iterations;
-  // Most restarts from random joint positions after the seed's attempt (`u32::MAX`: as
+  // Most restarts (from the solver's seed table, then random joint positions) after the
+  // seed's attempt (`u32::MAX`: as
   // many as the time budget allows).
   uint32_t max_restarts;
   uint32_t _pad0;

@@ -86,9 +86,10 @@ enum Command {
     /// Pose IK: joint positions within limits that bring the tip to a target pose.
     ///
     /// Iterates the robot's weighted DLS step on the pose error (the task's components only,
-    /// for a task of fewer than 6), restarting from random joint positions until the time
-    /// budget is spent. The restarts' random sequence is seeded from the request, so the same
-    /// request gives the same answer; only a search the budget cuts short depends on the
+    /// for a task of fewer than 6), restarting from stored joint positions whose tips are near
+    /// the target, then from random ones, until the time budget is spent. The stored positions
+    /// are drawn by a fixed generator and the random sequence is seeded from the request, so
+    /// the same request gives the same answer; only a search the budget cuts short depends on the
     /// machine's speed.
     Ik(cmd::ik::Args),
     /// Every chain of URDF files from each root to each leaf: loaded and checked, or refused

@@ -33,7 +33,8 @@ pub struct PoseRequest {
     pub wake: u32,
     /// Most iterations of one attempt (≥ 1).
     pub max_iterations: u32,
-    /// Most restarts from random joint positions after the seed's attempt (`u32::MAX`: as
+    /// Most restarts (from the solver's seed table, then random joint positions) after the
+    /// seed's attempt (`u32::MAX`: as
     /// many as the time budget allows).
     pub max_restarts: u32,
     pub _pad0: u32,

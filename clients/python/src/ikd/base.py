@@ -134,8 +134,8 @@ class BaseClient(abc.ABC):
 
         The search starts from ``seed`` (default: the middle of the joint ranges), stops
         once the position and rotation errors are below ``tolerance`` (m and rad), and
-        restarts from random joint positions (at most ``max_restarts`` times; default: as
-        often as the budget allows) within a time budget of ``timeout_ms`` (capped by the
+        restarts from stored joint positions near the target, then random ones (at most
+        ``max_restarts`` times; default: as often as the budget allows) within a time budget of ``timeout_ms`` (capped by the
         server's ``--pose-max-ms``). The defaults are TRAC-IK's. The same request gives the
         same answer. A result that did not converge is returned, not raised: check
         ``converged`` (its ``q`` is the best found).
