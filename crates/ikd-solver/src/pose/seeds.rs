@@ -52,9 +52,11 @@ impl SeedTable {
         let n = solver.joints();
         let mut random = SplitMix64::from_words([TABLE_SEED]);
         let mut data = ChainData::new(solver.chain());
-        let mut q = vec![0.0; SEED_TABLE_SIZE * n];
-        let mut poses = Vec::with_capacity(SEED_TABLE_SIZE);
-        for entry in q.chunks_exact_mut(n) {
+        // A chain without joints (which no URDF loader returns) has nothing to restart from.
+        let entries = if n == 0 { 0 } else { SEED_TABLE_SIZE };
+        let mut q = vec![0.0; entries * n];
+        let mut poses = Vec::with_capacity(entries);
+        for entry in q.chunks_exact_mut(n.max(1)) {
             solver.random_q(&mut random, RESTART_MARGIN, entry);
             let pose = solver.chain().forward_kinematics(entry, &mut data);
             let [w, x, y, z] = pose.quaternion();
