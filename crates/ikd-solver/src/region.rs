@@ -53,6 +53,20 @@ impl Policy {
             reweighted,
         }
     }
+
+    /// The same policy with λ and W's departure from W₀ scaled by `factor` (in [0, 1]): pose
+    /// IK fades both as its error falls, so that its last iterations converge quadratically
+    /// in every task component, a row weighted down in the region too.
+    pub fn faded(mut self, settings: &StepSettings, rows: usize, factor: f64) -> Self {
+        self.lambda *= factor;
+        if self.reweighted {
+            let base = settings.base_weights(rows);
+            for (w, b) in self.weights[..rows].iter_mut().zip(&base[..rows]) {
+                *w = b + (*w - b) * factor;
+            }
+        }
+        self
+    }
 }
 
 /// How deep inside the region σ̂ is: 0 at and beyond the boundary, 1 at σ̂ = 0.

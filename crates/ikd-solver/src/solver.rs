@@ -110,9 +110,8 @@ impl Workspace {
         self.svds.reweighted.start_from_identity();
         self.svds.reweighted_recent = false;
     }
-    /// The Jacobi SVD's orthogonality tolerance for both decompositions (`f64::EPSILON`, the
-    /// exact default, for every served step; looser for pose IK's iterations far from the
-    /// target).
+    /// The Jacobi SVD's orthogonality tolerance for both decompositions: `f64::EPSILON`, the
+    /// exact default, for every served step; `pose::SVD_TOLERANCE` for pose IK's iterations.
     pub(crate) fn set_svd_tolerance(&mut self, tolerance: f64) {
         self.svds.base.set_tolerance(tolerance);
         self.svds.reweighted.set_tolerance(tolerance);

@@ -11,7 +11,7 @@ use ikd_model::check::reference_pose;
 use ikd_model::{ChainData, Motion, Pose};
 use ikd_profile::Robot;
 use ikd_solver::{
-    PoseOptions, PoseReport, PoseRequest, PoseStop, SolveError, Solver, StepSettings,
+    PoseOptions, PoseReport, PoseRequest, PoseStop, PoseWorkspace, SolveError, Solver, StepSettings,
 };
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -61,6 +61,25 @@ fn task_errors(solver: &Solver, pose: &Pose, target: &Pose) -> (f64, f64) {
         }
     }
     (p.sqrt(), r.sqrt())
+}
+
+/// One solve of `target` with the robot's default settings.
+fn solve(
+    robot: &Robot,
+    ws: &mut PoseWorkspace,
+    target: &Pose,
+    seed: Option<&[f64]>,
+    options: PoseOptions,
+) -> PoseReport {
+    let request = PoseRequest {
+        target,
+        seed,
+        options,
+    };
+    *robot
+        .solver()
+        .solve_pose(ws, &request, robot.defaults())
+        .unwrap()
 }
 
 /// Checks one converged report against its target: ranges, wrap, both forward kinematics.
@@ -128,14 +147,7 @@ fn converged_solutions_reach_random_reachable_targets_within_the_ranges() {
         let mut converged = 0;
         for _ in 0..targets {
             let target = fk(solver, &uniform_q(solver, &mut rng));
-            let request = PoseRequest {
-                target: &target,
-                seed: None,
-                options: GENEROUS,
-            };
-            let report = *solver
-                .solve_pose(&mut ws, &request, robot.defaults())
-                .unwrap();
+            let report = solve(&robot, &mut ws, &target, None, GENEROUS);
             if report.converged() {
                 converged += 1;
                 check_solution(&robot, &target, &report, GENEROUS.tolerance);
@@ -216,14 +228,7 @@ fn joints_on_their_bounds_do_not_freeze_the_arm() {
                 }
             }
             let target = fk(solver, &q);
-            let request = PoseRequest {
-                target: &target,
-                seed: None,
-                options,
-            };
-            let report = *solver
-                .solve_pose(&mut ws, &request, robot.defaults())
-                .unwrap();
+            let report = solve(&robot, &mut ws, &target, None, options);
             if report.converged() {
                 converged += 1;
                 check_solution(&robot, &target, &report, options.tolerance);
@@ -255,14 +260,7 @@ fn iterations_cross_and_reach_singular_configurations() {
         let q = [0.2, 0.3, -0.2, 0.1, q5];
         let seed = [0.0, 0.0, 0.0, 0.0, 0.6];
         let target = fk(solver, &q);
-        let request = PoseRequest {
-            target: &target,
-            seed: Some(&seed),
-            options,
-        };
-        let report = *solver
-            .solve_pose(&mut ws, &request, robot.defaults())
-            .unwrap();
+        let report = solve(&robot, &mut ws, &target, Some(&seed), options);
         assert!(report.converged(), "q5 = {q5}: {report:?}");
         check_solution(&robot, &target, &report, options.tolerance);
     }
@@ -288,14 +286,7 @@ fn a_weighted_row_converges_near_the_target_inside_the_singular_region() {
         [0.1242, 0.9194, 0.8512, -1.9336, 1.5880],
     ] {
         let target = fk(solver, &q);
-        let request = PoseRequest {
-            target: &target,
-            seed: None,
-            options,
-        };
-        let report = *solver
-            .solve_pose(&mut ws, &request, robot.defaults())
-            .unwrap();
+        let report = solve(&robot, &mut ws, &target, None, options);
         assert!(report.converged(), "q = {q:?}: {report:?}");
         check_solution(&robot, &target, &report, options.tolerance);
     }
@@ -313,14 +304,7 @@ fn unreachable_targets_end_with_the_best_q_when_the_budget_or_the_restarts_run_o
         timeout: budget,
         ..PoseOptions::DEFAULT
     };
-    let request = PoseRequest {
-        target: &target,
-        seed: None,
-        options,
-    };
-    let report = *solver
-        .solve_pose(&mut ws, &request, robot.defaults())
-        .unwrap();
+    let report = solve(&robot, &mut ws, &target, None, options);
     assert_eq!(report.stop, PoseStop::TimedOut);
     assert!(
         report.elapsed >= budget && report.restarts > 0,
@@ -332,14 +316,7 @@ fn unreachable_targets_end_with_the_best_q_when_the_budget_or_the_restarts_run_o
         max_restarts: 3,
         ..GENEROUS
     };
-    let request = PoseRequest {
-        target: &target,
-        seed: None,
-        options,
-    };
-    let report = *solver
-        .solve_pose(&mut ws, &request, robot.defaults())
-        .unwrap();
+    let report = solve(&robot, &mut ws, &target, None, options);
     assert_eq!((report.stop, report.restarts), (PoseStop::OutOfRestarts, 3));
     assert!(report.position_error.is_finite() && report.q().iter().all(|x| x.is_finite()));
 }

@@ -504,17 +504,10 @@ impl Solver {
             true => f64::EPSILON,
         });
         self.decompose(&mut ws.step, settings)?;
-        let mut policy = self.policy(&ws.step, &input, settings);
-        // Near the target the region's damping and weighting fade out together, so that the
-        // last iterations solve every component to the tolerance (see the module).
         let fade = (ws.error_norm / settings.epsilon).min(1.0);
-        policy.lambda *= fade;
-        if policy.reweighted {
-            let base = settings.base_weights(m);
-            for (w, b) in policy.weights[..m].iter_mut().zip(&base[..m]) {
-                *w = b + (*w - b) * fade;
-            }
-        }
+        let policy = self
+            .policy(&ws.step, &input, settings)
+            .faded(settings, m, fade);
         self.decompose_reweighted(&mut ws.step, &policy)?;
         self.solve(&mut ws.step, &input, &policy, settings);
         Ok(())
@@ -603,19 +596,27 @@ fn request_words<'a>(target: &'a Pose, seed: Option<&'a [f64]>) -> impl Iterator
         .map(|x| x.to_bits())
 }
 
+/// A solver for the chain of `robots/<robot>/<robot>.urdf` (root to last link) and `task`, for
+/// the unit tests of pose IK's modules (the profiles' crate depends on this one).
+#[cfg(test)]
+fn test_solver(robot: &str, task: ikd_model::Task) -> Solver {
+    let path = format!(
+        "{}/../../robots/{robot}/{robot}.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let chain = ikd_model::load_chain(std::path::Path::new(&path), &Default::default()).unwrap();
+    let limits = JointLimits::from_chain(&chain);
+    Solver::new(chain, task, limits).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn restarts_keep_their_margin_from_the_bounds() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../robots/irb2000/irb2000.urdf"
-        );
-        let chain = ikd_model::load_chain(std::path::Path::new(path), &Default::default()).unwrap();
-        let limits = JointLimits::from_chain(&chain);
-        let solver = Solver::new(chain, ikd_model::Task::full_base(), limits.clone()).unwrap();
+        let solver = test_solver("irb2000", ikd_model::Task::full_base());
+        let limits = solver.limits();
         let mut random = SplitMix64::from_words([3]);
         let mut q = [0.0; 6];
         for margin in [0.0, RESTART_MARGIN] {

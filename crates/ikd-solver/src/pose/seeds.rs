@@ -193,20 +193,9 @@ fn task_metric(task: &Task, target: &Pose) -> TaskMetric {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_solver as solver;
     use super::*;
-    use crate::JointLimits;
     use ikd_model::Component;
-
-    fn solver(robot: &str, task: Task) -> Solver {
-        let path = format!(
-            "{}/../../robots/{robot}/{robot}.urdf",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        let chain =
-            ikd_model::load_chain(std::path::Path::new(&path), &Default::default()).unwrap();
-        let limits = JointLimits::from_chain(&chain);
-        Solver::new(chain, task, limits).unwrap()
-    }
 
     fn tr400_task() -> Task {
         let components = [
