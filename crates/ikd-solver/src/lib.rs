@@ -14,6 +14,7 @@
 mod error;
 mod jacobi;
 mod limits;
+pub mod normal;
 pub mod pose;
 mod redundancy;
 pub mod region;

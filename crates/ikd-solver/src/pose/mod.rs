@@ -7,11 +7,14 @@
 //!    and rotation errors: below the tolerance, the attempt has converged;
 //! 2. if the error grew since the last accepted q, go back and take half the last δq
 //!    (at most [`MAX_HALVINGS`] halvings in a row): the step-size control;
-//! 3. otherwise accept q and step: the SVD of W₀J, σ̂, the singular-region λ and W, δq in
-//!    SVD form, as in a served step; so iterations cross singular configurations damped
-//!    instead of taking the pseudo-inverse's huge steps. λ and W's departure from W₀ are
-//!    scaled by min(1, ‖e‖/ε), so that near the target the last iterations converge
-//!    quadratically in every component, a weighted one too;
+//! 3. otherwise accept q and step: σ̂, the singular-region λ and W, and the weighted DLS δq,
+//!    as in a served step; so iterations cross singular configurations damped instead of
+//!    taking the pseudo-inverse's huge steps. λ and W's departure from W₀ are scaled by
+//!    min(1, ‖e‖/ε), so that near the target the last iterations converge quadratically in
+//!    every component, a weighted one too. Where the normal equations (J̃J̃ᵀ + λ²I) are
+//!    certified well conditioned, σ̂ and δq come from them (module `normal_step`: the same
+//!    δq to about 1e-8 at a fraction of the cost); elsewhere from the SVD of W₀J, as in a
+//!    served step;
 //! 4. joints at a bound that δq pushes further out are taken out of J (their columns
 //!    zeroed) and δq is solved again, so that the other joints make up for them: clipping
 //!    alone would leave the arm pressed against the limit (KDL NR_JL's failure);
@@ -28,12 +31,14 @@
 //! decompositions before it ([`Workspace::start_from_identity`]), so the same request gives
 //! the same answer; only a search the budget cuts short depends on the machine's speed.
 
+mod normal_step;
 mod random;
 mod seeds;
 
 pub(crate) use seeds::SeedTable;
 pub use seeds::{SEED_TABLE_SIZE, TABLE_RESTARTS};
 
+use crate::normal::NormalEquations;
 use crate::{JointLimits, SolveError, Solver, StepInput, StepSettings, Workspace, MAX_JOINTS};
 use ikd_model::{Motion, Pose, MAX_TASK_ROWS, ROTATION_TOLERANCE};
 use random::SplitMix64;
@@ -185,6 +190,8 @@ pub struct PoseWorkspace {
     best_norm: f64,
     /// The seed-table entries nearest this solve's target, drawn at its first restart.
     nearest: Nearest,
+    /// The iterations' normal equations (module `normal_step`).
+    normal: NormalEquations,
 }
 
 impl PoseWorkspace {
@@ -238,6 +245,7 @@ impl Solver {
             },
             best_norm: f64::INFINITY,
             nearest: Nearest::default(),
+            normal: NormalEquations::default(),
         }
     }
 
@@ -484,14 +492,36 @@ impl Solver {
         Ok(())
     }
 
-    /// The step stages decompose → policy → decompose_reweighted → solve on the Jacobian in
-    /// `ws.step`, for δx = `ws.error` at `ws.accepted`; `locked` for the solve again with
-    /// joints taken out (columns zeroed), which decomposes exactly (see [`SVD_TOLERANCE`]).
+    /// δq for δx = `ws.error` at `ws.accepted` from the Jacobian in `ws.step`, into its
+    /// report: by the normal equations where they are certified well conditioned (module
+    /// `normal_step`), otherwise by the step stages decompose → policy → decompose_reweighted
+    /// → solve. `locked` for the solve again with joints taken out (columns zeroed), whose SVD
+    /// is exact (see [`SVD_TOLERANCE`]).
     fn solve_for_error(
         &self,
         ws: &mut PoseWorkspace,
         settings: &StepSettings,
         locked: bool,
+    ) -> Result<(), SolveError> {
+        let fade = (ws.error_norm / settings.epsilon).min(1.0);
+        if self.step_by_normal_equations(ws, settings, fade) {
+            return Ok(());
+        }
+        let tolerance = match locked {
+            false => SVD_TOLERANCE,
+            true => f64::EPSILON,
+        };
+        self.step_by_svd(ws, settings, fade, tolerance)
+    }
+
+    /// The SVD form of the iteration's step, the policy faded by `fade`, the Jacobi SVD
+    /// converged to `tolerance`.
+    fn step_by_svd(
+        &self,
+        ws: &mut PoseWorkspace,
+        settings: &StepSettings,
+        fade: f64,
+        tolerance: f64,
     ) -> Result<(), SolveError> {
         let (m, n) = (self.rows(), self.joints());
         let input = StepInput {
@@ -499,12 +529,8 @@ impl Solver {
             dx: &ws.error[..m],
             dt: 1.0,
         };
-        ws.step.set_svd_tolerance(match locked {
-            false => SVD_TOLERANCE,
-            true => f64::EPSILON,
-        });
+        ws.step.set_svd_tolerance(tolerance);
         self.decompose(&mut ws.step, settings)?;
-        let fade = (ws.error_norm / settings.epsilon).min(1.0);
         let policy = self
             .policy(&ws.step, &input, settings)
             .faded(settings, m, fade);
@@ -607,6 +633,24 @@ fn test_solver(robot: &str, task: ikd_model::Task) -> Solver {
     let chain = ikd_model::load_chain(std::path::Path::new(&path), &Default::default()).unwrap();
     let limits = JointLimits::from_chain(&chain);
     Solver::new(chain, task, limits).unwrap()
+}
+
+/// The TR400 profile's five-component task (the profiles' crate cannot be loaded here).
+#[cfg(test)]
+fn tr400_task() -> ikd_model::Task {
+    let components = [
+        "lin x base",
+        "lin y base",
+        "lin z base",
+        "ang y tool",
+        "ang z tool",
+    ];
+    ikd_model::Task::new(
+        components
+            .map(|c| ikd_model::Component::parse(c).unwrap())
+            .into(),
+    )
+    .unwrap()
 }
 
 #[cfg(test)]

@@ -194,19 +194,8 @@ fn task_metric(task: &Task, target: &Pose) -> TaskMetric {
 #[cfg(test)]
 mod tests {
     use super::super::test_solver as solver;
+    use super::super::tr400_task;
     use super::*;
-    use ikd_model::Component;
-
-    fn tr400_task() -> Task {
-        let components = [
-            "lin x base",
-            "lin y base",
-            "lin z base",
-            "ang y tool",
-            "ang z tool",
-        ];
-        Task::new(components.map(|c| Component::parse(c).unwrap()).into()).unwrap()
-    }
 
     /// The distance by another road: rotation matrices, `Pose::error_to`'s θ a scaled to the
     /// chord 2 sin(θ/2) a, projected by `Task::project_twist` at the target's rotation.
