@@ -1,7 +1,7 @@
 //! The Cholesky floor: a DLS step without an SVD, the lower bound any exact step is judged
 //! against. It runs ikd's own first stage (`Solver::evaluate`: FK, Jacobian, task rows) and
 //! ikd's own speed and range limits, and in between δq = J̃ᵀ(J̃J̃ᵀ + λ²I)⁻¹W₀δx with J̃ = W₀J
-//! through the Cholesky factorisation of the m×m normal matrix on fixed-size arrays
+//! through the Cholesky (L D Lᵀ) factorisation of the m×m normal matrix on fixed-size arrays
 //! (`ikd_solver::normal`, which pose IK's iterations use where it is well conditioned). It
 //! has none of the exact step's results (no singular values or vectors, no σ̂, no degenerate
 //! direction) and for small λ it is inexact: the normal matrix squares J's condition number.
@@ -13,7 +13,7 @@ use ikd_solver::{LambdaRule, StepInput, Workspace, MAX_JOINTS, MAX_TASK_ROWS};
 /// What a timed floor step does, recorded with the results.
 pub const METHOD: &str = "ikd's Solver::evaluate (FK, geometric Jacobian, task rows), J~ = W0 J, \
     N = J~ J~^T + lambda^2 I (m x m, lambda = the profile's lambda_max, on which the cost does \
-    not depend), Cholesky N = U^T U and two triangular solves for y = N^-1 W0 dx, dq = J~^T y \
+    not depend), Cholesky in its L D L^T form and two triangular solves for y = N^-1 W0 dx, dq = J~^T y \
     (ikd_solver::normal), then ikd's joint speed and range limits; fixed-size arrays, no SVD";
 
 /// The floor step of one robot, with its own workspace for the first stage.

@@ -1,16 +1,18 @@
 //! The damped least-squares step through the normal equations:
-//! `δq = Ãᵀ (Ã Ãᵀ + λ²I)⁻¹ W δx` for `Ã = W J D`, by a Cholesky factorisation of the m×m
-//! matrix `Ã Ãᵀ + λ²I`, with the shifted factorisation that certifies what the step's
-//! accuracy rests on: `Ã Ãᵀ − s I` is positive definite, i.e. every singular value of Ã exceeds
-//! √s, exactly when its Cholesky factorisation succeeds.
+//! `δq = Ãᵀ (Ã Ãᵀ + λ²I)⁻¹ W δx` for `Ã = W J D`, by a Cholesky factorisation (in its
+//! square-root-free form L D Lᵀ) of the m×m matrix `Ã Ãᵀ + λ²I`, with the shifted
+//! factorisation that certifies what the step's accuracy rests on: `Ã Ãᵀ − s I` is positive
+//! definite, i.e. every singular value of Ã exceeds √s, exactly when its factorisation has
+//! only positive pivots; and the smallest eigenvalue of `Ã Ãᵀ` (σ_min(Ã)²) where that
+//! certificate fails.
 //!
-//! It gives none of the SVD's diagnostics (singular values and vectors), and it squares Ã's
-//! condition number, so it is exact only where Ã Ãᵀ + λ²I is well conditioned. Pose IK uses
-//! it for the iterations where that is certified (module [`pose`](crate::pose)); the
-//! benchmarks' Cholesky floor, the lower bound an exact step is measured against, is this
-//! step. Written by hand, on fixed-size arrays, because at m ≤ 6 the factorisation is a few
-//! dozen multiply-adds: a dynamic-size library factorisation (faer's, nalgebra's) costs
-//! more in set-up and dispatch than the arithmetic.
+//! It gives none of the SVD's diagnostics (singular vectors, the other singular values), and
+//! it squares Ã's condition number, so it is exact only where Ã Ãᵀ + λ²I is well
+//! conditioned. Pose IK uses it for the iterations where that is certified (module
+//! [`pose`](crate::pose)); the benchmarks' Cholesky floor, the lower bound an exact step is
+//! measured against, is this step. Written by hand, on fixed-size arrays, because at m ≤ 6
+//! the factorisation is a few dozen multiply-adds: a dynamic-size library factorisation
+//! (faer's, nalgebra's) costs more in set-up and dispatch than the arithmetic.
 
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
 use faer::MatRef;
@@ -29,8 +31,8 @@ const ROWS: usize = MAX_TASK_ROWS;
 /// about 30.
 const SMALLEST_EIGENVALUE_ITERATIONS: usize = 40;
 
-/// Ã = W J D (columns), its Gram matrix Ã Ãᵀ and the last factorisation, for a task of
-/// m ≤ n rows. Reused from step to step: [`NormalEquations::set`] loads a matrix,
+/// Ã = W J D (columns), its Gram matrix Ã Ãᵀ and the last L D Lᵀ factorisation, for a task
+/// of m ≤ n rows. Reused from step to step: [`NormalEquations::set`] loads a matrix,
 /// [`NormalEquations::factor`] factors it for a λ, and [`NormalEquations::solve`] uses that
 /// factor.
 ///
@@ -45,10 +47,10 @@ pub struct NormalEquations {
     columns: [Row; MAX_JOINTS],
     /// Ã Ãᵀ.
     gram: Square,
-    /// The Cholesky factor of the last factorisation as U = Lᵀ (upper, by rows): the matrix
-    /// factored is UᵀU.
+    /// The unit lower factor L of the last factorisation L D Lᵀ, as the rows of Lᵀ with their
+    /// (unit) diagonal left out: row j holds lₖⱼ at k > j, zeros elsewhere.
     upper: Square,
-    /// 1 / U[j][j].
+    /// 1 / dⱼ, D's reciprocals.
     reciprocal_pivots: Row,
 }
 
@@ -78,7 +80,8 @@ impl NormalEquations {
         (self.rows, self.joints) = (m, n);
         let mut weights = [0.0; ROWS];
         weights[..m].copy_from_slice(&row_weights[..m]);
-        self.gram = [[0.0; ROWS]; ROWS];
+        // Accumulated in a local, which the compiler can keep in registers.
+        let mut gram = [[0.0; ROWS]; ROWS];
         for (j, column) in self.columns.iter_mut().enumerate().take(n) {
             let scale = column_scale.map_or(1.0, |d| d[j]);
             let mut entries = [0.0; ROWS];
@@ -86,11 +89,13 @@ impl NormalEquations {
                 Some(source) => entries[..m].copy_from_slice(source.as_slice()),
                 None => (0..m).for_each(|r| entries[r] = jacobian[(r, j)]),
             }
-            *column = std::array::from_fn(|r| weights[r] * entries[r] * scale);
-            for (row, a) in self.gram.iter_mut().zip(*column) {
-                axpy(row, a, column);
+            let a: Row = std::array::from_fn(|r| weights[r] * entries[r] * scale);
+            *column = a;
+            for (row, x) in gram.iter_mut().zip(a) {
+                axpy(row, x, &a);
             }
         }
+        self.gram = gram;
     }
 
     /// trace(Ã Ãᵀ) = ‖Ã‖²_F, the sum of the squared singular values.
@@ -185,48 +190,53 @@ impl NormalEquations {
         self.factor_shifted(lambda * lambda)
     }
 
-    /// Cholesky, right-looking by rows: row j of U is row j of the reduced matrix over its
-    /// pivot's square root, and every later row loses its multiple of it.
+    /// LDLᵀ (Cholesky without square roots, whose latency chained through the six pivots
+    /// cost more than the arithmetic), right-looking by rows: the pivot dⱼ is row j's diagonal
+    /// after the earlier rows' eliminations, every later row i loses lᵢⱼ = aᵢⱼ/dⱼ times row j,
+    /// and row j of Lᵀ is row j over dⱼ. Positive definite exactly when every pivot is
+    /// positive.
     fn factor_shifted(&mut self, shift: f64) -> bool {
         let m = self.rows;
-        let u = &mut self.upper;
-        *u = self.gram;
-        for (r, row) in u.iter_mut().enumerate() {
+        let a = &mut self.upper;
+        *a = self.gram;
+        for (r, row) in a.iter_mut().enumerate() {
             row[r] = if r < m { row[r] + shift } else { 1.0 };
         }
         for j in 0..ROWS {
-            let square = u[j][j];
+            let pivot = a[j][j];
             // NaN fails too.
-            if square.partial_cmp(&0.0) != Some(Ordering::Greater) {
+            if pivot.partial_cmp(&0.0) != Some(Ordering::Greater) {
                 return false;
             }
-            let reciprocal = 1.0 / square.sqrt();
+            let reciprocal = 1.0 / pivot;
             self.reciprocal_pivots[j] = reciprocal;
-            let mut row = u[j].map(|x| x * reciprocal);
-            row[..j].fill(0.0);
-            u[j] = row;
-            for later in u.iter_mut().skip(j + 1) {
-                let factor = later[j];
-                axpy(later, -factor * reciprocal, &row);
+            let row = a[j];
+            for later in a.iter_mut().skip(j + 1) {
+                let multiplier = later[j] * reciprocal;
+                axpy(later, -multiplier, &row);
             }
+            let mut unit = row.map(|x| x * reciprocal);
+            unit[..=j].fill(0.0);
+            a[j] = unit;
         }
         true
     }
 
     /// Solves (Ã Ãᵀ + λ²I) x = b in place (b: m), with the factor of the last successful
-    /// [`NormalEquations::factor`]: Uᵀ y = b forward, then U x = y backward.
+    /// [`NormalEquations::factor`]: L y = b forward, z = D⁻¹y, Lᵀ x = z backward.
     pub fn solve(&self, b: &mut [f64]) {
         let m = self.rows;
         let mut rest = [0.0; ROWS];
         rest[..m].copy_from_slice(&b[..m]);
-        let mut y = [0.0; ROWS];
+        let mut z = [0.0; ROWS];
         for (j, row) in self.upper.iter().enumerate() {
-            y[j] = rest[j] * self.reciprocal_pivots[j];
-            axpy(&mut rest, -y[j], row);
+            let y = rest[j];
+            z[j] = y * self.reciprocal_pivots[j];
+            axpy(&mut rest, -y, row);
         }
         let mut x = [0.0; ROWS];
         for (j, row) in self.upper.iter().enumerate().rev() {
-            x[j] = (y[j] - dot(row, &x)) * self.reciprocal_pivots[j];
+            x[j] = z[j] - dot(row, &x);
         }
         b[..m].copy_from_slice(&x[..m]);
     }
