@@ -100,19 +100,30 @@ fn ik_targets(ik: &[IkResult]) -> Vec<Target> {
         |x| x >= 10.0,
     )
     .map(|(shown, faster)| {
-        let not_higher: Vec<&str> = with_peer
+        // Higher success wherever the peer misses a target; where both reach every target
+        // neither can be higher, and the tie at the ceiling is named instead.
+        let peer_successes = |r: &IkResult| r.peer.as_ref().map_or(0, |p| p.successes);
+        let both_complete =
+            |r: &IkResult| r.ikd.successes == r.targets && peer_successes(r) == r.targets;
+        let names = |rows: Vec<&&IkResult>| -> String {
+            rows.iter()
+                .map(|r| r.robot.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let not_higher: Vec<&&IkResult> = with_peer
             .iter()
-            .filter(|r| {
-                r.peer
-                    .as_ref()
-                    .is_some_and(|p| p.successes >= r.ikd.successes)
-            })
-            .map(|r| r.robot.as_str())
+            .filter(|r| peer_successes(r) >= r.ikd.successes && !both_complete(r))
             .collect();
+        let complete: Vec<&&IkResult> = with_peer.iter().filter(|r| both_complete(r)).collect();
+        let mut shown = shown;
+        if !complete.is_empty() {
+            shown = format!("{shown}; both solved every target on {}", names(complete));
+        }
         match not_higher.is_empty() {
             true => (shown, faster),
             false => (
-                format!("{shown}; success not higher on {}", not_higher.join(", ")),
+                format!("{shown}; success not higher on {}", names(not_higher)),
                 false,
             ),
         }
@@ -124,7 +135,7 @@ fn ik_targets(ik: &[IkResult]) -> Vec<Target> {
             worst_of(&all, |r| r.ikd.success_rate, percent, |x| x >= 0.999),
         ),
         target(
-            "IK mean time vs peer (k), at a higher success rate, every robot",
+            "IK mean time vs peer (k), at a higher success rate (or both at 100 %), every robot",
             "≥ 10× lower",
             vs_peer,
         ),
@@ -279,4 +290,58 @@ fn remote_targets(remote: &RemoteSection) -> Vec<Target> {
             exposure("rt-pinned"),
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ik::SolverRun;
+    use crate::stats::Summary;
+
+    fn run(successes: usize, mean_us: f64) -> SolverRun {
+        SolverRun {
+            successes,
+            success_rate: successes as f64 / 100.0,
+            claimed: successes,
+            claimed_unverified: 0,
+            time: Summary {
+                mean_ns: mean_us * 1e3,
+                ..Summary::default()
+            },
+            mean_iterations: None,
+            mean_restarts: 0.0,
+            worst_position_error: 0.0,
+            worst_rotation_error: 0.0,
+        }
+    }
+
+    fn row(robot: &str, ikd: usize, peer: usize) -> IkResult {
+        IkResult {
+            robot: robot.into(),
+            source: String::new(),
+            joints: 6,
+            task_rows: 6,
+            targets: 100,
+            ikd: run(ikd, 10.0),
+            peer: Some(run(peer, 150.0)),
+            peer_unavailable: None,
+            peer_vs_ikd_mean: Some(15.0),
+        }
+    }
+
+    fn vs_peer(rows: &[IkResult]) -> Target {
+        ik_targets(rows).swap_remove(1)
+    }
+
+    #[test]
+    fn the_speed_target_needs_higher_success_unless_both_solve_every_target() {
+        let met = vs_peer(&[row("a", 100, 99), row("b", 100, 100)]);
+        assert_eq!(met.met, Some(true), "{}", met.measured);
+        assert!(met.measured.contains("both solved every target on b"));
+        for (ikd, peer) in [(99, 99), (98, 99)] {
+            let missed = vs_peer(&[row("a", 100, 99), row("c", ikd, peer)]);
+            assert_eq!(missed.met, Some(false), "{}", missed.measured);
+            assert!(missed.measured.contains("success not higher on c"));
+        }
+    }
 }
