@@ -387,7 +387,9 @@ impl Solver {
             }
             let (position, rotation) = self.pose_error(ws, target);
             ws.report.iterations += 1;
-            let norm = position.hypot(rotation);
+            // Not `hypot`, whose overflow-safe libm call costs a few % of an iteration: the
+            // errors are norms of finite task errors, far from overflowing when squared.
+            let norm = (position * position + rotation * rotation).sqrt();
             let converged = position <= options.tolerance && rotation <= options.tolerance;
             // A converged q is the answer even where an earlier q had the smaller norm: that
             // one may have had one error within the tolerance and the other not.
