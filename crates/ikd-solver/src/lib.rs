@@ -7,9 +7,11 @@
 //! a caller may also run one by one, e.g. to time each. The SVD ([`Svd`]) is by default
 //! warm-started from the previous step's singular vectors (one-sided Jacobi), with faer's SVD
 //! as cold start and fallback (pose IK starts the Jacobi SVD from Q = I instead of cold);
-//! [`SvdMethod::Faer`] uses faer every step. The SVD form
-//! `δq = Σ σ̃ᵢ/(σ̃ᵢ²+λ²) ṽᵢ ũᵢᵀ W δx` is used throughout; λ and W come from [`StepSettings`],
-//! either fixed or from the singular-region policy in [`region`].
+//! [`SvdMethod::Faer`] uses faer every step. A step is the SVD form
+//! `δq = Σ σ̃ᵢ/(σ̃ᵢ²+λ²) ṽᵢ ũᵢᵀ W δx`; λ and W come from [`StepSettings`], either fixed or
+//! from the singular-region policy in [`region`]. Pose IK's iterations ([`pose`]) compute
+//! the same δq through the normal equations ([`normal`]) where those are certified well
+//! conditioned, and through the SVD elsewhere.
 
 mod error;
 mod jacobi;
