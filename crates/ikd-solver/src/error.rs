@@ -35,7 +35,7 @@ pub enum SolveError {
     /// Overrides `a` and `b` exclude each other (a fixed and a singular-region value of the
     /// same quantity).
     Conflict { a: &'static str, b: &'static str },
-    /// q[joint] is outside the joint's range (by more than the range slack). The joint's
+    /// `q[joint]` is outside the joint's range (by more than the range slack). The joint's
     /// name is the caller's to add: the solver reports only its index.
     OutOfRange {
         joint: usize,
