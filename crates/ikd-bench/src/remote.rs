@@ -32,12 +32,15 @@ pub const METHOD: &str = "one `ikd serve --zenoh` (hybrid polling, its Zenoh pee
     server's solve_ns. Throughput: every remote client steps its own instance flat out for the \
     run's length. Exposure: a local client steps r0 at 1 kHz alone, then while one remote \
     client (an `ikd ping --zenoh` process at nice 19, standing for another machine) steps r1 \
-    flat out. Last, a second server and client with Zenoh's low-latency \
-    transport (transport.unicast.lowlatency, QoS off), back to back";
+    flat out. Zenoh's own floor: two sessions of the bench process over tcp/127.0.0.1, a \
+    queryable answering step-sized payloads from a thread through Zenoh's FIFO channel, \
+    queried back to back (no ikd between). Last, a second server and client with Zenoh's \
+    low-latency transport (transport.unicast.lowlatency, QoS off), back to back";
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RemoteRow {
-    /// `zenoh (loopback)`, `zenoh (loopback, lowlatency)` or `iceoryx2 (local)`.
+    /// `zenoh (loopback)`, `zenoh echo (loopback, no ikd)`, `zenoh (loopback, lowlatency)`
+    /// or `iceoryx2 (local)`.
     pub transport: String,
     /// `back-to-back`, `flat out` (throughput) or `1 kHz`.
     pub pacing: String,
@@ -111,6 +114,7 @@ mod zenoh_rows {
                 &request,
                 options.steps,
             )?,
+            zenoh_echo(options.steps)?,
             back_to_back(
                 "iceoryx2 (local)",
                 Client::connect("r0", local.clone())?,
@@ -170,6 +174,92 @@ mod zenoh_rows {
             options.steps,
         )?);
         Ok(rows)
+    }
+
+    /// Zenoh's own query round trip in the same run, the floor of the remote step: two
+    /// sessions of the bench process over tcp/127.0.0.1 (as the server's and a client's are),
+    /// a queryable answered from a thread of its own through Zenoh's FIFO channel (as the
+    /// bridge answers), request and answer payloads of the wire's step sizes, queried back to
+    /// back as `Client::step` queries. No ikd between query and answer.
+    fn zenoh_echo(steps: usize) -> anyhow::Result<RemoteRow> {
+        use zenoh::query::{ConsolidationMode, QueryTarget};
+        use zenoh::Wait;
+        const TRANSPORT: &str = "zenoh echo (loopback, no ikd)";
+        progress(format!(
+            "remote: {TRANSPORT}, {steps} round trips back to back"
+        ));
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?
+            .local_addr()?
+            .port();
+        let config = |side: &str| {
+            zenoh::Config::from_json5(&format!(
+                "{{ mode: \"peer\", {side}: {{ endpoints: [\"tcp/127.0.0.1:{port}\"] }}, \
+                 scouting: {{ multicast: {{ enabled: false }} }} }}"
+            ))
+            .map_err(|e| anyhow::anyhow!("the echo's Zenoh configuration: {e}"))
+        };
+        let zenoh_error = |what: &str| {
+            let what = what.to_string();
+            move |e: zenoh::Error| anyhow::anyhow!("{what}: {e}")
+        };
+        let server = zenoh::open(config("listen")?)
+            .wait()
+            .map_err(zenoh_error("opening the echo's session"))?;
+        let queryable = server
+            .declare_queryable("ikd-bench/echo")
+            .wait()
+            .map_err(zenoh_error("declaring the echo"))?;
+        let answer = vec![0u8; std::mem::size_of::<ikd_wire::StepResponse>()];
+        let echo = std::thread::spawn(move || {
+            while let Ok(query) = queryable.recv() {
+                let _ = query.reply(query.key_expr().clone(), answer.clone()).wait();
+            }
+        });
+        let client = zenoh::open(config("connect")?)
+            .wait()
+            .map_err(zenoh_error("opening the echo client's session"))?;
+        let querier = client
+            .declare_querier("ikd-bench/echo")
+            .target(QueryTarget::BestMatching)
+            .consolidation(ConsolidationMode::None)
+            .timeout(Duration::from_secs(5))
+            .wait()
+            .map_err(zenoh_error("declaring the echo's querier"))?;
+        let request = vec![0u8; std::mem::size_of::<ikd_wire::StepRequest>()];
+        let query = || -> bool {
+            let Ok(replies) = querier.get().payload(request.clone()).wait() else {
+                return false;
+            };
+            matches!(
+                replies.recv_timeout(Duration::from_secs(5)),
+                Ok(Some(reply)) if reply.result().is_ok()
+            )
+        };
+        // Until the two sessions have met, then the warm-up.
+        let met = Instant::now() + Duration::from_secs(5);
+        while !query() && Instant::now() < met {}
+        for _ in 0..steps.min(50) {
+            query();
+        }
+        let (mut rtt, mut errors) = (Vec::with_capacity(steps), 0u64);
+        let start = Instant::now();
+        while rtt.len() + (errors as usize) < steps {
+            let sent = Instant::now();
+            match query() {
+                true => rtt.push(sent.elapsed().as_nanos() as u64),
+                false => errors += 1,
+            }
+        }
+        let elapsed = start.elapsed();
+        drop((querier, client, server));
+        let _ = echo.join();
+        Ok(row(
+            TRANSPORT,
+            "back-to-back",
+            (1, "alone"),
+            (rtt, Vec::new(), errors),
+            elapsed,
+        ))
     }
 
     /// The `transport` section of Zenoh's low-latency mode.

@@ -251,7 +251,11 @@ fn remote_targets(remote: &RemoteSection) -> Vec<Target> {
     let zenoh = remote
         .rows
         .iter()
-        .find(|r| r.transport.starts_with("zenoh") && r.pacing == "back-to-back");
+        .find(|r| r.transport == "zenoh (loopback)" && r.pacing == "back-to-back");
+    let echo = remote
+        .rows
+        .iter()
+        .find(|r| r.transport.starts_with("zenoh echo"));
     let paced = |placement: &str, beside: &str| {
         remote.rows.iter().find(|r| {
             r.transport.starts_with("iceoryx2")
@@ -277,7 +281,16 @@ fn remote_targets(remote: &RemoteSection) -> Vec<Target> {
         target(
             "Remote step round trip over Zenoh on loopback, p50",
             "≤ 150 µs",
-            zenoh.map(|r| (us(r.rtt.p50_ns), r.rtt.p50_ns <= 150_000)),
+            zenoh.map(|r| {
+                let floor = echo.map_or(String::new(), |e| {
+                    let ratio = r.rtt.p50_ns as f64 / e.rtt.p50_ns.max(1) as f64;
+                    format!("; Zenoh's own echo {}, {ratio:.2}×", us(e.rtt.p50_ns))
+                });
+                (
+                    format!("{}{floor}", us(r.rtt.p50_ns)),
+                    r.rtt.p50_ns <= 150_000,
+                )
+            }),
         ),
         target(
             "Local 1 kHz round trip p99, alone → beside a remote client flat out (shared)",
