@@ -260,15 +260,17 @@ mod tests {
     }
 
     /// Where the step is ill conditioned (a square Jacobian with a zeroed column, no damping
-    /// left after the fade) the normal equations decline and the SVD decides.
+    /// left after the fade) or the Jacobian is not finite, the normal equations decline and
+    /// the SVD decides.
     #[test]
     fn an_ill_conditioned_step_is_left_to_the_svd() {
         let solver = test_solver("irb2000", Task::full_base());
         let settings = region_dls(0.05, 0.05);
         let mut ws = solver.pose_workspace();
-        ws.accepted[..6].copy_from_slice(&[0.1, 0.2, -0.3, 0.4, 0.5, 0.6]);
+        let q = [0.1, 0.2, -0.3, 0.4, 0.5, 0.6];
+        ws.accepted[..6].copy_from_slice(&q);
         let input = StepInput {
-            q: &ws.accepted[..6],
+            q: &q,
             dx: &[0.0; 6],
             dt: 1.0,
         };
@@ -278,5 +280,20 @@ mod tests {
         ws.step.task_jacobian.col_as_slice_mut(2).fill(0.0);
         assert!(solver.step_by_normal_equations(&mut ws, &settings, 1.0));
         assert!(!solver.step_by_normal_equations(&mut ws, &settings, 0.0));
+        // Nor does it take a non-finite Jacobian: the SVD path refuses it as an overflow.
+        // An infinite entry of a one-row task passes the σ̂ certificate (an infinite pivot);
+        // the conditioning certificate (trace / 1e8 = ∞) refuses it.
+        let one_row = test_solver(
+            "irb2000",
+            Task::new(vec![ikd_model::Component::parse("lin x base").unwrap()]).unwrap(),
+        );
+        for solver in [&solver, &one_row] {
+            let mut ws = solver.pose_workspace();
+            for bad in [f64::INFINITY, f64::NAN] {
+                solver.evaluate(&mut ws.step, &input);
+                ws.step.task_jacobian.col_as_slice_mut(1)[0] = bad;
+                assert!(!solver.step_by_normal_equations(&mut ws, &settings, 1.0));
+            }
+        }
     }
 }
