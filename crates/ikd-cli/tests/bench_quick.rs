@@ -423,6 +423,7 @@ fn remote_section_steps_over_zenoh_beside_local_or_says_why_not() {
                 .collect();
             let expected = [
                 ("zenoh (loopback)", "back-to-back", "alone"),
+                ("zenoh echo (loopback, no ikd)", "back-to-back", "alone"),
                 ("iceoryx2 (local)", "back-to-back", "alone"),
                 ("zenoh (loopback)", "flat out", "alone"),
                 ("iceoryx2 (local)", "1000 Hz", "alone"),
@@ -448,7 +449,11 @@ fn remote_section_steps_over_zenoh_beside_local_or_says_why_not() {
                 assert_eq!(r["errors"], 0, "{r}");
                 let median = positive(&r["rtt"], "p50_ns");
                 assert!(positive(&r["rtt"], "p99_ns") >= median, "{r}");
-                positive(&r["solve"], "p50_ns");
+                // Zenoh's own echo solves nothing; every other row's steps are solved.
+                match r["transport"].as_str().unwrap().starts_with("zenoh echo") {
+                    true => assert_eq!(r["solve"]["count"], 0, "{r}"),
+                    false => _ = positive(&r["solve"], "p50_ns"),
+                }
                 assert!(r["steps_per_s"].as_f64().unwrap() > 0.0, "{r}");
             }
             let md = std::fs::read_to_string(out.0.join("results.md")).unwrap();
