@@ -24,6 +24,8 @@ mod report;
 mod settings;
 mod solver;
 mod svd;
+#[cfg(test)]
+mod test_support;
 
 pub use error::SolveError;
 pub use limits::{JointLimit, JointLimits};

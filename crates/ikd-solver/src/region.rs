@@ -99,36 +99,19 @@ pub fn weight(sigma_hat: f64, epsilon: f64, w_min: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::tr400_settings;
     use crate::SigmaHat;
-
-    /// The TR400 profile's settings: WDLS, region damping and weighting on row 3.
-    fn tr400_like() -> StepSettings {
-        let mut variable = [false; MAX_TASK_ROWS];
-        variable[3] = true;
-        StepSettings {
-            mode: Mode::Wdls,
-            lambda: LambdaRule::Region { lambda_max: 0.15 },
-            weights: WeightRule::Region {
-                w_min: 0.01,
-                variable,
-            },
-            epsilon: 0.2,
-            sigma_hat: SigmaHat::AbsCosJoint(4),
-            rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
-            redundancy: crate::Redundancy::NONE,
-        }
-    }
 
     #[test]
     fn outside_the_region_nothing_is_damped_or_weighted() {
-        let p = Policy::choose(&tr400_like(), 0.5, 5);
+        let p = Policy::choose(&tr400_settings(), 0.5, 5);
         assert_eq!((p.lambda, p.reweighted, p.in_region), (0.0, false, false));
         assert_eq!(p.weights, [1.0; MAX_TASK_ROWS]);
     }
 
     #[test]
     fn at_the_singularity_damping_and_weight_reach_their_extremes() {
-        let p = Policy::choose(&tr400_like(), 0.0, 5);
+        let p = Policy::choose(&tr400_settings(), 0.0, 5);
         assert!((p.lambda - 0.15).abs() < 1e-15 && p.reweighted && p.in_region);
         assert!((p.weights[3] - 0.01).abs() < 1e-15);
         assert_eq!(p.weights[..3], [1.0; 3]);
@@ -136,7 +119,7 @@ mod tests {
 
     #[test]
     fn sigma_hat_follows_the_estimator() {
-        let s = tr400_like();
+        let s = tr400_settings();
         let q = [0.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_3];
         let structural = s
             .sigma_hat

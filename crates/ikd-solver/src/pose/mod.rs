@@ -624,40 +624,10 @@ fn request_words<'a>(target: &'a Pose, seed: Option<&'a [f64]>) -> impl Iterator
         .map(|x| x.to_bits())
 }
 
-/// A solver for the chain of `robots/<robot>/<robot>.urdf` (root to last link) and `task`, for
-/// the unit tests of pose IK's modules (the profiles' crate depends on this one).
-#[cfg(test)]
-fn test_solver(robot: &str, task: ikd_model::Task) -> Solver {
-    let path = format!(
-        "{}/../../robots/{robot}/{robot}.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let chain = ikd_model::load_chain(std::path::Path::new(&path), &Default::default()).unwrap();
-    let limits = JointLimits::from_chain(&chain);
-    Solver::new(chain, task, limits).unwrap()
-}
-
-/// The TR400 profile's five-component task (the profiles' crate cannot be loaded here).
-#[cfg(test)]
-fn tr400_task() -> ikd_model::Task {
-    let components = [
-        "lin x base",
-        "lin y base",
-        "lin z base",
-        "ang y tool",
-        "ang z tool",
-    ];
-    ikd_model::Task::new(
-        components
-            .map(|c| ikd_model::Component::parse(c).unwrap())
-            .into(),
-    )
-    .unwrap()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::test_solver;
 
     #[test]
     fn restarts_keep_their_margin_from_the_bounds() {

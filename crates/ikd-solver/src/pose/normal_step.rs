@@ -107,8 +107,8 @@ impl Solver {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{test_solver, tr400_task};
     use super::*;
+    use crate::test_support::{test_solver, tr400_settings, tr400_task};
     use crate::{LambdaRule, Mode, Posture, Redundancy, StepInput, WeightRule};
     use ikd_model::Task;
     use std::f64::consts::PI;
@@ -140,8 +140,8 @@ mod tests {
     /// Over random joint positions (some pushed towards `singular`, the joint whose zero is
     /// a singularity) and errors, wherever the normal equations are taken their δq (task and
     /// null-space parts) equals the exact SVD form's for the same faded policy; and they are
-    /// taken both inside and outside the singular region. Returns how often they were taken.
-    fn compare(solver: &Solver, settings: &StepSettings, singular: Option<usize>) -> (u32, u32) {
+    /// taken often both inside and outside the singular region.
+    fn compare(solver: &Solver, settings: &StepSettings, singular: Option<usize>) {
         let (m, n) = (solver.rows(), solver.joints());
         let mut ws = solver.pose_workspace();
         let mut random = Lcg(7);
@@ -201,17 +201,16 @@ mod tests {
                 }
             }
         }
-        (inside, outside)
+        assert!(
+            inside > 20 && outside > 100,
+            "{inside} inside, {outside} outside"
+        );
     }
 
     #[test]
     fn the_normal_equations_give_the_svd_forms_step_on_a_six_joint_arm() {
         let solver = test_solver("irb2000", Task::full_base());
-        let (inside, outside) = compare(&solver, &region_dls(0.05, 0.05), Some(4));
-        assert!(
-            inside > 20 && outside > 100,
-            "{inside} inside, {outside} outside"
-        );
+        compare(&solver, &region_dls(0.05, 0.05), Some(4));
     }
 
     #[test]
@@ -228,35 +227,13 @@ mod tests {
                 gain: 1.0,
             }),
         };
-        let (inside, outside) = compare(&solver, &settings, Some(3));
-        assert!(
-            inside > 20 && outside > 100,
-            "{inside} inside, {outside} outside"
-        );
+        compare(&solver, &settings, Some(3));
     }
 
     #[test]
     fn the_normal_equations_give_the_svd_forms_step_with_a_structural_estimate_and_weights() {
         let solver = test_solver("tr400", tr400_task());
-        let mut variable = [false; MAX_TASK_ROWS];
-        variable[3] = true;
-        let settings = StepSettings {
-            mode: Mode::Wdls,
-            lambda: LambdaRule::Region { lambda_max: 0.15 },
-            weights: WeightRule::Region {
-                w_min: 0.01,
-                variable,
-            },
-            epsilon: 0.2,
-            sigma_hat: SigmaHat::AbsCosJoint(4),
-            rank_tolerance: StepSettings::DEFAULT_RANK_TOLERANCE,
-            redundancy: Redundancy::NONE,
-        };
-        let (inside, outside) = compare(&solver, &settings, Some(4));
-        assert!(
-            inside > 20 && outside > 100,
-            "{inside} inside, {outside} outside"
-        );
+        compare(&solver, &tr400_settings(), Some(4));
     }
 
     /// Where the step is ill conditioned (a square Jacobian with a zeroed column, no damping

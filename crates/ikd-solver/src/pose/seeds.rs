@@ -193,9 +193,8 @@ fn task_metric(task: &Task, target: &Pose) -> TaskMetric {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_solver as solver;
-    use super::super::tr400_task;
     use super::*;
+    use crate::test_support::{test_solver as solver, tr400_task};
 
     /// The distance by another road: rotation matrices, `Pose::error_to`'s θ a scaled to the
     /// chord 2 sin(θ/2) a, projected by `Task::project_twist` at the target's rotation.
