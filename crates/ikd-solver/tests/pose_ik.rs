@@ -245,10 +245,8 @@ fn joints_on_their_bounds_do_not_freeze_the_arm() {
     );
 }
 
-/// The TR400's wrist is singular at cos q5 = 0: targets on the far side of it from the seed
-/// and targets exactly on it are reached without a restart.
-#[test]
-fn iterations_cross_and_reach_singular_configurations() {
+/// The TR400 reaches the tip pose of each q by its first attempt (no restart), from `seed`.
+fn tr400_reaches_without_a_restart(qs: &[[f64; 5]], seed: Option<&[f64]>) {
     let robot = profile("tr400");
     let solver = robot.solver();
     let mut ws = solver.pose_workspace();
@@ -256,14 +254,20 @@ fn iterations_cross_and_reach_singular_configurations() {
         max_restarts: 0,
         ..GENEROUS
     };
-    for q5 in [1.2, 1.4, PI / 2.0, 1.7, 1.9] {
-        let q = [0.2, 0.3, -0.2, 0.1, q5];
-        let seed = [0.0, 0.0, 0.0, 0.0, 0.6];
-        let target = fk(solver, &q);
-        let report = solve(&robot, &mut ws, &target, Some(&seed), options);
-        assert!(report.converged(), "q5 = {q5}: {report:?}");
+    for q in qs {
+        let target = fk(solver, q);
+        let report = solve(&robot, &mut ws, &target, seed, options);
+        assert!(report.converged(), "q = {q:?}: {report:?}");
         check_solution(&robot, &target, &report, options.tolerance);
     }
+}
+
+/// The TR400's wrist is singular at cos q5 = 0: targets on the far side of it from the seed
+/// and targets exactly on it are reached without a restart.
+#[test]
+fn iterations_cross_and_reach_singular_configurations() {
+    let qs = [1.2, 1.4, PI / 2.0, 1.7, 1.9].map(|q5| [0.2, 0.3, -0.2, 0.1, q5]);
+    tr400_reaches_without_a_restart(&qs, Some(&[0.0, 0.0, 0.0, 0.0, 0.6]));
 }
 
 /// Deep inside the TR400's singular region (|cos q5| < 0.07) its profile gives the
@@ -272,24 +276,13 @@ fn iterations_cross_and_reach_singular_configurations() {
 /// full weight, each attempt stalled with the rotation 4e-3 to 4e-2 rad off and was abandoned.
 #[test]
 fn a_weighted_row_converges_near_the_target_inside_the_singular_region() {
-    let robot = profile("tr400");
-    let solver = robot.solver();
-    let mut ws = solver.pose_workspace();
-    let options = PoseOptions {
-        max_restarts: 0,
-        ..GENEROUS
-    };
-    for q in [
+    let qs = [
         [-0.2540, 0.9850, -0.8564, 1.5320, 1.5154],
         [0.3789, -0.1923, -0.3362, -0.5523, -1.5297],
         [-0.8173, 0.3832, -0.2764, 1.2628, 1.5074],
         [0.1242, 0.9194, 0.8512, -1.9336, 1.5880],
-    ] {
-        let target = fk(solver, &q);
-        let report = solve(&robot, &mut ws, &target, None, options);
-        assert!(report.converged(), "q = {q:?}: {report:?}");
-        check_solution(&robot, &target, &report, options.tolerance);
-    }
+    ];
+    tr400_reaches_without_a_restart(&qs, None);
 }
 
 #[test]

@@ -5,7 +5,9 @@
 //! Two things have to be known without the SVD. σ̂: an exact σ̂ (the smallest singular value of
 //! W₀JD) is certified at or above ε when W₀JD (W₀JD)ᵀ − ε²I has a Cholesky factorisation, and
 //! then λ and W are the outside ones whatever its value; below ε its value sets λ and W, and
-//! the SVD computes it. A structural σ̂ (|cos qⱼ|) needs no decomposition. And the
+//! it is the square root of the Gram matrix's smallest eigenvalue
+//! ([`NormalEquations::smallest_eigenvalue`](crate::normal::NormalEquations::smallest_eigenvalue)).
+//! A structural σ̂ (|cos qⱼ|) needs no decomposition. And the
 //! conditioning: the normal equations square the condition number, so they are used only
 //! where the smallest eigenvalue of Ã Ãᵀ + λ²I is certified above its trace over
 //! [`NORMAL_CONDITION_LIMIT`] (implied by the certificate of σ̂ ≥ ε, or by another shifted
