@@ -192,11 +192,8 @@ mod zenoh_rows {
             .local_addr()?
             .port();
         let config = |side: &str| {
-            zenoh::Config::from_json5(&format!(
-                "{{ mode: \"peer\", {side}: {{ endpoints: [\"tcp/127.0.0.1:{port}\"] }}, \
-                 scouting: {{ multicast: {{ enabled: false }} }} }}"
-            ))
-            .map_err(|e| anyhow::anyhow!("the echo's Zenoh configuration: {e}"))
+            zenoh::Config::from_json5(&peer_config(side, port, ""))
+                .map_err(|e| anyhow::anyhow!("the echo's Zenoh configuration: {e}"))
         };
         let zenoh_error = |what: &str| {
             let what = what.to_string();
@@ -279,12 +276,7 @@ mod zenoh_rows {
         let port = std::net::TcpListener::bind("127.0.0.1:0")?
             .local_addr()?
             .port();
-        let peer = |side: &str| {
-            format!(
-                "{{ mode: \"peer\", {side}: {{ endpoints: [\"tcp/127.0.0.1:{port}\"] }}, {extra} \
-                 scouting: {{ multicast: {{ enabled: false }} }} }}"
-            )
-        };
+        let peer = |side: &str| peer_config(side, port, extra);
         let server_config = launcher.work_dir.join(format!("{label}.json5"));
         std::fs::write(&server_config, peer("listen"))?;
         let served = Served::start_with(
@@ -312,6 +304,15 @@ mod zenoh_rows {
                 config_file: client_config,
             },
         ))
+    }
+
+    /// The configuration of a Zenoh peer on loopback that `side`s ("listen" or "connect")
+    /// `port`, multicast scouting off, with the settings `extra` adds.
+    fn peer_config(side: &str, port: u16, extra: &str) -> String {
+        format!(
+            "{{ mode: \"peer\", {side}: {{ endpoints: [\"tcp/127.0.0.1:{port}\"] }}, {extra} \
+             scouting: {{ multicast: {{ enabled: false }} }} }}"
+        )
     }
 
     /// How the bench's remote clients reach a server: in process, or as an `ikd` process.
