@@ -7,9 +7,11 @@
 //! and then B = P Σ with P's columns orthonormal, so G = P Σ Qᵀ. From an unrelated start that
 //! takes 5–7 sweeps at these sizes; but the Q of the previous control step already nearly
 //! orthogonalises the columns of the current G (the singular vectors move by O(h) per step of
-//! length h), and extrapolating it by the last step's rotation leaves O(h²): the warm start
+//! length h), and repeating the last step's rotations on it leaves O(h²): the warm start
 //! then converges quadratically in two sweeps, the second of which is predicted to leave the
-//! columns orthogonal, so that no third sweep is needed to confirm it.
+//! columns orthogonal, so that no third sweep is needed to confirm it. Q changes by Givens
+//! rotations only, each orthogonal to rounding, and one Björck step every few solves holds
+//! the drift that their roundings add up to.
 //!
 //! The rotations keep what makes one-sided Jacobi accurate: every column keeps a small
 //! *relative* rounding error, the convergence test is a relative orthogonality test on
@@ -40,6 +42,15 @@ use faer::{Col, Mat, MatRef};
 const MAX_SHORT: usize = crate::MAX_TASK_ROWS;
 /// Most pairs of columns in one round of a sweep (pairs that share no column).
 const MAX_ROUND: usize = MAX_SHORT / 2;
+/// The pairs of a sweep's rounds, padding included.
+const PAIRS: usize = MAX_SHORT * MAX_ROUND;
+
+/// Q is re-orthogonalised ([`Kernel::reorthogonalize_q`]) once in this many solves. Between
+/// two it changes by Givens rotations only, each orthogonal to rounding, whose roundings add
+/// up: re-orthogonalised every 4th solve, U and V stay orthonormal to 11–17.5 ε over
+/// `svd_warm`'s long runs (every solve: 5–10 ε, every 8th: 17–23.5 ε), and a Björck step,
+/// a tenth of the kernel's time, is paid once in four solves.
+const REORTHOGONALIZE_EVERY: u32 = 4;
 
 /// A sweep is predicted to have converged ([`Kernel::sweep_until_orthogonal`]) when the
 /// squared bound on the coupling it left is below this fraction of the squared tolerance:
@@ -66,15 +77,12 @@ const NEGLIGIBLE: f64 = f64::EPSILON;
 /// scaled by the power of two that brings its largest entry into [½, 1), exactly.
 const UNSCALED: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
 
-/// The last step's rotation R = Q_{k−1}ᵀ Q_k is repeated only if it came from a smooth step: the
-/// solve that produced Q_k took at most this many sweeps (quadratic convergence from a start
-/// off by ≲ 1e-2; a jump to a new configuration takes 4–6, and its R says nothing about the
-/// next step)...
+/// The last solve's rotations are repeated ([`Kernel::extrapolate`]) only if it was a smooth
+/// step: it took at most this many sweeps (quadratic convergence from a start off by ≲ 1e-2;
+/// a jump to a new configuration takes 4–6, and its rotations say nothing about the next
+/// step), and its sort moved no column (two singular values crossed: that permutation does
+/// not repeat either).
 const SMOOTH_SWEEPS: u32 = 3;
-
-/// ... and R has no diagonal entry below this (two singular values crossed and the sort
-/// swapped their vectors: that permutation does not repeat either).
-const SMOOTH_STEP: f64 = 0.5;
 
 /// How a [`Jacobi::solve`] ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -220,13 +228,15 @@ pub(crate) struct Kernel<const L: usize> {
     g: [[f64; L]; MAX_SHORT],
     /// B = G Q, rotated to orthogonal columns, normalised to P at the end.
     b: [[f64; L]; MAX_SHORT],
-    /// Q, the orthogonal accumulator (the warm start on entry, the new vectors on exit), is
-    /// `qs[current]`; `qs[1 − current]` holds the Q of the solve before when `has_previous`.
-    /// Two buffers, so that the extrapolation writes its result over the older one and flips
-    /// `current` instead of copying matrices around.
-    qs: [Columns; 2],
-    current: usize,
-    has_previous: bool,
+    /// Q, the orthogonal accumulator (the warm start on entry, the new vectors on exit).
+    q: Columns,
+    /// tan θ of each pair's rotation over the last solve, the extrapolation's and the sweeps'
+    /// summed (in the order of `rounds`), for [`Kernel::extrapolate`] to repeat; valid when
+    /// `smooth`.
+    turned: [f64; PAIRS],
+    smooth: bool,
+    /// Solves since Q was last re-orthogonalised ([`REORTHOGONALIZE_EVERY`]).
+    since_reorthogonalized: u32,
     /// Sweeps of the last solve.
     last_sweeps: u32,
     /// Whether `g` holds the last input as it was (not scaled), to compare the next one with.
@@ -296,9 +306,10 @@ impl<const L: usize> Kernel<L> {
             k,
             g: [[0.0; L]; MAX_SHORT],
             b: [[0.0; L]; MAX_SHORT],
-            qs: [q, q],
-            current: 0,
-            has_previous: false,
+            q,
+            turned: [0.0; PAIRS],
+            smooth: false,
+            since_reorthogonalized: 0,
             last_sweeps: 0,
             loaded: false,
             norms: [0.0; MAX_SHORT],
@@ -309,34 +320,28 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
-    fn q(&self) -> &Columns {
-        &self.qs[self.current]
-    }
-
-    fn q_mut(&mut self) -> &mut Columns {
-        &mut self.qs[self.current]
-    }
-
     fn seed(&mut self, u: MatRef<'_, f64>, v: MatRef<'_, f64>) {
         let small = if self.transposed { u } else { v };
         let k = self.k;
-        for (j, column) in self.q_mut().iter_mut().enumerate().take(k) {
+        for (j, column) in self.q.iter_mut().enumerate().take(k) {
             for (i, x) in column.iter_mut().enumerate().take(k) {
                 *x = small[(i, j)];
             }
         }
-        self.has_previous = false;
+        self.smooth = false;
+        self.since_reorthogonalized = 0;
     }
 
     fn seed_identity(&mut self) {
         let k = self.k;
-        for (j, column) in self.q_mut().iter_mut().enumerate() {
+        for (j, column) in self.q.iter_mut().enumerate() {
             *column = [0.0; MAX_SHORT];
             if j < k {
                 column[j] = 1.0;
             }
         }
-        self.has_previous = false;
+        self.smooth = false;
+        self.since_reorthogonalized = 0;
     }
 
     /// The columns of Q (`of_q`) or of P.
@@ -344,7 +349,7 @@ impl<const L: usize> Kernel<L> {
     fn columns(&self, of_q: bool) -> FlatColumns<'_> {
         match of_q {
             true => FlatColumns {
-                data: self.q().as_flattened(),
+                data: self.q.as_flattened(),
                 stride: MAX_SHORT,
                 len: self.k,
             },
@@ -365,7 +370,7 @@ impl<const L: usize> Kernel<L> {
             L,
         );
         let q = MatRef::from_column_major_slice_with_stride(
-            self.q().as_flattened(),
+            self.q.as_flattened(),
             self.k,
             self.k,
             MAX_SHORT,
@@ -384,7 +389,7 @@ impl<const L: usize> Kernel<L> {
         for (j, b) in self.b.iter().enumerate().take(self.k) {
             p.col_as_slice_mut(j).copy_from_slice(&b[..self.rows]);
         }
-        for (j, column) in self.q().iter().enumerate().take(self.k) {
+        for (j, column) in self.q.iter().enumerate().take(self.k) {
             q.col_as_slice_mut(j).copy_from_slice(&column[..self.k]);
         }
         for (j, sigma) in self.norms.iter().enumerate().take(self.k) {
@@ -495,17 +500,21 @@ impl<const L: usize> Kernel<L> {
         // Squared: compared with ‖bⱼ‖², identically in the sweeps and below.
         let negligible = NEGLIGIBLE * NEGLIGIBLE * self.rows as f64 * frobenius;
         self.extrapolate::<FMA>();
-        // Rotations and the extrapolation round: a Q carried over thousands of steps would
-        // drift away from orthogonal (and B = G Q away from G's singular values) without this.
-        self.reorthogonalize_q::<FMA>();
-        for (b, q) in self.b.iter_mut().zip(&self.qs[self.current]).take(k) {
+        // Every rotation rounds: a Q carried over thousands of steps would drift away from
+        // orthogonal (and B = G Q away from G's singular values) without this.
+        self.since_reorthogonalized += 1;
+        if self.since_reorthogonalized >= REORTHOGONALIZE_EVERY {
+            self.since_reorthogonalized = 0;
+            self.reorthogonalize_q::<FMA>();
+        }
+        for (b, q) in self.b.iter_mut().zip(&self.q).take(k) {
             *b = [0.0; L];
             for (g, qij) in self.g.iter().zip(q).take(k) {
                 axpy::<FMA, L>(*qij, g, b);
             }
         }
         let Some(sweeps) = self.sweep_until_orthogonal::<FMA>(max_sweeps, negligible) else {
-            self.has_previous = false;
+            self.smooth = false;
             return Outcome::Unconverged;
         };
         self.last_sweeps = sweeps;
@@ -527,42 +536,32 @@ impl<const L: usize> Kernel<L> {
         Outcome::Converged(sweeps)
     }
 
-    /// Replaces the warm start Q_k by Q_k R with R = Q_{k−1}ᵀ Q_k, the rotation of the last
-    /// step applied once more: along a smooth path the singular vectors turn at a nearly
-    /// constant rate, so this start is off by O(h²) instead of O(h) and saves a sweep. Not
-    /// after a cold start (no Q_{k−1}), nor after a jump ([`SMOOTH_SWEEPS`]) or a swap
-    /// ([`SMOOTH_STEP`]).
+    /// Repeats the last solve's rotations on Q, pair by pair in the sweeps' order, each
+    /// pair's angles summed: along a smooth path the singular vectors turn at a nearly constant
+    /// rate, so this start is off by O(h²) instead of O(h) and saves a sweep. Givens rotations
+    /// only, so Q stays orthogonal to rounding. Not after a cold start, a jump
+    /// ([`SMOOTH_SWEEPS`]) or a reordering of the singular values (`sort_descending`).
     #[inline(always)]
     fn extrapolate<const FMA: bool>(&mut self) {
-        let k = self.k;
-        let (first, second) = self.qs.split_at_mut(1);
-        let (current, older) = if self.current == 0 {
-            (&first[0], &mut second[0])
-        } else {
-            (&second[0], &mut first[0])
-        };
-        if self.has_previous && self.last_sweeps <= SMOOTH_SWEEPS {
-            let mut rotation: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
-            for (r, q) in rotation.iter_mut().zip(current).take(k) {
-                for (rij, p) in r.iter_mut().zip(older.iter()).take(k) {
-                    *rij = dot::<FMA, MAX_SHORT>(p, q);
-                }
-            }
-            if (0..k).all(|j| rotation[j][j] >= SMOOTH_STEP) {
-                // Q_k R over Q_{k−1}, which becomes the warm start; Q_k the previous.
-                for (q, r) in older.iter_mut().zip(&rotation).take(k) {
-                    *q = [0.0; MAX_SHORT];
-                    for (c, rij) in current.iter().zip(r).take(k) {
-                        axpy::<FMA, MAX_SHORT>(*rij, c, q);
-                    }
-                }
-                self.current = 1 - self.current;
-                return;
-            }
+        if !(self.smooth && self.last_sweeps <= SMOOTH_SWEEPS) {
+            self.turned = [0.0; PAIRS];
+            self.smooth = true;
+            return;
         }
-        // No extrapolation: Q_k stays the warm start and becomes the previous too.
-        *older = *current;
-        self.has_previous = true;
+        let pairs = self.rounds.as_flattened();
+        for (&t, &(i, j)) in self
+            .turned
+            .iter()
+            .zip(pairs)
+            .take(self.round_count * MAX_ROUND)
+        {
+            if t == 0.0 {
+                continue;
+            }
+            let c = cosine_of_tangent::<FMA>(t);
+            let (qi, qj) = pair_mut(&mut self.q, i, j);
+            rotate::<FMA, MAX_SHORT>(qi, qj, c, c * t);
+        }
     }
 
     /// One Björck (Newton–Schulz) step on Q: with QᵀQ = I + E, Q ← Q (I − E/2) has
@@ -574,7 +573,7 @@ impl<const L: usize> Kernel<L> {
     /// Eⱼⱼ = −1 and stays zero, and adds nothing to the others.
     #[inline(always)]
     fn reorthogonalize_q<const FMA: bool>(&mut self) {
-        let q = &mut self.qs[self.current];
+        let q = &mut self.q;
         let mut e: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
         for j in 0..MAX_SHORT {
             for i in 0..=j {
@@ -634,7 +633,7 @@ impl<const L: usize> Kernel<L> {
             let mut rotated = false;
             // The largest γ²/(αβ) and tan²θ of the pairs rotated, for the prediction below.
             let (mut coupling, mut turn) = (0.0f64, 0.0f64);
-            for round in &self.rounds[..self.round_count] {
+            for (r, round) in self.rounds[..self.round_count].iter().enumerate() {
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
                     *gamma = dot::<FMA, L>(&self.b[i], &self.b[j]);
@@ -652,11 +651,15 @@ impl<const L: usize> Kernel<L> {
                         turn = turn.max(t * t);
                     }
                 }
-                for ((angle, &gamma), &(i, j)) in angles.iter().zip(&gammas).zip(round) {
+                let turned = &mut self.turned[r * MAX_ROUND..][..MAX_ROUND];
+                for (((angle, &gamma), &(i, j)), sum) in
+                    angles.iter().zip(&gammas).zip(round).zip(turned)
+                {
                     let Some((t, c)) = *angle else { continue };
+                    *sum += t;
                     let (bi, bj) = pair_mut(&mut self.b, i, j);
                     rotate::<FMA, L>(bi, bj, c, c * t);
-                    let (qi, qj) = pair_mut(&mut self.qs[self.current], i, j);
+                    let (qi, qj) = pair_mut(&mut self.q, i, j);
                     rotate::<FMA, MAX_SHORT>(qi, qj, c, c * t);
                     self.norms[i] -= t * gamma;
                     self.norms[j] += t * gamma;
@@ -699,7 +702,8 @@ impl<const L: usize> Kernel<L> {
             if best != j {
                 self.norms.swap(j, best);
                 self.b.swap(j, best);
-                self.qs[self.current].swap(j, best);
+                self.q.swap(j, best);
+                self.smooth = false;
             }
         }
     }
@@ -759,6 +763,19 @@ fn rotation<const FMA: bool>(d: f64, gamma: f64) -> (f64, f64) {
         let r = (d * d + 4.0 * gamma * gamma).sqrt();
         let w = d.abs() + r;
         (2.0 * gamma * 1f64.copysign(d) / w, (w / (2.0 * r)).sqrt())
+    }
+}
+
+/// cos θ = 1/√(1 + t²) of a rotation with tan θ = t: for |t| below [`SMALL_ANGLE`] its series
+/// 1 − t²/2 + 3t⁴/8 (first omitted term 5t⁶/16, below 2·10⁻¹⁷ there), so that c²(1 + t²) = 1
+/// to rounding either way.
+#[inline(always)]
+fn cosine_of_tangent<const FMA: bool>(t: f64) -> f64 {
+    let x = t * t;
+    if t.abs() < SMALL_ANGLE {
+        mul_add::<FMA>(x, mul_add::<FMA>(x, 0.375, -0.5), 1.0)
+    } else {
+        1.0 / (1.0 + x).sqrt()
     }
 }
 

@@ -821,9 +821,8 @@ fn orthonormality_defect(x: MatRef<'_, f64>) -> f64 {
 }
 
 /// The warm start carries Q from one decomposition to the next, and rounding moves QᵀQ away
-/// from I a little in every solve: measured without re-orthonormalisation, ~0.06 ε per step
-/// along a trajectory (and geometrically, ×2.4 per step, once Q is extrapolated from the last
-/// two steps), so 10⁻¹⁴ is reached within ~1,000 steps. Over 10⁵ steps of the robots' paths,
+/// from I a little in every solve: the kernel re-orthonormalises it once in a few solves
+/// (measured here: 11–17.5 ε at worst with every 4th, 17–23.5 ε with every 8th). Over 10⁵ steps of the robots' paths,
 /// through singularities, dwells at them and a few jumps, U and V must stay orthonormal to
 /// `FACTOR_TOLERANCE` at every step, and σ must equal faer's wherever it is compared: the
 /// kernel's re-orthonormalisation has to hold the drift for good, not just for the length of
