@@ -98,9 +98,9 @@ pub(crate) enum Outcome {
 /// Boxed: the kernels hold their arrays inline (up to ~2.5 kB).
 #[derive(Debug, Clone)]
 pub(crate) enum Jacobi {
-    Six(Box<Kernel<6>>),
-    Eight(Box<Kernel<8>>),
-    Sixteen(Box<Kernel<16>>),
+    Six(Box<Kernel<6, 12>>),
+    Eight(Box<Kernel<8, 14>>),
+    Sixteen(Box<Kernel<16, 22>>),
 }
 
 /// Runs the same call on whichever kernel `$jacobi` holds.
@@ -216,9 +216,11 @@ impl<'a> FlatColumns<'a> {
 }
 
 /// The Jacobi SVD with the long side padded to `L` (even; rows beyond the real L are zero,
-/// and rotations keep them zero). Column j of B is `b[j]`, of Q `qs[current][j]`.
+/// and rotations keep them zero). Column j of B and column j of Q are stored one after the
+/// other, `columns[j]`, W = L + `MAX_SHORT` entries: a rotation turns both in one pass (three
+/// 4-wide registers at L = 6, where separately each took a 4-wide and a 2-wide one).
 #[derive(Debug, Clone)]
-pub(crate) struct Kernel<const L: usize> {
+pub(crate) struct Kernel<const L: usize, const W: usize> {
     /// m ≤ n: G = Aᵀ, so that U = Q and V = P; otherwise G = A, U = P and V = Q.
     transposed: bool,
     /// The real L and k.
@@ -226,10 +228,10 @@ pub(crate) struct Kernel<const L: usize> {
     k: usize,
     /// G, scaled by a power of two.
     g: [[f64; L]; MAX_SHORT],
-    /// B = G Q, rotated to orthogonal columns, normalised to P at the end.
-    b: [[f64; L]; MAX_SHORT],
-    /// Q, the orthogonal accumulator (the warm start on entry, the new vectors on exit).
-    q: Columns,
+    /// Column j: bⱼ, then qⱼ ([`b`], [`q`] and their `_mut`). B = G Q, rotated to orthogonal
+    /// columns, normalised to P at the end; Q the orthogonal accumulator (the warm start on
+    /// entry, the new vectors on exit).
+    columns: [[f64; W]; MAX_SHORT],
     /// tan θ of each pair's rotation over the last solve, the extrapolation's and the sweeps'
     /// summed (in the order of `rounds`), for [`Kernel::extrapolate`] to repeat; valid when
     /// `smooth`.
@@ -291,13 +293,14 @@ impl Build {
 /// k ≤ 6 columns of k ≤ 6 (zero-padded) entries.
 type Columns = [[f64; MAX_SHORT]; MAX_SHORT];
 
-impl<const L: usize> Kernel<L> {
+impl<const L: usize, const W: usize> Kernel<L, W> {
     fn new(rows: usize, cols: usize) -> Self {
         const { assert!(L.is_multiple_of(2), "the kernel's loops run on whole pairs") };
+        const { assert!(W == L + MAX_SHORT, "a column holds bⱼ and then qⱼ") };
         let k = rows.min(cols);
-        let mut q = [[0.0; MAX_SHORT]; MAX_SHORT];
-        for (j, column) in q.iter_mut().enumerate().take(k) {
-            column[j] = 1.0;
+        let mut columns = [[0.0; W]; MAX_SHORT];
+        for (j, column) in columns.iter_mut().enumerate().take(k) {
+            column[L + j] = 1.0;
         }
         let (rounds, round_count) = round_robin(k);
         Self {
@@ -305,8 +308,7 @@ impl<const L: usize> Kernel<L> {
             rows: rows.max(cols),
             k,
             g: [[0.0; L]; MAX_SHORT],
-            b: [[0.0; L]; MAX_SHORT],
-            q,
+            columns,
             turned: [0.0; PAIRS],
             smooth: false,
             since_reorthogonalized: 0,
@@ -320,11 +322,36 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
+    /// bⱼ of a column.
+    #[inline(always)]
+    fn b(column: &[f64; W]) -> &[f64; L] {
+        column.first_chunk().expect("W = L + MAX_SHORT")
+    }
+    #[inline(always)]
+    fn b_mut(column: &mut [f64; W]) -> &mut [f64; L] {
+        column.first_chunk_mut().expect("W = L + MAX_SHORT")
+    }
+    /// qⱼ of a column.
+    #[inline(always)]
+    fn q(column: &[f64; W]) -> &[f64; MAX_SHORT] {
+        column.last_chunk().expect("W = L + MAX_SHORT")
+    }
+    #[inline(always)]
+    fn q_mut(column: &mut [f64; W]) -> &mut [f64; MAX_SHORT] {
+        column.last_chunk_mut().expect("W = L + MAX_SHORT")
+    }
+    /// bⱼ and qⱼ of a column, both mutable.
+    #[inline(always)]
+    fn b_and_q_mut(column: &mut [f64; W]) -> (&mut [f64; L], &mut [f64; MAX_SHORT]) {
+        let (b, q) = column.split_first_chunk_mut().expect("W = L + MAX_SHORT");
+        (b, q.try_into().expect("W = L + MAX_SHORT"))
+    }
+
     fn seed(&mut self, u: MatRef<'_, f64>, v: MatRef<'_, f64>) {
         let small = if self.transposed { u } else { v };
         let k = self.k;
-        for (j, column) in self.q.iter_mut().enumerate().take(k) {
-            for (i, x) in column.iter_mut().enumerate().take(k) {
+        for (j, column) in self.columns.iter_mut().enumerate().take(k) {
+            for (i, x) in Self::q_mut(column).iter_mut().enumerate().take(k) {
                 *x = small[(i, j)];
             }
         }
@@ -334,10 +361,11 @@ impl<const L: usize> Kernel<L> {
 
     fn seed_identity(&mut self) {
         let k = self.k;
-        for (j, column) in self.q.iter_mut().enumerate() {
-            *column = [0.0; MAX_SHORT];
+        for (j, column) in self.columns.iter_mut().enumerate() {
+            let q = Self::q_mut(column);
+            *q = [0.0; MAX_SHORT];
             if j < k {
-                column[j] = 1.0;
+                q[j] = 1.0;
             }
         }
         self.smooth = false;
@@ -349,13 +377,13 @@ impl<const L: usize> Kernel<L> {
     fn columns(&self, of_q: bool) -> FlatColumns<'_> {
         match of_q {
             true => FlatColumns {
-                data: self.q.as_flattened(),
-                stride: MAX_SHORT,
+                data: &self.columns.as_flattened()[L..],
+                stride: W,
                 len: self.k,
             },
             false => FlatColumns {
-                data: self.b.as_flattened(),
-                stride: L,
+                data: self.columns.as_flattened(),
+                stride: W,
                 len: self.rows,
             },
         }
@@ -363,18 +391,9 @@ impl<const L: usize> Kernel<L> {
 
     /// (U, V) of the last solve, as views of P and Q.
     fn factors(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
-        let p = MatRef::from_column_major_slice_with_stride(
-            self.b.as_flattened(),
-            self.rows,
-            self.k,
-            L,
-        );
-        let q = MatRef::from_column_major_slice_with_stride(
-            self.q.as_flattened(),
-            self.k,
-            self.k,
-            MAX_SHORT,
-        );
+        let flat = self.columns.as_flattened();
+        let p = MatRef::from_column_major_slice_with_stride(flat, self.rows, self.k, W);
+        let q = MatRef::from_column_major_slice_with_stride(&flat[L..], self.k, self.k, W);
         if self.transposed {
             (q, p)
         } else {
@@ -386,11 +405,11 @@ impl<const L: usize> Kernel<L> {
     /// the copy at this size).
     fn write(&self, u: &mut Mat<f64>, s: &mut Col<f64>, v: &mut Mat<f64>) {
         let (p, q) = if self.transposed { (v, u) } else { (u, v) };
-        for (j, b) in self.b.iter().enumerate().take(self.k) {
-            p.col_as_slice_mut(j).copy_from_slice(&b[..self.rows]);
-        }
-        for (j, column) in self.q.iter().enumerate().take(self.k) {
-            q.col_as_slice_mut(j).copy_from_slice(&column[..self.k]);
+        for (j, column) in self.columns.iter().enumerate().take(self.k) {
+            p.col_as_slice_mut(j)
+                .copy_from_slice(&Self::b(column)[..self.rows]);
+            q.col_as_slice_mut(j)
+                .copy_from_slice(&Self::q(column)[..self.k]);
         }
         for (j, sigma) in self.norms.iter().enumerate().take(self.k) {
             s[j] = *sigma;
@@ -507,7 +526,8 @@ impl<const L: usize> Kernel<L> {
             self.since_reorthogonalized = 0;
             self.reorthogonalize_q::<FMA>();
         }
-        for (b, q) in self.b.iter_mut().zip(&self.q).take(k) {
+        for column in self.columns.iter_mut().take(k) {
+            let (b, q) = Self::b_and_q_mut(column);
             *b = [0.0; L];
             for (g, qij) in self.g.iter().zip(q).take(k) {
                 axpy::<FMA, L>(*qij, g, b);
@@ -529,7 +549,9 @@ impl<const L: usize> Kernel<L> {
                 self.complete::<FMA>(j);
             } else {
                 let inverse = 1.0 / sigma;
-                self.b[j].iter_mut().for_each(|x| *x *= inverse);
+                Self::b_mut(&mut self.columns[j])
+                    .iter_mut()
+                    .for_each(|x| *x *= inverse);
             }
             self.norms[j] = sigma * unscale;
         }
@@ -559,8 +581,8 @@ impl<const L: usize> Kernel<L> {
                 continue;
             }
             let c = cosine_of_tangent::<FMA>(t);
-            let (qi, qj) = pair_mut(&mut self.q, i, j);
-            rotate::<FMA, MAX_SHORT>(qi, qj, c, c * t);
+            let (ci, cj) = pair_mut(&mut self.columns, i, j);
+            rotate::<FMA, MAX_SHORT>(Self::q_mut(ci), Self::q_mut(cj), c, c * t);
         }
     }
 
@@ -573,19 +595,23 @@ impl<const L: usize> Kernel<L> {
     /// Eⱼⱼ = −1 and stays zero, and adds nothing to the others.
     #[inline(always)]
     fn reorthogonalize_q<const FMA: bool>(&mut self) {
-        let q = &mut self.q;
+        let mut original: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
+        for (q, column) in original.iter_mut().zip(&self.columns) {
+            *q = *Self::q(column);
+        }
         let mut e: Columns = [[0.0; MAX_SHORT]; MAX_SHORT];
         for j in 0..MAX_SHORT {
             for i in 0..=j {
-                let eij = dot::<FMA, MAX_SHORT>(&q[i], &q[j]) - if i == j { 1.0 } else { 0.0 };
+                let eij = dot::<FMA, MAX_SHORT>(&original[i], &original[j])
+                    - if i == j { 1.0 } else { 0.0 };
                 e[j][i] = eij;
                 e[i][j] = eij;
             }
         }
-        let original = *q;
-        for (j, ej) in e.iter().enumerate() {
-            for (i, eij) in ej.iter().enumerate() {
-                axpy::<FMA, MAX_SHORT>(-0.5 * eij, &original[i], &mut q[j]);
+        for (column, ej) in self.columns.iter_mut().zip(&e) {
+            let qj = Self::q_mut(column);
+            for (qi, eij) in original.iter().zip(ej) {
+                axpy::<FMA, MAX_SHORT>(-0.5 * eij, qi, qj);
             }
         }
     }
@@ -636,7 +662,7 @@ impl<const L: usize> Kernel<L> {
             for (r, round) in self.rounds[..self.round_count].iter().enumerate() {
                 let mut gammas = [0.0; MAX_ROUND];
                 for (gamma, &(i, j)) in gammas.iter_mut().zip(round) {
-                    *gamma = dot::<FMA, L>(&self.b[i], &self.b[j]);
+                    *gamma = dot::<FMA, L>(Self::b(&self.columns[i]), Self::b(&self.columns[j]));
                 }
                 // (tan θ, cos θ) of each pair, None for a pair left alone.
                 let mut angles = [None; MAX_ROUND];
@@ -657,10 +683,8 @@ impl<const L: usize> Kernel<L> {
                 {
                     let Some((t, c)) = *angle else { continue };
                     *sum += t;
-                    let (bi, bj) = pair_mut(&mut self.b, i, j);
-                    rotate::<FMA, L>(bi, bj, c, c * t);
-                    let (qi, qj) = pair_mut(&mut self.q, i, j);
-                    rotate::<FMA, MAX_SHORT>(qi, qj, c, c * t);
+                    let (ci, cj) = pair_mut(&mut self.columns, i, j);
+                    rotate::<FMA, W>(ci, cj, c, c * t);
                     self.norms[i] -= t * gamma;
                     self.norms[j] += t * gamma;
                     rotated = true;
@@ -682,7 +706,8 @@ impl<const L: usize> Kernel<L> {
     /// ‖bⱼ‖² of every column into `norms`.
     #[inline(always)]
     fn fresh_norms<const FMA: bool>(&mut self) {
-        for (norm, b) in self.norms.iter_mut().zip(&self.b).take(self.k) {
+        for (norm, column) in self.norms.iter_mut().zip(&self.columns).take(self.k) {
+            let b = Self::b(column);
             *norm = dot::<FMA, L>(b, b);
         }
     }
@@ -701,8 +726,7 @@ impl<const L: usize> Kernel<L> {
             }
             if best != j {
                 self.norms.swap(j, best);
-                self.b.swap(j, best);
-                self.q.swap(j, best);
+                self.columns.swap(j, best);
                 self.smooth = false;
             }
         }
@@ -713,11 +737,11 @@ impl<const L: usize> Kernel<L> {
     /// out twice (classical Gram–Schmidt twice is orthogonal to rounding).
     #[inline(always)]
     fn complete<const FMA: bool>(&mut self, j: usize) {
-        let (done, rest) = self.b.split_at_mut(j);
-        let pj = &mut rest[0];
+        let (done, rest) = self.columns.split_at_mut(j);
+        let pj = Self::b_mut(&mut rest[0]);
         let mut best = (0, f64::NEG_INFINITY);
         for r in 0..self.rows {
-            let outside = 1.0 - done.iter().map(|p| p[r] * p[r]).sum::<f64>();
+            let outside = 1.0 - done.iter().map(|c| Self::b(c)[r].powi(2)).sum::<f64>();
             if outside > best.1 {
                 best = (r, outside);
             }
@@ -725,7 +749,7 @@ impl<const L: usize> Kernel<L> {
         *pj = [0.0; L];
         pj[best.0] = 1.0;
         for _ in 0..2 {
-            for p in done.iter() {
+            for p in done.iter().map(Self::b) {
                 axpy::<FMA, L>(-dot::<FMA, L>(p, pj), p, pj);
             }
         }
