@@ -542,18 +542,19 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
         // column it skipped as negligible is completed here, and every other column passed its
         // orthogonality test.
         self.sort_descending();
+        // Every σ and 1/σ first, in vector registers, instead of a square root and a division
+        // per column in turn.
+        let sigmas = self.norms.map(f64::sqrt);
+        let inverses = sigmas.map(|sigma| 1.0 / sigma);
         for j in 0..k {
-            let square = self.norms[j];
-            let sigma = square.sqrt();
-            if square <= negligible {
+            if self.norms[j] <= negligible {
                 self.complete::<FMA>(j);
             } else {
-                let inverse = 1.0 / sigma;
                 Self::b_mut(&mut self.columns[j])
                     .iter_mut()
-                    .for_each(|x| *x *= inverse);
+                    .for_each(|x| *x *= inverses[j]);
             }
-            self.norms[j] = sigma * unscale;
+            self.norms[j] = sigmas[j] * unscale;
         }
         Outcome::Converged(sweeps)
     }
@@ -656,6 +657,10 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
         for sweep in 1..=max_sweeps {
             // Fresh norms each sweep; within it, the exact updates below.
             self.fresh_norms::<FMA>();
+            // For the couplings γ²/(αβ) below: with the norms at the sweep's start, which its
+            // rotations change by a relative r² (r the coupling), and without a division per
+            // pair (a quarter of a round's time at k = 6).
+            let inverse_norms = self.norms.map(|norm| 1.0 / norm);
             let mut rotated = false;
             // The largest γ²/(αβ) and tan²θ of the pairs rotated, for the prediction below.
             let (mut coupling, mut turn) = (0.0f64, 0.0f64);
@@ -673,7 +678,8 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
                     if alpha > negligible && beta > negligible && !orthogonal {
                         let (t, c) = rotation::<FMA>(beta - alpha, gamma);
                         *angle = Some((t, c));
-                        coupling = coupling.max(gamma * gamma / (alpha * beta));
+                        coupling =
+                            coupling.max(gamma * gamma * inverse_norms[i] * inverse_norms[j]);
                         turn = turn.max(t * t);
                     }
                 }
