@@ -436,15 +436,9 @@ impl Solver {
         let k = m.min(n);
         let svd = ws.svds.chosen(policy);
         let report = &mut ws.report;
-        // J δq column by column: each row still sums over j in order.
-        let achieved = &mut report.achieved_dx[..m];
-        achieved.fill(0.0);
-        for (j, d) in report.dq[..n].iter().enumerate() {
-            for (a, x) in achieved.iter_mut().zip(ws.task_jacobian.col_as_slice(j)) {
-                *a += x * d;
-            }
-        }
-        for ((error, a), dx) in report.task_error.iter_mut().zip(&*achieved).zip(input.dx) {
+        report.achieved_dx = jacobian_times(&ws.task_jacobian, &report.dq[..n]);
+        let achieved = &report.achieved_dx[..m];
+        for ((error, a), dx) in report.task_error.iter_mut().zip(achieved).zip(input.dx) {
             *error = dx - a;
         }
         let s = svd.singular_values();
@@ -479,6 +473,27 @@ fn gain(sigma: f64, sigma_max: f64, lambda: f64, rank_tolerance: f64) -> f64 {
     } else {
         sigma / (sigma * sigma + lambda * lambda)
     }
+}
+
+/// J δq, column by column, each row summed over j in order; zero beyond J's rows. The sums are
+/// a local array, and for a task of `MAX_TASK_ROWS` rows the loop over them has that constant
+/// length, so that they stay in registers: summed in the report's memory, each row's
+/// additions waited on a store and a load (a third of the report's time, 2026-12-25).
+fn jacobian_times(jacobian: &Mat<f64>, dq: &[f64]) -> [f64; MAX_TASK_ROWS] {
+    let mut sum = [0.0; MAX_TASK_ROWS];
+    let mut accumulate = |rows: usize| {
+        for (j, d) in dq.iter().enumerate() {
+            let column = &jacobian.col_as_slice(j)[..rows];
+            for (a, x) in sum[..rows].iter_mut().zip(column) {
+                *a += x * d;
+            }
+        }
+    };
+    match jacobian.nrows() {
+        MAX_TASK_ROWS => accumulate(MAX_TASK_ROWS),
+        rows => accumulate(rows),
+    }
+    sum
 }
 
 /// x · y, summed in order.
