@@ -892,8 +892,9 @@ fn factors_stay_orthonormal_over_long_runs() {
 ///   run: the workspace's W₀J, and the comparison's; W(σ̂)J starts from W₀J's vectors);
 /// - the warm start falls back to faer rarely: measured at most 0.025 % of the decompositions
 ///   (at jumps to new configurations), bounded at 0.1 %;
-/// - a warm decomposition costs few sweeps (its cost grows with them): measured 3.01–3.27 on
-///   average, bounded at 4.
+/// - a warm decomposition costs few sweeps (its cost grows with them): measured 1.85–2.35 on
+///   average with the second-order extrapolation (2.86–3.10 with a first-order one), bounded
+///   at 3.
 fn fallback_rates_of(robot: &str) {
     const SEEDS: u64 = 4;
     let robot = robot_named(robot);
@@ -919,6 +920,6 @@ fn fallback_rates_of(robot: &str) {
         );
         assert_eq!(total.cold, 2 * SEEDS, "{case}: {total:?}");
         assert!(fallback_rate <= 1e-3, "{case}: {total:?}");
-        assert!(sweeps_per_warm <= 4.0, "{case}: {total:?}");
+        assert!(sweeps_per_warm <= 3.0, "{case}: {total:?}");
     }
 }
