@@ -1,4 +1,3 @@
-use crate::settings::finite_probe;
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
 
 /// What one step computed. Fixed-size arrays (n ≤ 16, m ≤ 6) so a report is plain data that
@@ -107,6 +106,9 @@ impl StepReport {
     /// multiplier · q overflows), and such a report must not pass for a result. The condition
     /// number is not checked: +∞ is its value for a rank-deficient J̃.
     pub fn first_non_finite(&self) -> Option<&'static str> {
+        if self.finite_probe() == 0.0 {
+            return None;
+        }
         let scalars = [
             ("lambda", self.lambda),
             ("sigma_hat", self.sigma_hat),
@@ -122,22 +124,6 @@ impl StepReport {
             ("task_error", self.task_error()),
             ("degenerate_direction", self.degenerate_direction()),
         ];
-        // Whole arrays (the entries past n or m are 0 or 1, finite): fixed lengths, one test.
-        let whole: [&[f64]; 9] = [
-            &self.dq,
-            &self.dq_task,
-            &self.dq_null,
-            &self.singular_values,
-            &self.weights,
-            &self.achieved_dx,
-            &self.task_error,
-            &self.degenerate_direction,
-            &[self.lambda, self.sigma_hat, self.velocity_scale],
-        ];
-        let probe: f64 = whole.iter().map(|values| finite_probe(values)).sum();
-        if probe == 0.0 {
-            return None;
-        }
         arrays
             .into_iter()
             .find(|(_, values)| !values.iter().all(|x| x.is_finite()))
@@ -148,5 +134,39 @@ impl StepReport {
                     .find(|(_, x)| !x.is_finite())
                     .map(|(name, _)| name)
             })
+    }
+
+    /// Σ x·0 over every quantity [`StepReport::first_non_finite`] checks, whole arrays (the
+    /// entries past n or m are 0 or 1, finite): 0, or NaN if one is not finite. Summed lane by
+    /// lane across arrays of one length and then pairwise, so that no addition waits on more
+    /// than a few others: one running sum over the report's 75 values was a chain of 75
+    /// dependent additions, most of the check's time.
+    fn finite_probe(&self) -> f64 {
+        let mut lanes = [0.0; MAX_JOINTS];
+        for array in [&self.dq, &self.dq_task, &self.dq_null] {
+            lanes.iter_mut().zip(array).for_each(|(l, x)| *l += x * 0.0);
+        }
+        for array in [
+            &self.singular_values,
+            &self.weights,
+            &self.achieved_dx,
+            &self.task_error,
+            &self.degenerate_direction,
+        ] {
+            lanes.iter_mut().zip(array).for_each(|(l, x)| *l += x * 0.0);
+        }
+        for (l, x) in lanes
+            .iter_mut()
+            .zip([self.lambda, self.sigma_hat, self.velocity_scale])
+        {
+            *l += x * 0.0;
+        }
+        let mut width = MAX_JOINTS;
+        while width > 1 {
+            width /= 2;
+            let (low, high) = lanes.split_at_mut(width);
+            low.iter_mut().zip(&*high).for_each(|(l, h)| *l += h);
+        }
+        lanes[0]
     }
 }
