@@ -332,10 +332,9 @@ pub(crate) fn every_finite(values: &[f64]) -> bool {
 /// Σ x·0 over `values`: ±0 when every value is finite, NaN otherwise (∞·0 and NaN·0 are
 /// NaN, and NaN stays NaN through every addition). One multiply, its load folded in, and one
 /// add per value: the exponent test it replaces (and, compare, or on the bits) took four scalar
-/// instructions per value, as the compiler vectorises neither at lengths of six. Several
-/// arrays' probes are added and the sum compared with 0 once.
+/// instructions per value, as the compiler vectorises neither at lengths of six.
 #[inline]
-pub(crate) fn finite_probe(values: &[f64]) -> f64 {
+fn finite_probe(values: &[f64]) -> f64 {
     values.iter().fold(0.0, |sum, x| sum + x * 0.0)
 }
 

@@ -1,5 +1,5 @@
 use crate::pose::SeedTable;
-use crate::settings::{all_finite, domain, finite_probe};
+use crate::settings::{all_finite, domain};
 use crate::svd::{Svd, SvdMethod, SvdStats};
 use crate::{
     JointLimits, Overrides, Policy, SolveError, StepReport, StepSettings, MAX_JOINTS, MAX_TASK_ROWS,
@@ -475,25 +475,47 @@ fn gain(sigma: f64, sigma_max: f64, lambda: f64, rank_tolerance: f64) -> f64 {
     }
 }
 
-/// J δq, column by column, each row summed over j in order; zero beyond J's rows. The sums are
-/// a local array, and for a task of `MAX_TASK_ROWS` rows the loop over them has that constant
-/// length, so that they stay in registers: summed in the report's memory, each row's
-/// additions waited on a store and a load (a third of the report's time, 2026-12-25).
-fn jacobian_times(jacobian: &Mat<f64>, dq: &[f64]) -> [f64; MAX_TASK_ROWS] {
-    let mut sum = [0.0; MAX_TASK_ROWS];
-    let mut accumulate = |rows: usize| {
-        for (j, d) in dq.iter().enumerate() {
-            let column = &jacobian.col_as_slice(j)[..rows];
-            for (a, x) in sum[..rows].iter_mut().zip(column) {
-                *a += x * d;
-            }
+/// Runs `f` on each column of `jacobian` (its index and entries). For a task of
+/// `MAX_TASK_ROWS` rows the columns' length is that constant, so that `f`'s loops over them
+/// unroll and keep their sums in registers.
+#[inline(always)]
+fn for_each_column(jacobian: &Mat<f64>, mut f: impl FnMut(usize, &[f64])) {
+    let mut each = |rows: usize| {
+        for j in 0..jacobian.ncols() {
+            f(j, &jacobian.col_as_slice(j)[..rows]);
         }
     };
     match jacobian.nrows() {
-        MAX_TASK_ROWS => accumulate(MAX_TASK_ROWS),
-        rows => accumulate(rows),
+        MAX_TASK_ROWS => each(MAX_TASK_ROWS),
+        rows => each(rows),
     }
+}
+
+/// J δq, column by column, each row summed over j in order; zero beyond J's rows. The sums are
+/// a local array that stays in registers ([`for_each_column`]): summed in the report's
+/// memory, each row's additions waited on a store and a load (a third of the report's time,
+/// 2026-12-25).
+fn jacobian_times(jacobian: &Mat<f64>, dq: &[f64]) -> [f64; MAX_TASK_ROWS] {
+    let mut sum = [0.0; MAX_TASK_ROWS];
+    for_each_column(jacobian, |j, column| {
+        for (a, x) in sum.iter_mut().zip(column) {
+            *a += x * dq[j];
+        }
+    });
     sum
+}
+
+/// Σ x·0 over the entries of `jacobian`: 0, or NaN if one is not finite (∞·0 and NaN·0 are
+/// NaN, and NaN stays NaN through every addition), summed row by row across the columns, so that no addition waits on more than a column's
+/// count of others.
+fn jacobian_probe(jacobian: &Mat<f64>) -> f64 {
+    let mut lanes = [0.0; MAX_TASK_ROWS];
+    for_each_column(jacobian, |_, column| {
+        for (l, x) in lanes.iter_mut().zip(column) {
+            *l += x * 0.0;
+        }
+    });
+    lanes.iter().sum()
 }
 
 /// x · y, summed in order.
@@ -535,10 +557,7 @@ fn weigh_and_decompose(
     if joint_scale.is_none() && weights[..m].iter().all(|&w| w == 1.0) {
         // W = I: the task Jacobian itself, no copy (finite, since its norm cannot overflow
         // the decomposition: the kernel scales large matrices exactly).
-        let probe: f64 = (0..task_jacobian.ncols())
-            .map(|j| finite_probe(task_jacobian.col_as_slice(j)))
-            .sum();
-        if probe != 0.0 {
+        if jacobian_probe(task_jacobian) != 0.0 {
             return Err(SolveError::Overflow {
                 what: "the task Jacobian",
             });
