@@ -181,6 +181,13 @@ impl Jacobi {
         on_kernel!(self, kernel => kernel.columns(!kernel.transposed))
     }
 
+    /// V diag(`gains`) Uᵀ `x` over the last converged solve's factors into `out` (its n
+    /// entries), `gains` those of its singular values in order: the SVD form of a damped
+    /// least-squares step, on the kernel's fixed-size columns in its build's vector code.
+    pub(crate) fn combine(&self, gains: &[f64; MAX_SHORT], x: &[f64], out: &mut [f64]) {
+        on_kernel!(self, kernel => kernel.combine_dispatched(gains, x, out))
+    }
+
     /// The singular values of the last converged solve.
     pub(crate) fn singular_values(&self) -> &[f64] {
         on_kernel!(self, kernel => &kernel.norms[..kernel.k])
@@ -462,6 +469,58 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
                 .for_each(|(x, &y)| take(x, y));
         }
         difference
+    }
+
+    /// [`Kernel::combine`] in the build selected for this CPU ([`Build`]).
+    fn combine_dispatched(&self, gains: &[f64; MAX_SHORT], x: &[f64], out: &mut [f64]) {
+        match self.build {
+            Build::Portable => self.combine::<false>(gains, x, out),
+            // SAFETY: as in `solve_dispatched`.
+            #[cfg(target_arch = "x86_64")]
+            Build::Avx => unsafe { self.combine_avx(gains, x, out) },
+            // SAFETY: as in `solve_dispatched`.
+            #[cfg(target_arch = "x86_64")]
+            Build::Fma => unsafe { self.combine_fma(gains, x, out) },
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn combine_avx(&self, gains: &[f64; MAX_SHORT], x: &[f64], out: &mut [f64]) {
+        self.combine::<false>(gains, x, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,fma")]
+    fn combine_fma(&self, gains: &[f64; MAX_SHORT], x: &[f64], out: &mut [f64]) {
+        self.combine::<true>(gains, x, out)
+    }
+
+    /// Σᵢ gainsᵢ (uᵢ · x) vᵢ: with G = Aᵀ, U = Q and V = P (the B parts), otherwise the
+    /// other way round. `x` is zero-padded to the columns' length, and the rows past the real
+    /// ones are zero in both factors.
+    #[inline(always)]
+    fn combine<const FMA: bool>(&self, gains: &[f64; MAX_SHORT], x: &[f64], out: &mut [f64]) {
+        let columns = self.columns.iter().zip(gains).take(self.k);
+        if self.transposed {
+            let mut padded = [0.0; MAX_SHORT];
+            padded[..x.len()].copy_from_slice(x);
+            let mut sum = [0.0; L];
+            for (column, gain) in columns {
+                let coefficient = gain * dot::<FMA, MAX_SHORT>(Self::q(column), &padded);
+                axpy::<FMA, L>(coefficient, Self::b(column), &mut sum);
+            }
+            out.copy_from_slice(&sum[..out.len()]);
+        } else {
+            let mut padded = [0.0; L];
+            padded[..x.len()].copy_from_slice(x);
+            let mut sum = [0.0; MAX_SHORT];
+            for (column, gain) in columns {
+                let coefficient = gain * dot::<FMA, L>(Self::b(column), &padded);
+                axpy::<FMA, MAX_SHORT>(coefficient, Self::q(column), &mut sum);
+            }
+            out.copy_from_slice(&sum[..out.len()]);
+        }
     }
 
     /// [`Kernel::solve`] in the build selected for this CPU ([`Build`]).

@@ -359,18 +359,14 @@ impl Solver {
         let report = &mut ws.report;
         let dq = &mut report.dq_task;
         *dq = [0.0; MAX_JOINTS];
-        // Column slices rather than indexing (one bounds check per column, not per entry).
-        let (s, u, v) = (svd.singular_values(), svd.u_columns(), svd.v_columns());
+        let (s, v) = (svd.singular_values(), svd.v_columns());
         let (sigma_max, lambda) = (s[0], policy.lambda);
-        let wdx = &ws.weighted_dx[..m];
-        for (i, &sigma) in s.iter().enumerate() {
-            let coefficient =
-                gain(sigma, sigma_max, lambda, settings.rank_tolerance) * dot(u.col(i), wdx);
-            for (d, x) in dq[..n].iter_mut().zip(v.col(i)) {
-                *d += coefficient * x;
-            }
-        }
         let gain = |sigma: f64| gain(sigma, sigma_max, lambda, settings.rank_tolerance);
+        let mut gains = [0.0; MAX_TASK_ROWS];
+        for (g, &sigma) in gains.iter_mut().zip(s) {
+            *g = gain(sigma);
+        }
+        svd.combine(&gains, &ws.weighted_dx[..m], &mut dq[..n]);
         if let Some(scale) = &ws.joint_scale {
             dq[..n].iter_mut().zip(scale).for_each(|(d, s)| *d *= s);
         }

@@ -3,6 +3,7 @@
 //! started from Q = I, for a result that depends on its matrix alone at Jacobi's speed).
 
 use crate::jacobi::{Build, Jacobi, Outcome};
+use crate::MAX_TASK_ROWS;
 use dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{svd, svd_scratch, ComputeSvdVectors, SvdError};
 use faer::{Col, ColRef, Mat, MatRef, Par};
@@ -315,6 +316,24 @@ impl Svd {
         match self.kernel() {
             Some(jacobi) => Columns::Flat(jacobi.v_columns()),
             None => Columns::Owned(self.v.as_ref()),
+        }
+    }
+
+    /// V diag(`gains`) Uᵀ `x` into `out` (n entries), `gains` those of the singular values in
+    /// order (the rest ignored): the SVD form of a DLS step. In the kernel's vector code when
+    /// it holds the factors (its build's rounding), otherwise each uᵢ · x and each entry of
+    /// the sum over i added in order.
+    pub(crate) fn combine(&self, gains: &[f64; MAX_TASK_ROWS], x: &[f64], out: &mut [f64]) {
+        if let Some(jacobi) = self.kernel() {
+            return jacobi.combine(gains, x, out);
+        }
+        let (u, v) = (self.u_columns(), self.v_columns());
+        out.fill(0.0);
+        for (i, gain) in gains.iter().take(self.s.nrows()).enumerate() {
+            let coefficient = gain * u.col(i).iter().zip(x).fold(0.0, |sum, (a, b)| sum + a * b);
+            for (o, x) in out.iter_mut().zip(v.col(i)) {
+                *o += coefficient * x;
+            }
         }
     }
 
