@@ -15,24 +15,11 @@
 //! give it 1000 so that no search is cut short). Prints the success rate, the time
 //! per target (mean, p50, p90, p99) and how the iterations and restarts are spread.
 
-use ikd_model::ChainSpec;
-use ikd_profile::Robot;
 use ikd_solver::{PoseOptions, PoseRequest};
-use std::path::Path;
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
-    let mut args = std::env::args().skip(1);
-    let name = args.next().unwrap_or_else(|| "irb2000".into());
-    let count: usize = match args.next() {
-        Some(n) => n.parse()?,
-        None => 10_000,
-    };
-    let spec = ChainSpec {
-        base: args.next(),
-        tip: args.next(),
-    };
-    let robot = Robot::resolve(&name, Path::new("robots"), &spec)?;
+    let (robot, count) = ikd_bench::example_arguments(10_000)?;
     let solver = robot.solver();
     let mut ws = solver.pose_workspace();
     let mut options = PoseOptions::DEFAULT;
@@ -59,7 +46,8 @@ fn main() -> anyhow::Result<()> {
     }
     let mean = |v: &[u64]| v.iter().sum::<u64>() as f64 / v.len().max(1) as f64;
     println!(
-        "{name}: {count} targets, {:.2} % converged, {:.1} % at the first attempt",
+        "{}: {count} targets, {:.2} % converged, {:.1} % at the first attempt",
+        robot.name(),
         100.0 * converged as f64 / count as f64,
         100.0 * first_attempt_iterations.len() as f64 / count as f64
     );

@@ -7,23 +7,15 @@
 //! valgrind --tool=callgrind target/release/examples/step_loop irb2000 20000
 //! ```
 //!
-//! Arguments: a robot (profile name under `robots/`, default irb2000) and a step count
-//! (default 1,000,000). Prints the step's median and p99 and the warm SVD's sweeps per step.
+//! Arguments: a robot (profile name under `robots/`, or a URDF; default irb2000), a step
+//! count (default 1,000,000), and for a URDF the chain's base and tip links. Prints the step's median and p99 and the warm SVD's sweeps per step.
 
-use ikd_model::ChainSpec;
-use ikd_profile::Robot;
 use ikd_solver::StepInput;
-use std::path::Path;
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
-    let mut args = std::env::args().skip(1);
-    let name = args.next().unwrap_or_else(|| "irb2000".into());
-    let steps: usize = match args.next() {
-        Some(n) => n.parse()?,
-        None => 1_000_000,
-    };
-    let robot = Robot::resolve(&name, Path::new("robots"), &ChainSpec::default())?;
+    let (robot, steps) = ikd_bench::example_arguments(1_000_000)?;
+    let name = robot.name().to_string();
     let solver = robot.solver();
     let mut ws = solver.workspace();
     let middle = solver.limits().middle();

@@ -27,6 +27,7 @@ pub mod remote;
 mod report;
 pub mod results;
 mod robots;
+pub use robots::example_arguments;
 mod served;
 mod stages;
 pub mod stats;

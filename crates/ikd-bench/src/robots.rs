@@ -20,6 +20,23 @@ pub fn load(spec: &str, robots_dir: &Path, chain: &ChainSpec) -> anyhow::Result<
     Robot::resolve(spec, robots_dir, chain).with_context(|| format!("loading robot '{spec}'"))
 }
 
+/// The examples' arguments (`examples/step_loop.rs`, `examples/pose_loop.rs`): a robot (a
+/// profile name under `robots/`, or a URDF file; default irb2000), a count (default
+/// `default_count`), and for a URDF the chain's base and tip links.
+pub fn example_arguments(default_count: usize) -> anyhow::Result<(Robot, usize)> {
+    let mut args = std::env::args().skip(1);
+    let name = args.next().unwrap_or_else(|| "irb2000".into());
+    let count = match args.next() {
+        Some(n) => n.parse()?,
+        None => default_count,
+    };
+    let spec = ChainSpec {
+        base: args.next(),
+        tip: args.next(),
+    };
+    Ok((Robot::resolve(&name, Path::new("robots"), &spec)?, count))
+}
+
 /// The middle of each range: where a solve without a seed starts.
 pub fn centre(ranges: &[(f64, f64)]) -> Vec<f64> {
     ranges.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect()
