@@ -604,9 +604,10 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
             return Outcome::Unconverged;
         };
         self.last_sweeps = sweeps;
-        // `norms` holds the squared norms the last sweep tested with (it rotated nothing), so a
-        // column it skipped as negligible is completed here, and every other column passed its
-        // orthogonality test.
+        // `norms` holds the squared norms the last sweep tested with (updated through its
+        // rotations, if it was predicted to converge), so a column it skipped as negligible is
+        // completed here, and every other column passed its orthogonality test (or is
+        // predicted to).
         self.sort_descending();
         // Every σ and 1/σ first, in vector registers, instead of a square root and a division
         // per column in turn.
@@ -712,7 +713,8 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
 
     /// One-sided Jacobi sweeps over the columns of B, the same rotations applied to Q; columns
     /// with ‖bⱼ‖² ≤ `negligible` are left alone. Returns the number of sweeps, or `None` if
-    /// `max_sweeps` did not suffice; `norms` then holds fresh ‖bⱼ‖².
+    /// `max_sweeps` did not suffice; `norms` then holds ‖bⱼ‖², computed at the last sweep's
+    /// start and updated through its rotations.
     ///
     /// The last sweep is one that rotated nothing, or one after which the pairs are predicted
     /// orthogonal to within the tolerance: Jacobi converges quadratically, and a sweep whose
@@ -792,10 +794,12 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
             if !rotated {
                 return Some(sweep);
             }
-            // Predicted converged: the sweep that would only confirm it is left out.
+            // Predicted converged: the sweep that would only confirm it is left out. Its norms
+            // are the fresh ones it started from, updated exactly through its rotations (each
+            // changes them by a relative r², r the coupling, so that recomputing them would
+            // move σ by a rounding, not more).
             let left = ((2 * (k - 1)) as f64).powi(2) * turn.max(coupling) * coupling;
             if left <= PREDICTION_MARGIN * tolerance {
-                self.fresh_norms::<FMA>();
                 return Some(sweep);
             }
         }
