@@ -562,7 +562,9 @@ fn weigh_and_decompose(
             .compute(task_jacobian.as_ref())
             .map_err(|_| SolveError::SvdFailed);
     }
-    let mut squared_norm = 0.0;
+    // ‖W J D‖², summed row by row across the columns: one running sum was a chain of m·n
+    // dependent additions.
+    let mut squares = [0.0; MAX_TASK_ROWS];
     for j in 0..weighted.ncols() {
         let column = weighted.col_as_slice_mut(j);
         for ((out, x), w) in column
@@ -575,8 +577,11 @@ fn weigh_and_decompose(
         if let Some(scale) = joint_scale {
             column.iter_mut().for_each(|x| *x *= scale[j]);
         }
-        squared_norm += column.iter().fold(0.0, |sum, x| sum + x * x);
+        for (square, x) in squares.iter_mut().zip(&*column) {
+            *square += x * x;
+        }
     }
+    let squared_norm: f64 = squares.iter().sum();
     if !squared_norm.is_finite() {
         let largest = weights[..weighted.nrows()]
             .iter()
