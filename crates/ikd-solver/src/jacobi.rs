@@ -1228,6 +1228,46 @@ mod tests {
         assert!(total[1] < total[0], "{total:?} sweeps");
     }
 
+    /// `combine` is V diag(g) Uᵀ x, computed here from the written factors with faer, for every
+    /// shape (wide ones take U from Q, tall ones from P) and in every build this CPU has.
+    #[test]
+    fn combine_is_v_diag_g_u_transpose_x() {
+        let mut builds = vec![Build::Portable];
+        #[cfg(target_arch = "x86_64")]
+        builds.push(Build::detect());
+        for build in builds {
+            for (m, n) in SHAPES {
+                let k = m.min(n);
+                let a = Mat::from_fn(m, n, |r, c| (1.1 * r as f64 + 0.6 * c as f64).sin() + 0.1);
+                let mut jacobi = Jacobi::new(m, n).unwrap();
+                jacobi.set_build(build);
+                jacobi.seed_identity();
+                jacobi.load(a.as_ref());
+                assert!(matches!(jacobi.solve(40), Outcome::Converged(_)));
+                let (mut u, mut s, mut v) = (Mat::zeros(m, k), Col::zeros(k), Mat::zeros(n, k));
+                jacobi.write(&mut u, &mut s, &mut v);
+                let gains: [f64; MAX_SHORT] = std::array::from_fn(|i| 0.5 + i as f64);
+                let x = Col::from_fn(m, |r| 0.3 * r as f64 - 0.7);
+                let mut coefficients = u.transpose() * &x;
+                for i in 0..k {
+                    coefficients[i] *= gains[i];
+                }
+                let expected = &v * &coefficients;
+                let mut out = vec![f64::NAN; n];
+                let x: Vec<f64> = x.iter().copied().collect();
+                jacobi.combine(&gains, &x, &mut out);
+                for (j, value) in out.iter().enumerate() {
+                    let scale = expected.norm_max();
+                    assert!(
+                        (value - expected[j]).abs() <= 1e-13 * scale,
+                        "{m}×{n} {build:?}: entry {j} {value} against {}",
+                        expected[j]
+                    );
+                }
+            }
+        }
+    }
+
     /// The AVX build of the kernel computes the same bits as the portable one, so every check
     /// of either holds for both.
     #[cfg(target_arch = "x86_64")]
