@@ -1,7 +1,7 @@
 //! Warm-started one-sided (Hestenes) Jacobi SVD of a small matrix, after Maciejewski and
 //! Klein's incremental SVD for real-time robot control.
 //!
-//! Write the m×n matrix A as a tall L×k matrix G (G = Aᵀ when m ≤ n, G = A otherwise;
+//! Write the m×n matrix A as a tall L×k matrix G (G = Aᵀ when m < n, G = A otherwise;
 //! k = min(m, n), L = max(m, n)). For any orthogonal k×k Q, B = G Q has the singular values of
 //! G; one-sided Jacobi rotates pairs of columns of B (and of Q) until every pair is orthogonal,
 //! and then B = P Σ with P's columns orthonormal, so G = P Σ Qᵀ. From an unrelated start that
@@ -132,7 +132,7 @@ impl Jacobi {
     }
 
     /// Takes the warm start from a decomposition computed elsewhere (faer's cold start): its
-    /// U (m ≤ n) or V (m > n).
+    /// U (m < n) or V (m ≥ n).
     pub(crate) fn seed(&mut self, u: MatRef<'_, f64>, v: MatRef<'_, f64>) {
         on_kernel!(self, kernel => kernel.seed(u, v))
     }
@@ -229,7 +229,8 @@ impl<'a> FlatColumns<'a> {
 /// 4-wide registers at L = 6, where separately each took a 4-wide and a 2-wide one).
 #[derive(Debug, Clone)]
 pub(crate) struct Kernel<const L: usize, const W: usize> {
-    /// m ≤ n: G = Aᵀ, so that U = Q and V = P; otherwise G = A, U = P and V = Q.
+    /// m < n: G = Aᵀ, so that U = Q and V = P; otherwise G = A, U = P and V = Q (a square
+    /// A is taken as it is: its columns copy in whole, where Aᵀ would scatter them).
     transposed: bool,
     /// The real L and k.
     rows: usize,
@@ -317,7 +318,7 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
         }
         let (rounds, round_count) = round_robin(k);
         Self {
-            transposed: rows <= cols,
+            transposed: rows < cols,
             rows: rows.max(cols),
             k,
             g: [[0.0; L]; MAX_SHORT],
@@ -438,8 +439,17 @@ impl<const L: usize, const W: usize> Kernel<L, W> {
         let mut difference = 0;
         for c in 0..a.ncols() {
             let column = a.col(c);
-            difference |= match column.try_as_col_major() {
-                Some(contiguous) => self.load_column(c, contiguous.as_slice()),
+            difference |= match column
+                .try_as_col_major()
+                .map(|contiguous| contiguous.as_slice())
+            {
+                // As long as G's columns (G = A with m = L): a copy of constant length, in
+                // vector registers.
+                Some(slice) if slice.len() == L => {
+                    let full: &[f64; L] = slice.try_into().expect("L entries");
+                    self.load_column(c, full)
+                }
+                Some(slice) => self.load_column(c, slice),
                 None => self.load_column(c, column.iter()),
             };
         }
