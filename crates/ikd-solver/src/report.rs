@@ -1,3 +1,4 @@
+use crate::settings::add_finite_probes;
 use crate::{MAX_JOINTS, MAX_TASK_ROWS};
 
 /// What one step computed. Fixed-size arrays (n ≤ 16, m ≤ 6) so a report is plain data that
@@ -144,7 +145,7 @@ impl StepReport {
     fn finite_probe(&self) -> f64 {
         let mut lanes = [0.0; MAX_JOINTS];
         for array in [&self.dq, &self.dq_task, &self.dq_null] {
-            lanes.iter_mut().zip(array).for_each(|(l, x)| *l += x * 0.0);
+            add_finite_probes(&mut lanes, array);
         }
         for array in [
             &self.singular_values,
@@ -153,14 +154,12 @@ impl StepReport {
             &self.task_error,
             &self.degenerate_direction,
         ] {
-            lanes.iter_mut().zip(array).for_each(|(l, x)| *l += x * 0.0);
+            add_finite_probes(&mut lanes, array);
         }
-        for (l, x) in lanes
-            .iter_mut()
-            .zip([self.lambda, self.sigma_hat, self.velocity_scale])
-        {
-            *l += x * 0.0;
-        }
+        add_finite_probes(
+            &mut lanes,
+            &[self.lambda, self.sigma_hat, self.velocity_scale],
+        );
         let mut width = MAX_JOINTS;
         while width > 1 {
             width /= 2;

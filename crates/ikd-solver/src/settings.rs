@@ -338,6 +338,17 @@ fn finite_probe(values: &[f64]) -> f64 {
     values.iter().fold(0.0, |sum, x| sum + x * 0.0)
 }
 
+/// `lanes[i] += values[i]·0`: [`finite_probe`] kept lane by lane, for a caller that probes
+/// several arrays and adds the lanes at the end, so that no addition waits on more than a few
+/// others.
+#[inline]
+pub(crate) fn add_finite_probes(lanes: &mut [f64], values: &[f64]) {
+    lanes
+        .iter_mut()
+        .zip(values)
+        .for_each(|(lane, x)| *lane += x * 0.0);
+}
+
 /// The first non-finite entry of `values`, named `what[i]`.
 pub(crate) fn all_finite(what: &'static str, values: &[f64]) -> Result<(), SolveError> {
     if every_finite(values) {

@@ -1,6 +1,6 @@
 use crate::pose::SeedTable;
-use crate::settings::{all_finite, domain};
-use crate::svd::{Svd, SvdMethod, SvdStats};
+use crate::settings::{add_finite_probes, all_finite, domain};
+use crate::svd::{dot, Svd, SvdMethod, SvdStats};
 use crate::{
     JointLimits, Overrides, Policy, SolveError, StepReport, StepSettings, MAX_JOINTS, MAX_TASK_ROWS,
 };
@@ -501,22 +501,12 @@ fn jacobian_times(jacobian: &Mat<f64>, dq: &[f64]) -> [f64; MAX_TASK_ROWS] {
     sum
 }
 
-/// Σ x·0 over the entries of `jacobian`: 0, or NaN if one is not finite (∞·0 and NaN·0 are
-/// NaN, and NaN stays NaN through every addition), summed row by row across the columns, so that no addition waits on more than a column's
-/// count of others.
+/// Σ x·0 over the entries of `jacobian`: 0, or NaN if one is not finite, summed row by row
+/// across the columns ([`add_finite_probes`]).
 fn jacobian_probe(jacobian: &Mat<f64>) -> f64 {
     let mut lanes = [0.0; MAX_TASK_ROWS];
-    for_each_column(jacobian, |_, column| {
-        for (l, x) in lanes.iter_mut().zip(column) {
-            *l += x * 0.0;
-        }
-    });
+    for_each_column(jacobian, |_, column| add_finite_probes(&mut lanes, column));
     lanes.iter().sum()
-}
-
-/// x · y, summed in order.
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    x.iter().zip(y).fold(0.0, |sum, (a, b)| sum + a * b)
 }
 
 /// q, dx and dt are finite.

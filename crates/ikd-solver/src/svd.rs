@@ -330,7 +330,7 @@ impl Svd {
         let (u, v) = (self.u_columns(), self.v_columns());
         out.fill(0.0);
         for (i, gain) in gains.iter().take(self.s.nrows()).enumerate() {
-            let coefficient = gain * u.col(i).iter().zip(x).fold(0.0, |sum, (a, b)| sum + a * b);
+            let coefficient = gain * dot(u.col(i), x);
             for (o, x) in out.iter_mut().zip(v.col(i)) {
                 *o += coefficient * x;
             }
@@ -360,4 +360,9 @@ impl Svd {
     fn kernel(&self) -> Option<&Jacobi> {
         self.jacobi.as_ref().filter(|_| self.in_kernel)
     }
+}
+
+/// x · y, summed in order.
+pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).fold(0.0, |sum, (a, b)| sum + a * b)
 }
